@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: parts test check report maps stress bench stale clean-venv
+.PHONY: parts test check report maps stress compare3d bench stale clean-venv
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -29,6 +29,10 @@ maps: $(STAMP)
 
 stress: $(STAMP)
 	$(BIN)/pdw stress
+
+# 3D (MuJoCo) walks next to the planar gaits: generated/compare3d.json, .png (about 1.5 min).
+compare3d: $(STAMP)
+	$(BIN)/pdw compare3d
 
 # pytest exits 5 when it collected no test: that is a failure here, not a pass.
 test: $(STAMP)

@@ -41,12 +41,12 @@ TEMPLATES = Path(__file__).with_name("templates")
 HTML_FILE, MD_FILE, DATA_FILE = "report.html", "report.md", "report_data.json"
 DATA_VERSION = 1
 GAIT_CONFIRM_STEPS = 15  # confirming walk of each gait-sweep cell (pdw maps/check: 30)
-SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "stress", "parts",
+SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "threed", "stress", "parts",
             "provenance")
 SECTION_TITLES = {"verdict": "1. Verdict", "changes": "2. What changed since the previous build",
                   "bom": "3. Bill of materials", "segments": "4. Segments and model parameters",
-                  "stability": "5. Stability", "stress": "6. Stress", "parts": "7. Parts",
-                  "provenance": "8. Provenance"}
+                  "stability": "5. Stability", "threed": "6. 3D check (MuJoCo) against the planar model",
+                  "stress": "7. Stress", "parts": "8. Parts", "provenance": "9. Provenance"}
 THESIS_TABLE_4_1_MPA = {  # FACTS section 4, Table 4-1 von Mises peaks [MPa]
     ("outer thigh", "upper"): 0.834, ("outer thigh", "shaft"): 1.692,
     ("outer thigh", "lower"): 0.975, ("outer shank", "upper"): 1.670,
@@ -442,6 +442,54 @@ def gait_section(walker, targets, step_deg: float, walk_inclines_deg, walk_steps
             "required_count": (sum(r["walks"] for r in req_rows), len(req_rows))}, figs
 
 
+# ============================================================================ 3D check
+def threed_section(out_dir: Path, walker, bom_sha256: str) -> dict:
+    """``generated/compare3d.json`` (``pdw compare3d``; never computed here) with its
+    freshness: the stored key against the current design's."""
+    from pipeline.compare3d import (COMPARE_FILE, COMPARE_PNG, THESIS_ADAMS_RANGE_DEG,
+                                    CompareOptions, comparison_key)
+
+    doc = _read_json(out_dir / COMPARE_FILE)
+    base = {"available": False, "rows": [], "thesis_range_deg": list(THESIS_ADAMS_RANGE_DEG)}
+    if not isinstance(doc, Mapping) or "rows" not in doc:
+        return {**base, "status": na(f"no {COMPARE_FILE} (run `pdw compare3d`)")}
+    try:
+        o = doc["options"]
+        key = comparison_key(walker, bom_sha256, CompareOptions(tuple(o["slopes_deg"]),
+                                                                int(o["steps"])))
+    except (KeyError, TypeError, ValueError) as e:
+        return {**base, "status": na(f"unreadable {COMPARE_FILE}: {e}")}
+    fresh = doc.get("key") == key
+    rows = []
+    for r in doc["rows"]:
+        b, u, m = r["planar_bilateral"], r["planar_unilateral"], r["mujoco"]
+        rows.append({"slope_deg": r["slope_deg"],
+                     "bilateral": "walks" if b["walks"] else b["outcome"],
+                     "bilateral_lambda": b.get("max_abs_eigenvalue"),
+                     "bilateral_legs_m": _leg_lengths(b),
+                     "unilateral": ("walks" if u["walks"] else f"{u['end']} after "
+                                    f"{u['steps_from_bilateral_fixed_point']} step(s)"),
+                     "mujoco": m["outcome"], "mujoco_steps": m["steps"],
+                     "mujoco_detail": m.get("detail", ""), "mujoco_legs_m": _leg_lengths(m)})
+    png = out_dir / COMPARE_PNG
+    state = "fresh" if fresh else "stale (computed for another design or code: run `pdw compare3d`)"
+    return {**base, "available": True, "fresh": fresh, "rows": rows,
+            "steps": doc["options"]["steps"],
+            "status": f"{COMPARE_FILE}: {state}; {len(rows)} inclines, the 3D model walked up "
+                      f"to {doc['options']['steps']} steps on each",
+            "planar_bilateral_range_deg": doc.get("planar_bilateral_range_deg"),
+            "planar_unilateral_range_deg": doc.get("planar_unilateral_range_deg"),
+            "mujoco_range_deg": doc.get("mujoco_range_deg"),
+            "trace_slope_deg": doc.get("trace_slope_deg"),
+            "png": png if png.is_file() else None}
+
+
+def _leg_lengths(x: Mapping) -> list:
+    """[outer-stance, inner-stance] mean step length [m] (None where missing)."""
+    lg = x.get("legs") or {}
+    return [(lg.get(k) or {}).get("step_length_m") for k in ("outer", "inner")]
+
+
 # ============================================================================ stress
 _TEXT_KEYS = ("label", "part", "name", "component", "segment", "method", "case", "material")
 _LABEL_KEYS = ("label", "part", "name", "component", "segment", "method")
@@ -707,7 +755,16 @@ def collect(opts: ReportOptions, previous: tuple[dict | None, str] | None = None
     data["maps"]["design_range_map"] = mname
     data["maps"]["entries"] = [{k: v for k, v in it.items() if k != "result"} for it in maps["items"]]
     data["gait"] = gait
-    # 6: stress
+    # 6: 3D check
+    threed = threed_section(out_dir, walker, mprops["bom_sha256"])
+    png = threed.pop("png", None)
+    if png is not None:
+        figs["threed"] = png.read_bytes()
+        threed["figure"] = "threed"
+    else:
+        threed["figure"] = None
+    data["threed"] = threed
+    # 7: stress
     st = stress_section(out_dir, Path(opts.bom_dir))
     for k, im in enumerate(st.get("images", [])):
         if im["exists"] and str(im["file"]).lower().endswith(".png"):
@@ -716,7 +773,7 @@ def collect(opts: ReportOptions, previous: tuple[dict | None, str] | None = None
         im.pop("file", None)
     st["thesis"] = [{"part": p, "component": c, "mpa": v} for (p, c), v in THESIS_TABLE_4_1_MPA.items()]
     data["stress"] = st
-    # 7: parts
+    # 8: parts
     parts, pfigs = parts_section(mprops, bom, out_dir, r.parts, opts.thumbnails)
     figs.update(pfigs)
     data["parts"] = parts
@@ -740,7 +797,7 @@ def collect(opts: ReportOptions, previous: tuple[dict | None, str] | None = None
         data["changes"] = {"available": True, "source": prev_source, "rows": rows,
                            "status": f"{len(rows)} value(s) changed since {prev_source}"}
     data["values"] = values
-    # 8: provenance
+    # 9: provenance
     data["provenance"] = provenance(opts, bom, r.files, out_dir, maps_dir)
     return Report(data, figs)
 
@@ -789,6 +846,14 @@ def verdict(data: Mapping, targets) -> dict:
     else:
         crit.append({"criterion": "stress (fall load)", "value": st["status"], "limit": "-",
                      "passed": None, "detail": ""})
+    td = data.get("threed") or {}
+    if td.get("available"):
+        rng3 = td.get("mujoco_range_deg")
+        crit.append({"criterion": "3D (MuJoCo) walks (info)" + ("" if td["fresh"] else " (stale)"),
+                     "value": ("nowhere" if rng3 is None else f"{rng3[0]:g} … {rng3[1]:g} deg")
+                     + f" ({td['steps']} steps)",
+                     "limit": f"thesis Adams {td['thesis_range_deg'][0]:g} … {td['thesis_range_deg'][1]:g} deg",
+                     "passed": None, "detail": "see section 6"})
     p = data["params"]
     crit.append({"criterion": "parameters inside the Table 3-2 ranges (info)",
                  "value": f"{len(p['out_of_range'])} outside", "limit": "0", "passed": None,

@@ -17,16 +17,6 @@ BOM = Path(__file__).resolve().parents[1] / "bom"
 
 
 @pytest.fixture(scope="module")
-def built():
-    return compute(BOM, progress=False)
-
-
-@pytest.fixture(scope="module")
-def spec(built):
-    return mjcf.spec_from_build(built)
-
-
-@pytest.fixture(scope="module")
 def model(spec):
     return mujoco.MjModel.from_xml_string(mjcf.mjcf_xml(spec))
 

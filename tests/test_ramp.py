@@ -9,19 +9,8 @@ import pytest
 mujoco = pytest.importorskip("mujoco")
 
 from pipeline import mjcf, ramps  # noqa: E402
-from pipeline.build import compute  # noqa: E402
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
-
-
-@pytest.fixture(scope="module")
-def built():
-    return compute(BOM, progress=False)
-
-
-@pytest.fixture(scope="module")
-def spec(built):
-    return mjcf.spec_from_build(built)
 
 
 @pytest.fixture(scope="module")

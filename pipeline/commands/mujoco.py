@@ -1,5 +1,6 @@
-"""``pdw mjcf`` (MuJoCo model export) and ``pdw ramp`` (3D walks on the thesis's ramps or a
-constant slope). The work is done by :mod:`pipeline.mjcf` and :mod:`pipeline.ramps`."""
+"""``pdw mjcf`` (MuJoCo model export), ``pdw ramp`` (3D walks on the thesis's ramps or a
+constant slope) and ``pdw compare3d`` (3D vs planar envelope). The work is done by
+:mod:`pipeline.mjcf`, :mod:`pipeline.ramps` and :mod:`pipeline.compare3d`."""
 
 from __future__ import annotations
 
@@ -97,3 +98,56 @@ def register(sub) -> None:
     r.add_argument("--plot", metavar="FILE.png", help="plot thigh/shank angles and hip velocity")
     r.add_argument("--bom", default="bom", help="BOM directory (default bom)")
     r.set_defaults(func=cmd_ramp)
+    register_compare3d(sub)
+
+
+def cmd_compare3d(args) -> int:
+    import json
+
+    from pipeline import compare3d, mjcf
+    from pipeline.atomic import dumps_json
+
+    result = _build(args)
+    try:
+        opts = compare3d.CompareOptions(
+            slopes_deg=tuple(args.slopes_deg) if args.slopes_deg else compare3d.DEFAULT_SLOPES_DEG,
+            steps=args.steps)
+    except ValueError as e:
+        raise PdwError(str(e)) from e
+    sha = json.loads(result.files["massprops.json"].decode())["bom_sha256"]
+    doc, png = compare3d.compare(result.derivation.walker, mjcf.spec_from_build(result), sha,
+                                 opts, progress=not args.json)
+    changed = compare3d.write(doc, png, Path(args.out))
+    if args.json:
+        sys.stdout.write(dumps_json(doc))
+        return 0
+    def rng(r):
+        return "none" if r is None else f"{r[0]:g} … {r[1]:g} deg"
+    print(f"{'incline':>7} {'planar bilateral':>18} {'planar unilateral':>22} {'3D (MuJoCo)':>34}")
+    for r in doc["rows"]:
+        b, u, m = r["planar_bilateral"], r["planar_unilateral"], r["mujoco"]
+        bl = (f"walks |λ| {b['max_abs_eigenvalue']:.2f}" if b["walks"] else b["outcome"])
+        ul = ("walks" if u["walks"] else
+              f"{u['end']} after {u['steps_from_bilateral_fixed_point']}")
+        ml = f"{m['outcome']} after {m['steps']}"
+        print(f"{r['slope_deg']:>7.2f} {bl:>18} {ul:>22} {ml:>34}")
+    print(f"walks: planar bilateral {rng(doc['planar_bilateral_range_deg'])}, planar unilateral "
+          f"{rng(doc['planar_unilateral_range_deg'])}, 3D {rng(doc['mujoco_range_deg'])}; "
+          f"thesis Adams {rng(doc['thesis_adams_range_deg'])}")
+    print(f"{len(changed)} file(s) written in {args.out}")
+    return 0
+
+
+def register_compare3d(sub) -> None:
+    c = sub.add_parser("compare3d", help="3D (MuJoCo) vs planar walking envelope",
+                       description="Per incline: the planar gait with the thesis's bilateral "
+                                   "heel strike, with a unilateral (push-only) one, and the 3D "
+                                   "model's walk from the planar fixed point. Writes "
+                                   "<out>/compare3d.json and compare3d.png (read by the report).")
+    c.add_argument("--slopes-deg", type=float, nargs="+", metavar="DEG",
+                   help="inclines [deg] (default -1 ... -5 by 0.5)")
+    c.add_argument("--steps", type=int, default=20, help="3D steps per incline (default 20)")
+    c.add_argument("--json", action="store_true", help="print the document as JSON")
+    c.add_argument("--bom", default="bom", help="BOM directory (default bom)")
+    c.add_argument("--out", default="generated", help="output directory (default generated)")
+    c.set_defaults(func=cmd_compare3d)

@@ -1,0 +1,287 @@
+"""The 3D (MuJoCo) envelope next to the planar one and the thesis's Adams result.
+
+For each incline of a list (default −1° … −5° by 0.5°, constant slopes) three answers:
+
+* **planar, bilateral heel strike** (the thesis's convention, what ``pdw maps`` and
+  ``pdw check`` use): a period-one gait by :func:`pipeline.walker.gait.find_gait`, its max
+  |λ|, step length, speed, and the two legs' step lengths and periods (the *leg mismatch*);
+* **planar, unilateral heel strike** (push-only ground, as in MuJoCo and the real robot):
+  a period-one gait from the bilateral fixed point as the guess, else how many steps a walk
+  from the bilateral fixed point survives and how it ends;
+* **3D** (:func:`pipeline.ramps.simulate` on a constant slope): started from the planar
+  (bilateral) fixed point at that incline (or the nearest incline that has one), walked up
+  to ``steps`` steps: outcome, steps taken, mean step length and speed, the outer- and
+  inner-stance steps' mean lengths and periods.
+
+The thesis's Adams model walked on −0.9° … −4.7° (FACTS section 5).
+
+Writes ``generated/compare3d.json`` (no wall-clock times: the same inputs give the same
+bytes) and ``generated/compare3d.png`` (steps walked against incline with the planar and
+thesis bands; hip velocity of the planar gait and of the 3D run at one incline). The JSON's
+``key`` is a digest of the planar parameters, the BOM digest, the options and the sources
+of the models, so the report can tell a stale comparison from a fresh one.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+COMPARE_FILE = "compare3d.json"
+COMPARE_PNG = "compare3d.png"
+THESIS_ADAMS_RANGE_DEG = (-0.9, -4.7)   # FACTS section 5: walks −0.9 … −4.7, falls at −4.8
+DEFAULT_SLOPES_DEG = tuple(-1.0 - 0.5 * i for i in range(9))
+DEFAULT_STEPS = 20
+PLANAR_WALK_STEPS = 20
+HIP_TRACE_STEPS = 4
+VERSION = 1
+_SOURCES = ("compare3d.py", "ramps.py", "mjcf.py", "walker/kneed.py", "walker/kneed_eom.py",
+            "walker/gait.py", "walker/integrate.py")
+
+
+@dataclass(frozen=True)
+class CompareOptions:
+    """Inclines [deg] (negative downhill), 3D steps per incline, the incline [deg] of the
+    hip-velocity panel (None: the middle incline where the planar gait walks)."""
+
+    slopes_deg: tuple[float, ...] = DEFAULT_SLOPES_DEG
+    steps: int = DEFAULT_STEPS
+    trace_slope_deg: float | None = None
+
+    def __post_init__(self):
+        if not self.slopes_deg:
+            raise ValueError("at least one incline is needed")
+        if not all(math.isfinite(s) for s in self.slopes_deg):
+            raise ValueError(f"inclines must be finite, got {self.slopes_deg}")
+        if self.steps < 1:
+            raise ValueError(f"steps must be >= 1, got {self.steps}")
+
+
+def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
+    """Digest of everything the comparison depends on."""
+    import mujoco
+
+    from pipeline.cache import digest, file_digest
+
+    root = Path(__file__).resolve().parent
+    return digest({"version": VERSION, "walker": walker.to_flat(), "bom": bom_sha256,
+                   "slopes_deg": [float(s) for s in options.slopes_deg],
+                   "steps": options.steps, "trace": options.trace_slope_deg,
+                   "mujoco": mujoco.__version__,
+                   "sources": {s: file_digest(str(root / s)) for s in _SOURCES}})
+
+
+def _f(x) -> float | None:
+    """A finite float rounded to 10 significant digits (stable JSON), else None."""
+    if x is None or not math.isfinite(float(x)):
+        return None
+    return float(f"{float(x):.10g}")
+
+
+def _leg_split(lengths: Sequence[float], periods: Sequence[float], stances: Sequence[str]):
+    """Mean step length [m] and period [s] per stance leg."""
+    out = {}
+    for leg in ("outer", "inner"):
+        L = [l for l, s in zip(lengths, stances) if s == leg]
+        T = [t for t, s in zip(periods, stances) if s == leg]
+        out[leg] = {"step_length_m": _f(np.mean(L)) if L else None,
+                    "period_s": _f(np.mean(T)) if T else None, "steps": len(L)}
+    return out
+
+
+def _planar_bilateral(walker, slope: float):
+    from pipeline.walker.gait import find_gait, walks
+    from pipeline.walker.kneed import KneedWalker
+
+    model = KneedWalker(walker)
+    g = find_gait(model, slope, model.default_guess(slope), try_period_two=False,
+                  settle_steps=10)
+    d = {"outcome": g.outcome.value, "stable": bool(g.stable),
+         "max_abs_eigenvalue": _f(g.max_abs_eigenvalue), "step_length_m": _f(g.step_length),
+         "speed_m_s": _f(g.speed), "walks": False, "legs": None, "detail": g.reason}
+    if g.state is None:
+        return d, g, None
+    w = walks(model, g.state, slope, PLANAR_WALK_STEPS, record=False)
+    d["walks"] = bool(g.stable and w.survived)
+    if not w.survived:
+        d["detail"] = f"walk from the fixed point: {w.outcome.value} at step {w.n_steps + 1}"
+    st = w.steps[:2]
+    if all(s.outcome.value == "step" for s in st) and len(st) == 2:
+        d["legs"] = _leg_split([s.metrics["step_length"] for s in st],
+                               [s.t_step for s in st], w.stance[:2])
+    return d, g, w
+
+
+def _planar_unilateral(walker, slope: float, guess):
+    from pipeline.walker.gait import find_gait, walks
+    from pipeline.walker.kneed import HeelStrike, KneedWalker
+
+    model = KneedWalker(walker, heel_strike=HeelStrike.UNILATERAL)
+    x0 = model.default_guess(slope) if guess is None else guess
+    g = find_gait(model, slope, x0, try_period_two=False, settle_steps=10)
+    d = {"outcome": g.outcome.value, "stable": bool(g.stable),
+         "max_abs_eigenvalue": _f(g.max_abs_eigenvalue), "step_length_m": _f(g.step_length),
+         "walks": False, "steps_from_bilateral_fixed_point": None, "end": None}
+    if g.state is not None:
+        w = walks(model, g.state, slope, PLANAR_WALK_STEPS, record=False)
+        d["walks"] = bool(g.stable and w.survived)
+    w = walks(model, x0, slope, PLANAR_WALK_STEPS, record=False)
+    d["steps_from_bilateral_fixed_point"] = w.n_steps
+    d["end"] = "survived" if w.survived else w.outcome.value
+    return d
+
+
+def _mujoco_run(spec, walker, slope: float, g, steps: int, record: bool):
+    from pipeline import ramps
+    from pipeline.errors import PdwError
+
+    if g is not None and g.state is not None:
+        start = ramps.Start(slope, np.asarray(g.state, dtype=float),
+                            "planar fixed point at this incline")
+    else:
+        try:
+            start = ramps.planar_start(walker, slope)
+        except PdwError as e:
+            return {"outcome": "no_start", "detail": str(e), "steps": 0, "walks": False}, None
+    surf = ramps.surface((slope,), max(10.0, 0.6 * steps + 2.0))
+    res = ramps.simulate(spec, walker, surf, start, max_steps=steps, record=record)
+    st = res.steps
+    d = {"outcome": res.outcome.value, "detail": res.detail, "steps": res.n_steps,
+         "walks": res.n_steps >= steps, "start": start.note,
+         "start_slope_deg": math.degrees(start.slope_rad), "scuffs": res.scuffs,
+         "t_end_s": _f(res.t_end_s),
+         "step_length_m": _f(np.mean([s.length_m for s in st])) if st else None,
+         "speed_m_s": (_f(sum(s.length_m for s in st) / sum(s.period_s for s in st))
+                       if st else None),
+         "legs": _leg_split([s.length_m for s in st], [s.period_s for s in st],
+                            [s.stance for s in st]) if st else None}
+    return d, res
+
+
+def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOptions(),
+            progress: bool = False) -> tuple[dict, bytes]:
+    """(document, PNG) of the comparison (module docstring)."""
+    from pipeline.walker.gait import walks
+    from pipeline.walker.kneed import KneedWalker
+
+    slopes = [math.radians(s) for s in options.slopes_deg]
+    rows, runs, gaits = [], {}, {}
+    it = slopes
+    if progress:
+        from tqdm import tqdm
+        it = tqdm(slopes, desc="3D vs planar", unit="incline")
+    for s in it:
+        bi, g, _ = _planar_bilateral(walker, s)
+        uni = _planar_unilateral(walker, s, None if g.state is None else g.state)
+        d3, res = _mujoco_run(spec, walker, s, g, options.steps, record=True)
+        deg = math.degrees(s)
+        rows.append({"slope_deg": round(deg, 9), "planar_bilateral": bi,
+                     "planar_unilateral": uni, "mujoco": d3})
+        runs[deg], gaits[deg] = res, g
+    walk_deg = [r["slope_deg"] for r in rows if r["planar_bilateral"]["walks"]]
+    if options.trace_slope_deg is not None:
+        tdeg = min(runs, key=lambda d: abs(d - options.trace_slope_deg))
+    elif walk_deg:
+        tdeg = sorted(walk_deg)[len(walk_deg) // 2]
+    else:
+        tdeg = rows[len(rows) // 2]["slope_deg"]
+    tdeg = min(runs, key=lambda d: abs(d - tdeg))
+    planar_trace = None
+    g = gaits[tdeg]
+    if g is not None and g.state is not None:
+        w = walks(KneedWalker(walker), g.state, math.radians(tdeg), HIP_TRACE_STEPS,
+                  record=True)
+        if w.trajectories:
+            planar_trace = (np.concatenate([tr.t for tr in w.trajectories]),
+                            np.concatenate([tr.qd[:, 0] for tr in w.trajectories]))
+    doc = {
+        "key": comparison_key(walker, bom_sha256, options),
+        "units": {"slope": "deg (negative downhill)", "step_length": "m", "speed": "m/s",
+                  "period": "s"},
+        "options": {"slopes_deg": list(options.slopes_deg), "steps": options.steps,
+                    "planar_walk_steps": PLANAR_WALK_STEPS},
+        "thesis_adams_range_deg": list(THESIS_ADAMS_RANGE_DEG),
+        "planar_bilateral_range_deg": _span([r["slope_deg"] for r in rows
+                                             if r["planar_bilateral"]["walks"]]),
+        "planar_unilateral_range_deg": _span([r["slope_deg"] for r in rows
+                                              if r["planar_unilateral"]["walks"]]),
+        "mujoco_range_deg": _span([r["slope_deg"] for r in rows if r["mujoco"]["walks"]]),
+        "trace_slope_deg": tdeg,
+        "rows": rows,
+    }
+    png = figure(doc, planar_trace, runs[tdeg])
+    return doc, png
+
+
+def _span(deg: Sequence[float]):
+    """[gentlest, steepest] of the inclines [deg] listed, or None."""
+    return [max(deg), min(deg)] if deg else None
+
+
+def figure(doc: Mapping, planar_trace, run) -> bytes:
+    """Steps walked against incline (planar and thesis bands shaded) and the hip velocity
+    of the planar gait and the 3D run at ``doc['trace_slope_deg']``."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = doc["rows"]
+    deg = np.array([r["slope_deg"] for r in rows])
+    fig, ax = plt.subplots(2, 1, figsize=(9, 6.5))
+    a = ax[0]
+    lo, hi = doc["thesis_adams_range_deg"]
+    a.axvspan(hi, lo, color="0.85", label="thesis Adams: walks")
+    for key, colour, lab in (("planar_bilateral", "tab:green", "planar, bilateral heel strike"),
+                             ("planar_unilateral", "tab:orange", "planar, unilateral heel strike")):
+        ok = [r[key]["walks"] for r in rows]
+        a.scatter(deg[ok], np.full(sum(ok), doc["options"]["steps"] + 1.5), marker="s",
+                  color=colour, label=f"{lab}: stable gait")
+    n3 = np.array([r["mujoco"]["steps"] for r in rows])
+    a.bar(deg, n3, width=0.3, color="tab:blue", label="3D (MuJoCo): steps walked")
+    a.axhline(doc["options"]["steps"], color="tab:blue", lw=0.6, ls="--")
+    a.set_xlabel("incline [deg]")
+    a.set_ylabel("steps walked (3D) [-]")
+    a.set_xlim(deg.min() - 0.5, deg.max() + 0.5) if deg.size else None
+    a.invert_xaxis()
+    a.legend(fontsize=7, loc="center left")
+    a.set_title("where the walker walks: 3D vs planar vs thesis", fontsize=9)
+    b = ax[1]
+    if planar_trace is not None:
+        b.plot(planar_trace[0], planar_trace[1], color="tab:green", lw=0.9,
+               label="planar (bilateral) gait")
+    if run is not None and run.trace.t:
+        b.plot(run.trace.t, run.trace.hip_speed, color="tab:blue", lw=0.8,
+               label=f"3D: {run.outcome.value} after {run.n_steps} steps")
+        for s in run.steps:
+            b.axvline(s.t_s, color="0.8", lw=0.5)
+    b.set_xlabel("time [s]")
+    b.set_ylabel("hip velocity along the slope [m/s]")
+    b.set_title(f"hip velocity at {doc['trace_slope_deg']:.2f} deg (the two legs differ: "
+                "alternating steps differ)", fontsize=9)
+    b.legend(fontsize=7)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def write(doc: Mapping, png: bytes, out_dir: Path | str) -> list[Path]:
+    """Write the JSON and PNG atomically; returns the files that changed."""
+    from pipeline.atomic import dumps_json, write_bytes
+
+    out = Path(out_dir)
+    changed = []
+    for name, data in ((COMPARE_FILE, dumps_json(doc).encode()), (COMPARE_PNG, png)):
+        if write_bytes(out / name, data):
+            changed.append(out / name)
+    return changed
+
+
+__all__ = ["COMPARE_FILE", "COMPARE_PNG", "CompareOptions", "THESIS_ADAMS_RANGE_DEG",
+           "compare", "comparison_key", "figure", "write"]

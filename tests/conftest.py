@@ -1,0 +1,24 @@
+"""Shared fixtures: the default design built once per test session."""
+
+from pathlib import Path
+
+import pytest
+
+BOM = Path(__file__).resolve().parents[1] / "bom"
+
+
+@pytest.fixture(scope="session")
+def built():
+    """``pipeline.build.compute`` of the repository's bom/ (parts from the cache)."""
+    from pipeline.build import compute
+
+    return compute(BOM, progress=False)
+
+
+@pytest.fixture(scope="session")
+def spec(built):
+    """The MuJoCo ``WalkerSpec`` of the default design."""
+    pytest.importorskip("mujoco")
+    from pipeline import mjcf
+
+    return mjcf.spec_from_build(built)

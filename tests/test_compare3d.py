@@ -1,0 +1,131 @@
+"""3D vs planar comparison (pipeline/compare3d.py) and its report section."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from pipeline import compare3d  # noqa: E402
+from pipeline.atomic import dumps_json  # noqa: E402
+from pipeline.report import threed_section  # noqa: E402
+
+SLOPE_DEG = -3.0
+OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3)
+
+
+@pytest.fixture(scope="module")
+def result(built, spec):
+    sha = json.loads(built.files["massprops.json"].decode())["bom_sha256"]
+    doc, png = compare3d.compare(built.derivation.walker, spec, sha, OPTS)
+    return doc, png, sha
+
+
+def test_options_reject_bad_values():
+    with pytest.raises(ValueError, match="at least one"):
+        compare3d.CompareOptions(slopes_deg=())
+    with pytest.raises(ValueError, match="steps"):
+        compare3d.CompareOptions(steps=0)
+    with pytest.raises(ValueError, match="finite"):
+        compare3d.CompareOptions(slopes_deg=(math.nan,))
+
+
+def test_planar_row_is_the_design_gait(result, built):
+    from pipeline.walker.gait import find_gait
+    from pipeline.walker.kneed import KneedWalker
+
+    doc = result[0]
+    row = doc["rows"][0]
+    w = KneedWalker(built.derivation.walker)
+    s = math.radians(SLOPE_DEG)
+    g = find_gait(w, s, w.default_guess(s))
+    b = row["planar_bilateral"]
+    assert b["walks"] is bool(g.stable) is True
+    assert b["max_abs_eigenvalue"] == pytest.approx(g.max_abs_eigenvalue, rel=1e-6)
+    # a period-one stride of two legs: the mean of the two steps is the gait's step length
+    legs = b["legs"]
+    mean = 0.5 * (legs["outer"]["step_length_m"] + legs["inner"]["step_length_m"])
+    assert mean == pytest.approx(g.step_length, rel=1e-6)
+    # the legs differ (leg mismatch), so the two steps differ
+    assert legs["outer"]["step_length_m"] != pytest.approx(legs["inner"]["step_length_m"],
+                                                           rel=1e-4)
+
+
+def test_first_3d_step_reproduces_the_planar_step(result):
+    """Same start, same first step: the 3D model's first heel strike lands within 1 cm and
+    20 ms of the planar model's (the models agree until the first impact)."""
+    doc = result[0]
+    row = doc["rows"][0]
+    m, b = row["mujoco"], row["planar_bilateral"]
+    assert m["steps"] >= 1
+    # the planar walk starts with the outer leg in stance: the first step is the inner leg's
+    first_3d = m["legs"]["inner"]
+    assert first_3d["steps"] >= 1
+    if first_3d["steps"] == 1:
+        assert first_3d["step_length_m"] == pytest.approx(b["legs"]["inner"]["step_length_m"],
+                                                          abs=0.01)
+        assert first_3d["period_s"] == pytest.approx(b["legs"]["inner"]["period_s"], abs=0.02)
+
+
+def test_unilateral_and_3d_agree_on_failing_or_walking(result):
+    """The push-only planar impact and MuJoCo's push-only contacts tell the same story."""
+    doc = result[0]
+    row = doc["rows"][0]
+    uni, m = row["planar_unilateral"], row["mujoco"]
+    if not uni["walks"]:
+        assert uni["steps_from_bilateral_fixed_point"] < OPTS.steps
+        assert m["steps"] <= uni["steps_from_bilateral_fixed_point"] + 2
+        assert not m["walks"]
+
+
+def test_document_is_deterministic_and_ranges_consistent(result, built, spec):
+    doc, png, sha = result
+    doc2, png2 = compare3d.compare(built.derivation.walker, spec, sha, OPTS)
+    assert dumps_json(doc) == dumps_json(doc2)
+    assert png == png2 and png[:8] == b"\x89PNG\r\n\x1a\n"
+    walks = [r["slope_deg"] for r in doc["rows"] if r["mujoco"]["walks"]]
+    assert doc["mujoco_range_deg"] == (None if not walks else [max(walks), min(walks)])
+    assert doc["thesis_adams_range_deg"] == [-0.9, -4.7]
+
+
+def test_key_depends_on_design_and_options(result, built):
+    doc, _, sha = result
+    w = built.derivation.walker
+    assert doc["key"] == compare3d.comparison_key(w, sha, OPTS)
+    heavier = w.with_values({"outer.m_U": w.outer.m_U + 0.01})
+    assert compare3d.comparison_key(heavier, sha, OPTS) != doc["key"]
+    assert compare3d.comparison_key(w, sha, compare3d.CompareOptions((SLOPE_DEG,), 4)) != doc["key"]
+    assert compare3d.comparison_key(w, "other", OPTS) != doc["key"]
+
+
+def test_report_section_fresh_stale_missing(result, built, tmp_path):
+    doc, png, sha = result
+    w = built.derivation.walker
+    missing = threed_section(tmp_path, w, sha)
+    assert not missing["available"] and "pdw compare3d" in missing["status"]
+    compare3d.write(doc, png, tmp_path)
+    fresh = threed_section(tmp_path, w, sha)
+    assert fresh["available"] and fresh["fresh"] and fresh["png"] is not None
+    r = fresh["rows"][0]
+    assert r["mujoco_steps"] == doc["rows"][0]["mujoco"]["steps"]
+    assert r["bilateral_lambda"] == doc["rows"][0]["planar_bilateral"]["max_abs_eigenvalue"]
+    stale = threed_section(tmp_path, w.with_values({"k": w.outer.k * 1.1}), sha)
+    assert stale["available"] and not stale["fresh"] and "stale" in stale["status"]
+
+
+def test_cli_writes_files_and_rejects_bad_steps(tmp_path, capsys):
+    from pipeline.cli import main
+
+    rc = main(["compare3d", "--slopes-deg", "-8", "--steps", "2", "--out", str(tmp_path),
+               "--json"])
+    assert rc == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert (tmp_path / compare3d.COMPARE_FILE).is_file()
+    assert (tmp_path / compare3d.COMPARE_PNG).is_file()
+    row = doc["rows"][0]
+    assert not row["mujoco"]["walks"] and row["mujoco"]["outcome"] != "steps_done"
+    assert np.isclose(row["slope_deg"], -8.0)
+    assert main(["compare3d", "--steps", "0", "--out", str(tmp_path / "x")]) != 0
+    assert not (tmp_path / "x").exists()
