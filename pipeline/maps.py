@@ -56,7 +56,7 @@ import numpy as np
 from pipeline.atomic import dumps_json, write_text
 from pipeline.cache import digest, file_digest, jsonable
 from pipeline.model import LEG_NAMES, SPECS, PlanarWalker
-from pipeline.walker.gait import (Gait, GaitOutcome, _build, continuation, find_gait,
+from pipeline.walker.gait import (Gait, GaitOutcome, continuation, find_gait, gait_at,
                                   newton_fixed_point, walks)
 from pipeline.walker.outcomes import Outcome, StepResult
 
@@ -421,7 +421,7 @@ def _solve(model, slope: float, guess: np.ndarray) -> Gait:
 def _with_multipliers(model, g: Gait) -> Gait:
     """A converged gait of ``_fixed_point`` completed with multipliers and metrics."""
     try:
-        return _build(model, g.state, g.slope, 1, GaitOutcome.CONVERGED, g.newton,
+        return gait_at(model, g.state, g.slope, 1, GaitOutcome.CONVERGED, g.newton,
                       JAC_REL_STEP)
     except ArithmeticError as e:  # e.g. a degenerate zero-time "gait" (standing still)
         return Gait(GaitOutcome.NO_FIXED_POINT, g.slope, tuple(model.state_names),

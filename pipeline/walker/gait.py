@@ -348,8 +348,10 @@ def summarize_steps(steps: Sequence[StepResult]) -> dict:
     return out
 
 
-def _build(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
-           outcome: GaitOutcome, newton: NewtonResult, rel_step: float) -> Gait:
+def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
+            outcome: GaitOutcome, newton: NewtonResult, rel_step: float) -> Gait:
+    """The :class:`Gait` at a converged fixed point ``x`` of the ``n_strides`` stride map:
+    multipliers (central differences of relative step ``rel_step``), step metrics."""
     names = tuple(model.state_names)
     r = stride_map(model, x, slope, n_strides=n_strides)
     if r.x is None:   # cannot happen for a converged point, but never trust it silently
@@ -406,7 +408,7 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
     kw = dict(tol=tol, max_iter=max_iter, rel_step=rel_step)
     nr = newton_fixed_point(model, x0, slope, **kw)
     if nr.converged:
-        return _build(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step)
+        return gait_at(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step)
     first = nr
     # 2. settle by walking, then polish
     w = walks(model, x0, slope, settle_steps * len(stances(model)), record=False)
@@ -418,7 +420,7 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
     xs = w.states[-1] if model.symmetric else w.states[-1 - (len(w.states) - 1) % 2]
     nr = newton_fixed_point(model, xs, slope, **kw)
     if nr.converged:
-        return _build(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step)
+        return gait_at(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step)
     if try_period_two:
         g2 = find_period_two(model, slope, xs, tol=tol, max_iter=max_iter, rel_step=rel_step,
                              jac_rel_step=jac_rel_step)
@@ -446,7 +448,7 @@ def find_period_two(model: StepModel, slope: float, x0: np.ndarray, *, tol: floa
     if r1.x is None or float(np.max(np.abs(r1.x - nr.x))) <= min_separation:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names, state=nr.x, newton=nr,
                     reason="the period-two iteration converged to a period-one gait")
-    return _build(model, nr.x, slope, 2, GaitOutcome.PERIOD_TWO, nr, jac_rel_step)
+    return gait_at(model, nr.x, slope, 2, GaitOutcome.PERIOD_TWO, nr, jac_rel_step)
 
 
 # ---------------------------------------------------------------------------------------

@@ -73,6 +73,21 @@ def _err_norm(y, ynew, K, h, rtol, atol):
 
 
 @njit(cache=True)
+def _record(tr_t, tr_y, nrec, t, y):
+    """Store (t, y) as trajectory sample ``nrec``, doubling the buffers when full."""
+    if nrec >= tr_t.shape[0]:
+        cap = 2 * tr_t.shape[0]
+        nt = np.empty(cap)
+        ny = np.empty((cap, tr_y.shape[1]))
+        nt[:nrec] = tr_t[:nrec]
+        ny[:nrec] = tr_y[:nrec]
+        tr_t, tr_y = nt, ny
+    tr_t[nrec] = t
+    tr_y[nrec] = y
+    return tr_t, tr_y
+
+
+@njit(cache=True)
 def _finite(y):
     for v in y:
         if not np.isfinite(v):
@@ -95,9 +110,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     gt = np.empty(n_ev)
     a = np.empty(n_acc)
     acc = np.full(n_acc, -np.inf)
-    cap = 64 if record else 1
-    tr_t = np.empty(cap)
-    tr_y = np.empty((cap, n))
+    tr_t = np.empty(64 if record else 1)
+    tr_y = np.empty((tr_t.shape[0], n))
     nrec = 0
 
     rhs(t, y, p, mode, kp, k0)
@@ -203,15 +217,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             for i in range(n_acc):
                 acc[i] = max(acc[i], a[i])
             if record:
-                if nrec >= cap:
-                    cap *= 2
-                    nt = np.empty(cap)
-                    ny = np.empty((cap, n))
-                    nt[:nrec] = tr_t[:nrec]
-                    ny[:nrec] = tr_y[:nrec]
-                    tr_t, tr_y = nt, ny
-                tr_t[nrec] = t
-                tr_y[nrec] = y
+                tr_t, tr_y = _record(tr_t, tr_y, nrec, t, y)
                 nrec += 1
             return STATUS_EVENT, best, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         for i in range(n_acc):
@@ -222,15 +228,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         for k in range(n_ev):
             g0[k] = g1[k]
         if record:
-            if nrec >= cap:
-                cap *= 2
-                nt = np.empty(cap)
-                ny = np.empty((cap, n))
-                nt[:nrec] = tr_t[:nrec]
-                ny[:nrec] = tr_y[:nrec]
-                tr_t, tr_y = nt, ny
-            tr_t[nrec] = t
-            tr_y[nrec] = y
+            tr_t, tr_y = _record(tr_t, tr_y, nrec, t, y)
             nrec += 1
         if last:
             return STATUS_TEND, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
