@@ -23,7 +23,7 @@ import difflib
 import enum
 import hashlib
 import math
-from dataclasses import dataclass, field, fields, is_dataclass, MISSING
+from dataclasses import replace, dataclass, field, fields, is_dataclass, MISSING
 from pathlib import Path
 from types import MappingProxyType
 from typing import Any, ClassVar, Mapping, Union
@@ -258,10 +258,14 @@ class Placement:
 @dataclass(frozen=True)
 class FootGeometry:
     """Circular foot of a shank: the shank end (L_B from the knee along y) lies on the
-    circle of ``radius_m``, ``eps_rad`` behind its lowest point (FACTS section 7)."""
+    circle of ``radius_m``, ``eps_rad`` behind its lowest point (FACTS section 7).
+    ``arc_half_rad``: the printed contact arc spans ±arc_half_rad about the foot axis (the
+    shank direction through the circle centre), taken from the segment's foot part
+    (``arc_half_angle_rad`` of the ``foot`` generator); None when no foot part is placed."""
 
     radius_m: float
     eps_rad: float
+    arc_half_rad: float | None = None
 
     def centre_m(self, length_m: float) -> Vec3:
         """Foot-circle centre in the shank frame [m]: (R sin ε, L_B − R cos ε, 0)."""
@@ -1214,10 +1218,27 @@ def _check_quantities(parts: Mapping[str, Any], src: YamlSource, counts: dict[st
 
 def _check_feet(segments: Mapping[SegmentName, Segment], printed: Mapping[str, PrintedPart],
                 asm: YamlSource) -> None:
-    """A foot generator's radius parameter (if it has one) must equal the segment's foot R."""
-    for seg in segments.values():
+    """A foot generator's radius parameter (if it has one) must equal the segment's foot R;
+    the printed arc (``arc_half_angle_rad``) of the segment's foot parts is stored in its
+    foot (all foot parts of a segment must agree, and the arc must reach the shank end)."""
+    for key, seg in list(segments.items()):
         if seg.foot is None:
             continue
+        arcs = {getattr(printed[p.part].params, "arc_half_angle_rad", None) for p in seg.placements
+                if p.part in printed and printed[p.part].generator == "foot"}
+        arcs.discard(None)
+        if len(arcs) > 1:
+            asm.problem(("segments", seg.name.value, "placements"),
+                        f"the foot parts of {seg.name.value} have different printed arcs "
+                        f"(arc_half_angle_rad {sorted(arcs)}); one leg has one foot shape")
+        elif arcs:
+            a = float(arcs.pop())
+            if not a > abs(seg.foot.eps_rad):
+                asm.problem(("segments", seg.name.value, "foot", "eps_rad"),
+                            f"eps {seg.foot.eps_rad:g} rad is not on the printed arc "
+                            f"(arc_half_angle_rad {a:g} of the foot part)", value_line=True)
+            else:
+                segments[key] = replace(seg, foot=replace(seg.foot, arc_half_rad=a))
         for i, p in enumerate(seg.placements):
             part = printed.get(p.part)
             if part is None or part.generator != "foot" or not is_dataclass(part.params):

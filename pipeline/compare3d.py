@@ -1,17 +1,18 @@
 """The 3D (MuJoCo) envelope next to the planar one and the thesis's Adams result.
 
-For each incline of a list (default −1° … −5° by 0.5°, constant slopes) three answers:
+For each incline of a list (default −0.5° … −5.5° by 0.5°, constant slopes) three answers:
 
-* **planar, bilateral heel strike** (the thesis's convention, what ``pdw maps`` and
-  ``pdw check`` use): a period-one gait by :func:`pipeline.walker.gait.find_gait`, its max
-  |λ|, step length, speed, and the two legs' step lengths and periods (the *leg mismatch*);
-* **planar, unilateral heel strike** (push-only ground, as in MuJoCo and the real robot):
-  a period-one gait from the bilateral fixed point as the guess, else how many steps a walk
-  from the bilateral fixed point survives and how it ends;
+* **planar, unilateral heel strike** (push-only ground, as in MuJoCo and on the robot; the
+  pipeline's model, used by ``pdw maps`` and ``pdw check``): a period-one gait by
+  :func:`pipeline.walker.gait.find_gait` from the convention's default guess, confirmed by
+  a forward walk; its max |λ|, step length, speed, and the two legs' step lengths and
+  periods (the *leg mismatch*);
+* **planar, bilateral heel strike** (the thesis's DAE convention, in which the ground pulls
+  the trailing foot): the same, for comparison with the thesis;
 * **3D** (:func:`pipeline.ramps.simulate` on a constant slope): started from the planar
-  (bilateral) fixed point at that incline (or the nearest incline that has one), walked up
-  to ``steps`` steps: outcome, steps taken, mean step length and speed, the outer- and
-  inner-stance steps' mean lengths and periods.
+  (unilateral) fixed point at that incline (or, with none, the nearest incline that has
+  one), walked up to ``steps`` steps: outcome, steps taken, mean step length and speed,
+  the outer- and inner-stance steps' mean lengths and periods.
 
 The thesis's Adams model walked on −0.9° … −4.7° (FACTS section 5).
 
@@ -35,11 +36,12 @@ import numpy as np
 COMPARE_FILE = "compare3d.json"
 COMPARE_PNG = "compare3d.png"
 THESIS_ADAMS_RANGE_DEG = (-0.9, -4.7)   # FACTS section 5: walks −0.9 … −4.7, falls at −4.8
-DEFAULT_SLOPES_DEG = tuple(-1.0 - 0.5 * i for i in range(9))
+DEFAULT_SLOPES_DEG = tuple(-0.5 - 0.5 * i for i in range(11))
 DEFAULT_STEPS = 20
 PLANAR_WALK_STEPS = 20
 HIP_TRACE_STEPS = 4
 VERSION = 1
+_OTHER = {"outer": "inner", "inner": "outer"}
 _SOURCES = ("compare3d.py", "ramps.py", "mjcf.py", "walker/kneed.py", "walker/kneed_eom.py",
             "walker/gait.py", "walker/integrate.py")
 
@@ -94,53 +96,44 @@ def _leg_split(lengths: Sequence[float], periods: Sequence[float], stances: Sequ
     return out
 
 
-def _planar_bilateral(walker, slope: float):
+def _planar(walker, slope: float, heel_strike, last: dict):
+    """(row dict, gait) of the planar model with ``heel_strike`` at ``slope``: a period-one
+    gait from the previous incline's fixed point (``last[heel_strike]``, continuation),
+    else from the convention's default guess, confirmed by a forward walk."""
     from pipeline.walker.gait import find_gait, walks
     from pipeline.walker.kneed import KneedWalker
 
-    model = KneedWalker(walker)
-    g = find_gait(model, slope, model.default_guess(slope), try_period_two=False,
-                  settle_steps=10)
+    model = KneedWalker(walker, heel_strike=heel_strike)
+    g = None
+    for guess in (last.get(heel_strike), model.default_guess(slope)):
+        if guess is None:
+            continue
+        g = find_gait(model, slope, guess, try_period_two=False, settle_steps=10)
+        if g.outcome.value == "converged":
+            break
+    if g.state is not None and g.stable:
+        last[heel_strike] = g.state
     d = {"outcome": g.outcome.value, "stable": bool(g.stable),
          "max_abs_eigenvalue": _f(g.max_abs_eigenvalue), "step_length_m": _f(g.step_length),
          "speed_m_s": _f(g.speed), "walks": False, "legs": None, "detail": g.reason}
     if g.state is None:
-        return d, g, None
+        return d, g
     w = walks(model, g.state, slope, PLANAR_WALK_STEPS, record=False)
     d["walks"] = bool(g.stable and w.survived)
     if not w.survived:
         d["detail"] = f"walk from the fixed point: {w.outcome.value} at step {w.n_steps + 1}"
     st = w.steps[:2]
-    if all(s.outcome.value == "step" for s in st) and len(st) == 2:
+    if len(st) == 2 and all(s.outcome.value == "step" for s in st):
         d["legs"] = _leg_split([s.metrics["step_length"] for s in st],
                                [s.t_step for s in st], w.stance[:2])
-    return d, g, w
-
-
-def _planar_unilateral(walker, slope: float, guess):
-    from pipeline.walker.gait import find_gait, walks
-    from pipeline.walker.kneed import HeelStrike, KneedWalker
-
-    model = KneedWalker(walker, heel_strike=HeelStrike.UNILATERAL)
-    x0 = model.default_guess(slope) if guess is None else guess
-    g = find_gait(model, slope, x0, try_period_two=False, settle_steps=10)
-    d = {"outcome": g.outcome.value, "stable": bool(g.stable),
-         "max_abs_eigenvalue": _f(g.max_abs_eigenvalue), "step_length_m": _f(g.step_length),
-         "walks": False, "steps_from_bilateral_fixed_point": None, "end": None}
-    if g.state is not None:
-        w = walks(model, g.state, slope, PLANAR_WALK_STEPS, record=False)
-        d["walks"] = bool(g.stable and w.survived)
-    w = walks(model, x0, slope, PLANAR_WALK_STEPS, record=False)
-    d["steps_from_bilateral_fixed_point"] = w.n_steps
-    d["end"] = "survived" if w.survived else w.outcome.value
-    return d
+    return d, g
 
 
 def _mujoco_run(spec, walker, slope: float, g, steps: int, record: bool):
     from pipeline import ramps
     from pipeline.errors import PdwError
 
-    if g is not None and g.state is not None:
+    if g is not None and g.state is not None and g.outcome.walks:
         start = ramps.Start(slope, np.asarray(g.state, dtype=float),
                             "planar fixed point at this incline")
     else:
@@ -158,8 +151,10 @@ def _mujoco_run(spec, walker, slope: float, g, steps: int, record: bool):
          "step_length_m": _f(np.mean([s.length_m for s in st])) if st else None,
          "speed_m_s": (_f(sum(s.length_m for s in st) / sum(s.period_s for s in st))
                        if st else None),
+         # by the leg in stance *during* the step, as the planar rows (a StepEvent names
+         # the leg that touched down)
          "legs": _leg_split([s.length_m for s in st], [s.period_s for s in st],
-                            [s.stance for s in st]) if st else None}
+                            [_OTHER[s.stance] for s in st]) if st else None}
     return d, res
 
 
@@ -175,15 +170,18 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
     if progress:
         from tqdm import tqdm
         it = tqdm(slopes, desc="3D vs planar", unit="incline")
+    from pipeline.walker.kneed import HeelStrike
+
+    last = {HeelStrike.UNILATERAL: None, HeelStrike.BILATERAL: None}
     for s in it:
-        bi, g, _ = _planar_bilateral(walker, s)
-        uni = _planar_unilateral(walker, s, None if g.state is None else g.state)
+        uni, g = _planar(walker, s, HeelStrike.UNILATERAL, last)
+        bi, _ = _planar(walker, s, HeelStrike.BILATERAL, last)
         d3, res = _mujoco_run(spec, walker, s, g, options.steps, record=True)
         deg = math.degrees(s)
         rows.append({"slope_deg": round(deg, 9), "planar_bilateral": bi,
                      "planar_unilateral": uni, "mujoco": d3})
         runs[deg], gaits[deg] = res, g
-    walk_deg = [r["slope_deg"] for r in rows if r["planar_bilateral"]["walks"]]
+    walk_deg = [r["slope_deg"] for r in rows if r["planar_unilateral"]["walks"]]
     if options.trace_slope_deg is not None:
         tdeg = min(runs, key=lambda d: abs(d - options.trace_slope_deg))
     elif walk_deg:
@@ -195,7 +193,7 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
     g = gaits[tdeg]
     if g is not None and g.state is not None:
         w = walks(KneedWalker(walker), g.state, math.radians(tdeg), HIP_TRACE_STEPS,
-                  record=True)
+                  record=True)   # the pipeline's (unilateral) model, as the 3D run
         if w.trajectories:
             planar_trace = (np.concatenate([tr.t for tr in w.trajectories]),
                             np.concatenate([tr.qd[:, 0] for tr in w.trajectories]))
@@ -252,8 +250,8 @@ def figure(doc: Mapping, planar_trace, run) -> bytes:
     a.set_title("where the walker walks: 3D vs planar vs thesis", fontsize=9)
     b = ax[1]
     if planar_trace is not None:
-        b.plot(planar_trace[0], planar_trace[1], color="tab:green", lw=0.9,
-               label="planar (bilateral) gait")
+        b.plot(planar_trace[0], planar_trace[1], color="tab:orange", lw=0.9,
+               label="planar gait (unilateral heel strike)")
     if run is not None and run.trace.t:
         b.plot(run.trace.t, run.trace.hip_speed, color="tab:blue", lw=0.8,
                label=f"3D: {run.outcome.value} after {run.n_steps} steps")

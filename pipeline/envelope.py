@@ -199,32 +199,51 @@ class Prober:
         self.known: dict[float, list] = {spec.design_value(name, options.legs): list(seeds)}
         self.calls = 0
 
-    substeps = 4
+    substeps = 4        # initial continuation steps from the nearest passing value
+    max_halvings = 6    # a continuation step may shrink to 1/(substeps·2^6) of the distance
+
+    def _model(self, value: float):
+        return self.spec.model(self.spec.assignment(self.name, value, self.options.legs))
 
     def _classify(self, value: float, seeds, fallback: bool = True):
-        model = self.spec.model(self.spec.assignment(self.name, value, self.options.legs))
-        return classify_slopes(model, self.slopes, seeds, self.spec.guess, self.options,
-                               fallback=fallback)
+        return classify_slopes(self._model(value), self.slopes, seeds, self.spec.guess,
+                               self.options, fallback=fallback)
 
     def _retry(self, value: float, near: float, j: int):
-        """Slope ``j`` again: the fixed point continued in the parameter from ``near`` in
-        ``substeps`` Newton-only steps (no branch jumping), then classified at ``value``.
-        Returns (gait, cell), or None if the continuation does not reach ``value``."""
+        """Slope ``j`` again: the fixed point continued in the parameter from ``near`` to
+        ``value`` (Newton only, no branch jumping), then classified at ``value``.
+
+        Steps start at 1/``substeps`` of the distance; each guess is the secant prediction
+        from the last two fixed points (so a length change keeps both feet on the ground
+        to first order); a step whose Newton fails is halved, up to ``max_halvings``
+        times. Returns (gait, cell), or None if the continuation does not reach ``value``.
+        """
         from pipeline.maps import _fixed_point
 
         x = next((s for i, s in self.known[near] if i == j), None)
         if x is None:
             return None
         s = self.slopes[j]
-        for k in range(1, self.substeps):
-            v = near + (value - near) * k / self.substeps
-            g = _fixed_point(self.spec.model(self.spec.assignment(self.name, v,
-                                                                  self.options.legs)), s, x)
-            if g.state is None:     # Newton did not converge: the branch ends here
-                return None
-            x = g.state
-        model = self.spec.model(self.spec.assignment(self.name, value, self.options.legs))
-        gs, cs = classify_slopes(model, (s,), [(0, x)], self.spec.guess, self.options)
+        total = value - near
+        h_min = abs(total) / (self.substeps * 2 ** self.max_halvings)
+        h = total / self.substeps
+        v, x_prev, h_prev = near, None, None
+        while abs(value - v) > 1e-12 * max(1.0, abs(value)):
+            step = h if abs(h) < abs(value - v) else value - v
+            guess = x if x_prev is None else x + (x - x_prev) * (step / h_prev)
+            g = _fixed_point(self._model(v + step), s, guess)
+            if g.state is None:
+                if x_prev is not None:   # the secant may overshoot: try the plain guess
+                    g = _fixed_point(self._model(v + step), s, x)
+                if g.state is None:
+                    h = 0.5 * step
+                    if abs(h) < h_min:
+                        return None   # the branch ends (or turns) before ``value``
+                    continue
+            x_prev, h_prev, x, v = x, step, g.state, v + step
+            h = step * 1.5 if abs(step * 1.5) <= abs(total / self.substeps) else total / self.substeps
+        gs, cs = classify_slopes(self._model(value), (s,), [(0, x)], self.spec.guess,
+                                 self.options)
         return gs[0], cs[0]
 
     def __call__(self, value: float) -> ProbeResult:
@@ -446,7 +465,7 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                                   t.margin, "design", "the design does not walk"))
         else:
             job = MarginJob(spec, a.name, a.unit, a.design, a.width, t.margin, thin,
-                            thin_seeds, options, _LOWER_BOUND.get(a.name), a.step / 2)
+                            thin_seeds, options, _LOWER_BOUND.get(a.name), a.step / 4)
             jobs[executor.submit(run_margin_job, job)] = a.name
     pending = set(jobs)
     while pending:

@@ -63,13 +63,14 @@ SEGMENT_QUAT = (math.sqrt(0.5), -math.sqrt(0.5), 0.0, 0.0)
 
 @dataclass(frozen=True)
 class Foot:
-    """A collision foot: sphere radius [m], centre in its body frame [m], arc half-angle
-    ε [rad] (printed arc = [−ε, +ε] about the lowest point, forward positive)."""
+    """A collision foot: sphere radius [m], centre in its body frame [m], half-angle of the
+    printed arc [rad] (contact allowed on [−arc, +arc] about the foot axis, forward
+    positive; the foot part's ``arc_half_angle_rad``, else ε)."""
 
     name: str
     radius_m: float
     centre_m: tuple[float, float, float]
-    eps_rad: float
+    arc_half_rad: float
 
 
 @dataclass(frozen=True)
@@ -149,7 +150,9 @@ def walker_spec(bom: Bom, segments: Mapping[SegmentName, SegmentProps],
         f = bom.segments[seg].foot
         cx, cy, _ = f.centre_m(float(segments[seg].length_m))
         return tuple(Foot(f"{prefix}_foot{'' if len(sides) == 1 else '_' + str(i)}",
-                          f.radius_m, (cx, cy, z), f.eps_rad) for i, z in enumerate(sides))
+                          f.radius_m, (cx, cy, z),
+                          f.arc_half_rad if f.arc_half_rad is not None else f.eps_rad)
+                     for i, z in enumerate(sides))
 
     out_lat = bom.segments[S.OUTER_SHANK].lateral_m or (0.13, -0.13)
     in_lat = bom.segments[S.INNER_SHANK].lateral_m or (0.0,)
@@ -262,7 +265,7 @@ def mjcf_xml(spec: WalkerSpec, ground: Sequence[GroundPiece] | float = math.radi
         L.append(f'    <numeric name="knee_stop_{s.joint}" size="3" data="{_v((s.k, s.d, s.stop_rad))}"/>')
     for b in spec.bodies:
         for f in b.feet:
-            L.append(f'    <numeric name="foot_arc_{f.name}" size="1" data="{_f(f.eps_rad)}"/>')
+            L.append(f'    <numeric name="foot_arc_{f.name}" size="1" data="{_f(f.arc_half_rad)}"/>')
     L.append('  </custom>')
     if foot_mesh:
         L += ['  <asset>',

@@ -18,6 +18,9 @@ Per leg (``PlanarLeg``), in the segment's own frame, sagittal plane:
   l_BX  shank CoM offset across the shank axis, positive forward [m]
   R     foot circle radius [m]
   eps   foot angle: the shank end lies on the foot circle eps behind its lowest point [rad]
+  foot_arc  half-angle of the printed contact arc about the foot axis (through the circle
+        centre, parallel to the shank); contact beyond ±foot_arc is a fall [rad];
+        0 when constructing means ±eps (the arc ends at the shank end)
   k     knee-stop stiffness [N m/rad]
   d     knee-stop damping [N m s/rad]
   knee_stop  knee angle at which the stop engages (hyperextension designed in) [rad]
@@ -68,6 +71,7 @@ LEG_SPECS: tuple[ParamSpec, ...] = (
     ParamSpec("l_BX", "m", "shank CoM offset across axis (forward)", 0.0227, (0.0167, 0.0287), 0.0003),
     ParamSpec("R", "m", "foot radius", 0.12),
     ParamSpec("eps", "rad", "foot angle", 0.3662),
+    ParamSpec("foot_arc", "rad", "half-angle of the printed foot arc (thesis: assumed eps)", 0.3662),
     ParamSpec("k", "N*m/rad", "knee-stop stiffness", 880.0, (490.0, 1270.0), 19.5),
     ParamSpec("d", "N*m*s/rad", "knee-stop damping", 26.0, (16.0, 36.0), 0.5),
     ParamSpec("knee_stop", "rad", "knee hyperextension at the stop", math.radians(1.0)),
@@ -107,8 +111,11 @@ class PlanarLeg:
     d: float
     knee_stop: float = math.radians(1.0)
     l_UX: float = 0.0
+    foot_arc: float = 0.0
 
     def __post_init__(self) -> None:
+        if self.foot_arc == 0.0:   # default: the printed arc ends at the shank end (±ε)
+            object.__setattr__(self, "foot_arc", abs(float(self.eps)))
         for name in ("m_U", "L_U", "m_B", "L_B", "R"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v > 0):
@@ -120,6 +127,9 @@ class PlanarLeg:
         for name in ("I_U", "I_B", "k", "d"):
             if getattr(self, name) < 0:
                 raise ParameterError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not (abs(self.eps) - 1e-12 <= self.foot_arc < 0.5 * math.pi):
+            raise ParameterError(f"foot_arc must lie in [|eps|, pi/2) (the printed arc must "
+                                 f"reach the shank end), got {self.foot_arc!r}")
 
     @property
     def mass_kg(self) -> float:

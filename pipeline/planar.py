@@ -101,6 +101,7 @@ def planar_leg(thigh: SegmentProps, shank: SegmentProps, foot, knee: KneeStop,
         l_B=b.com_along_m,
         l_BX=b.com_across_m,
         R=float(foot.radius_m), eps=float(foot.eps_rad),
+        foot_arc=float(foot.arc_half_rad) if foot.arc_half_rad is not None else 0.0,
         k=float(knee.stiffness_nm_per_rad), d=float(knee.damping_nms_per_rad),
         knee_stop=float(knee.hyperextension_rad),
     )

@@ -25,7 +25,7 @@ Conventions
   on a constant slope), ``fall_knee_buckle`` (hip below half the leg length with the stance
   knee flexed > 0.1 rad off its stop), ``fall_hip_drop`` (hip below half the leg length
   otherwise), ``fall_off_foot_front`` / ``fall_off_foot_back`` (a ground contact beyond the
-  printed arc [−ε, ε] of a foot), ``fall_backwards`` (the hip moved back 5 cm from its
+  printed arc of a foot, ±``Foot.arc_half_rad``), ``fall_backwards`` (the hip moved back 5 cm from its
   furthest point), ``stall`` (no heel strike for ``STALL_S``), ``nonfinite``, ``timeout``.
 * Settling after an incline change: the first step k on the plateau after which every
   step j on it has |L_j − L_{j−2}| ≤ ``SETTLE_TOL_M`` (same-leg strides, since the two
@@ -297,7 +297,7 @@ def simulate(spec: WalkerSpec, params, surf: Surface, start: Start, *, max_steps
             gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, f.name)
             feet[gid] = ("outer" if b.name.startswith("outer") else "inner",
                          mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b.name),
-                         np.array(f.centre_m), f.eps_rad)
+                         np.array(f.centre_m), f.arc_half_rad)
     leg_len = {"outer": spec.body("outer_thigh").length_m + spec.body("outer_shank_left").length_m,
                "inner": spec.body("inner_thigh").length_m + spec.body("inner_shank").length_m}
     knee_stop = {s.joint: s.stop_rad for s in spec.knee_stops}

@@ -467,8 +467,9 @@ def threed_section(out_dir: Path, walker, bom_sha256: str) -> dict:
                      "bilateral": "walks" if b["walks"] else b["outcome"],
                      "bilateral_lambda": b.get("max_abs_eigenvalue"),
                      "bilateral_legs_m": _leg_lengths(b),
-                     "unilateral": ("walks" if u["walks"] else f"{u['end']} after "
-                                    f"{u['steps_from_bilateral_fixed_point']} step(s)"),
+                     "unilateral": "walks" if u["walks"] else u["outcome"],
+                     "unilateral_lambda": u.get("max_abs_eigenvalue"),
+                     "unilateral_legs_m": _leg_lengths(u),
                      "mujoco": m["outcome"], "mujoco_steps": m["steps"],
                      "mujoco_detail": m.get("detail", ""), "mujoco_legs_m": _leg_lengths(m)})
     png = out_dir / COMPARE_PNG

@@ -32,16 +32,17 @@ def test_options_reject_bad_values():
         compare3d.CompareOptions(slopes_deg=(math.nan,))
 
 
-def test_planar_row_is_the_design_gait(result, built):
+@pytest.mark.parametrize("convention", ["unilateral", "bilateral"])
+def test_planar_rows_are_the_design_gaits(result, built, convention):
     from pipeline.walker.gait import find_gait
     from pipeline.walker.kneed import KneedWalker
 
     doc = result[0]
     row = doc["rows"][0]
-    w = KneedWalker(built.derivation.walker)
+    w = KneedWalker(built.derivation.walker, heel_strike=convention)
     s = math.radians(SLOPE_DEG)
     g = find_gait(w, s, w.default_guess(s))
-    b = row["planar_bilateral"]
+    b = row[f"planar_{convention}"]
     assert b["walks"] is bool(g.stable) is True
     assert b["max_abs_eigenvalue"] == pytest.approx(g.max_abs_eigenvalue, rel=1e-6)
     # a period-one stride of two legs: the mean of the two steps is the gait's step length
@@ -53,31 +54,19 @@ def test_planar_row_is_the_design_gait(result, built):
                                                            rel=1e-4)
 
 
-def test_first_3d_step_reproduces_the_planar_step(result):
-    """Same start, same first step: the 3D model's first heel strike lands within 1 cm and
-    20 ms of the planar model's (the models agree until the first impact)."""
+def test_3d_walks_the_planar_gait(result):
+    """Started on the planar (unilateral) fixed point, the 3D model walks every step, and
+    each leg's steps match the planar gait's within 1 cm and 20 ms: the leg mismatch (the
+    two legs' different steps) is the same in both models."""
     doc = result[0]
     row = doc["rows"][0]
-    m, b = row["mujoco"], row["planar_bilateral"]
-    assert m["steps"] >= 1
-    # the planar walk starts with the outer leg in stance: the first step is the inner leg's
-    first_3d = m["legs"]["inner"]
-    assert first_3d["steps"] >= 1
-    if first_3d["steps"] == 1:
-        assert first_3d["step_length_m"] == pytest.approx(b["legs"]["inner"]["step_length_m"],
-                                                          abs=0.01)
-        assert first_3d["period_s"] == pytest.approx(b["legs"]["inner"]["period_s"], abs=0.02)
-
-
-def test_unilateral_and_3d_agree_on_failing_or_walking(result):
-    """The push-only planar impact and MuJoCo's push-only contacts tell the same story."""
-    doc = result[0]
-    row = doc["rows"][0]
-    uni, m = row["planar_unilateral"], row["mujoco"]
-    if not uni["walks"]:
-        assert uni["steps_from_bilateral_fixed_point"] < OPTS.steps
-        assert m["steps"] <= uni["steps_from_bilateral_fixed_point"] + 2
-        assert not m["walks"]
+    m, u = row["mujoco"], row["planar_unilateral"]
+    assert u["walks"]
+    assert m["walks"] and m["steps"] == OPTS.steps and m["outcome"] == "steps_done"
+    for leg in ("outer", "inner"):
+        assert m["legs"][leg]["step_length_m"] == pytest.approx(u["legs"][leg]["step_length_m"],
+                                                                abs=0.01)
+        assert m["legs"][leg]["period_s"] == pytest.approx(u["legs"][leg]["period_s"], abs=0.02)
 
 
 def test_document_is_deterministic_and_ranges_consistent(result, built, spec):
@@ -111,6 +100,7 @@ def test_report_section_fresh_stale_missing(result, built, tmp_path):
     r = fresh["rows"][0]
     assert r["mujoco_steps"] == doc["rows"][0]["mujoco"]["steps"]
     assert r["bilateral_lambda"] == doc["rows"][0]["planar_bilateral"]["max_abs_eigenvalue"]
+    assert r["unilateral_lambda"] == doc["rows"][0]["planar_unilateral"]["max_abs_eigenvalue"]
     stale = threed_section(tmp_path, w.with_values({"k": w.outer.k * 1.1}), sha)
     assert stale["available"] and not stale["fresh"] and "stale" in stale["status"]
 

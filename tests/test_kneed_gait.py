@@ -17,7 +17,7 @@ _DX = np.array([0.0, 0.0, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0])  # keeps the swing foo
 
 @pytest.fixture(scope="module")
 def walker():
-    return KneedWalker(thesis_nominal())
+    return KneedWalker(thesis_nominal(), heel_strike="bilateral")
 
 
 @pytest.fixture(scope="module")
@@ -65,7 +65,7 @@ def test_heel_strike_is_a_bilateral_plastic_impact(walker, fixed_point):
 def test_fixed_point_near_table_3_1_at_a_shallow_slope():
     """Table 3-1 (the thesis's start state) is close to our fixed point at −1.4°; the
     unilateral impact gives the trailing thigh −0.4 rad/s where the table has +1.96."""
-    w = KneedWalker(thesis_nominal())
+    w = KneedWalker(thesis_nominal(), heel_strike="bilateral")
     s = math.radians(-1.4)
     nr = newton_fixed_point(w, w.default_guess(s), s, tol=1e-9)
     assert nr.converged
@@ -78,7 +78,7 @@ def test_fixed_point_near_table_3_1_at_a_shallow_slope():
 def test_fixed_point_converges_with_integrator_tolerance(fixed_point):
     xs = []
     for rtol in (1e-7, 1e-9, 1e-11):
-        w = KneedWalker(thesis_nominal(), rtol=rtol, atol=rtol * 1e-2)
+        w = KneedWalker(thesis_nominal(), rtol=rtol, atol=rtol * 1e-2, heel_strike="bilateral")
         nr = newton_fixed_point(w, fixed_point + _DX, SLOPE, tol=rtol)
         assert nr.converged, rtol
         xs.append(nr.x)
@@ -88,7 +88,7 @@ def test_fixed_point_converges_with_integrator_tolerance(fixed_point):
 
 
 def test_stride_fixed_point_equals_step_fixed_point(fixed_point):
-    w = KneedWalker(thesis_nominal())
+    w = KneedWalker(thesis_nominal(), heel_strike="bilateral")
     w.symmetric = False           # force the two-step (outer, inner) stride map
     nr = newton_fixed_point(w, fixed_point + _DX, SLOPE, tol=1e-9)
     assert nr.converged
@@ -97,7 +97,7 @@ def test_stride_fixed_point_equals_step_fixed_point(fixed_point):
 
 def test_number_of_trivial_multipliers():
     """Exactly n_trivial eigenvalues vanish (tight tolerances so FD noise is ≪ 1e-5)."""
-    w = KneedWalker(thesis_nominal(), rtol=1e-12, atol=1e-14)
+    w = KneedWalker(thesis_nominal(), rtol=1e-12, atol=1e-14, heel_strike="bilateral")
     nr = newton_fixed_point(w, w.default_guess(SLOPE), SLOPE, tol=1e-10)
     J = map_jacobian(w, nr.x, SLOPE, rel_step=1e-5)
     lam = np.sort(np.abs(np.linalg.eigvals(J)))

@@ -15,7 +15,7 @@ X0 = table_3_1_state()
 
 def _step(x=X0, params=None, slope=SLOPE, **kw):
     kw.setdefault("knee", "plastic")
-    return KneedWalker(params or thesis_nominal(), **kw).step(x, slope)
+    return KneedWalker(params or thesis_nominal(), **{"heel_strike": "bilateral", **kw}).step(x, slope)
 
 
 def test_step_from_table_3_1_and_metrics():
@@ -95,4 +95,4 @@ def test_bad_state_shape_is_an_error(bad):
 
 def test_bad_stance_name_is_an_error():
     with pytest.raises(ValueError):
-        KneedWalker(thesis_nominal()).step(X0, SLOPE, stance="left")
+        KneedWalker(thesis_nominal(), heel_strike="bilateral").step(X0, SLOPE, stance="left")

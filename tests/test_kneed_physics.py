@@ -26,7 +26,7 @@ def _energy(y, p):
 @pytest.mark.parametrize("knee", ["plastic", "locked"])
 def test_energy_conserved_between_impacts(knee):
     P = thesis_nominal().with_values({"d": 0.0})
-    w = KneedWalker(P, knee=knee)
+    w = KneedWalker(P, knee=knee, heel_strike="bilateral")
     p, kp = w.setup(SLOPE)
     y0 = w.initial_full_state(table_3_1_state(), p)
     mode = np.array([1, 0, 1, int(knee == "locked"), 0])
@@ -42,7 +42,7 @@ def test_energy_conserved_between_impacts(knee):
 def test_energy_drifts_without_rolling_constraint_being_workless():
     """Control: the same check sees the energy a knee damper takes out (test can fail)."""
     P = thesis_nominal()
-    w = KneedWalker(P, knee="compliant")
+    w = KneedWalker(P, knee="compliant", heel_strike="bilateral")
     p, kp = w.setup(SLOPE)
     r = w.step(table_3_1_state(), SLOPE, record=True)
     assert r.outcome is Outcome.STEP
@@ -72,7 +72,7 @@ def test_angular_momentum_about_new_contact_conserved_at_heel_strike():
 
 
 def test_symmetric_legs_left_step_mirrors_right():
-    w = KneedWalker(thesis_nominal(), knee="plastic")
+    w = KneedWalker(thesis_nominal(), knee="plastic", heel_strike="bilateral")
     a = w.step(table_3_1_state(), SLOPE, stance="outer")
     b = w.step(table_3_1_state(), SLOPE, stance="inner")
     assert a.outcome is Outcome.STEP and w.symmetric
@@ -85,9 +85,9 @@ def test_unequal_legs_stance_argument_selects_the_leg():
     A = replace(P, outer=heavy)
     B = replace(P, inner=heavy)
     x0 = table_3_1_state()
-    ra = KneedWalker(A, knee="plastic").step(x0, SLOPE, stance="outer")
-    rb = KneedWalker(B, knee="plastic").step(x0, SLOPE, stance="inner")
-    rc = KneedWalker(A, knee="plastic").step(x0, SLOPE, stance="inner")
+    ra = KneedWalker(A, knee="plastic", heel_strike="bilateral").step(x0, SLOPE, stance="outer")
+    rb = KneedWalker(B, knee="plastic", heel_strike="bilateral").step(x0, SLOPE, stance="inner")
+    rc = KneedWalker(A, knee="plastic", heel_strike="bilateral").step(x0, SLOPE, stance="inner")
     assert ra.outcome is rb.outcome is Outcome.STEP
     np.testing.assert_allclose(ra.x_next, rb.x_next, atol=1e-12)
     assert np.abs(ra.x_next - rc.x_next).max() > 1e-4
@@ -97,7 +97,7 @@ def test_fixed_step_convergence_order():
     """DOPRI5 fixed steps over single stance: observed order ~5; a whole step converges."""
     P = thesis_nominal()
     x0 = table_3_1_state()
-    w = KneedWalker(P, knee="plastic")
+    w = KneedWalker(P, knee="plastic", heel_strike="bilateral")
     p, kp = w.setup(SLOPE)
     y0 = w.initial_full_state(x0, p)
     mode = np.array([1, 0, 1, 0, 0])
@@ -109,12 +109,12 @@ def test_fixed_step_convergence_order():
     print("single-stance errors", errs, "orders", orders)
     assert min(orders) > 4.5
     # whole step (events, impacts): fixed steps and tolerances converge to the tight solution
-    tight = KneedWalker(P, knee="plastic", rtol=1e-13, atol=1e-15).step(x0, SLOPE)
+    tight = KneedWalker(P, knee="plastic", rtol=1e-13, atol=1e-15, heel_strike="bilateral").step(x0, SLOPE)
     for kw, tol in ((dict(h_fixed=2e-3), 1e-6), (dict(rtol=1e-8, atol=1e-10), 1e-6),
                     (dict(rtol=1e-11, atol=1e-13), 1e-7)):
-        r = KneedWalker(P, knee="plastic", **kw).step(x0, SLOPE)
+        r = KneedWalker(P, knee="plastic", **kw, heel_strike="bilateral").step(x0, SLOPE)
         assert np.abs(r.x_next - tight.x_next).max() < tol, kw
-    loose = KneedWalker(P, knee="plastic", rtol=1e-5, atol=1e-7).step(x0, SLOPE)
+    loose = KneedWalker(P, knee="plastic", rtol=1e-5, atol=1e-7, heel_strike="bilateral").step(x0, SLOPE)
     assert np.abs(loose.x_next - tight.x_next).max() > np.abs(r.x_next - tight.x_next).max()
 
 
@@ -135,7 +135,7 @@ def test_table_3_1_is_in_double_support():
     h2 = hip_y + c2[1] - leg.R
     assert abs(h2) < 5e-6
     # and the engine agrees
-    w = KneedWalker(thesis_nominal())
+    w = KneedWalker(thesis_nominal(), heel_strike="bilateral")
     p, kp = w.setup(SLOPE)
     y = w.initial_full_state(x, p)
     assert w.clearance(y[:6], p, kp) == pytest.approx(h2, abs=1e-12)
@@ -145,8 +145,8 @@ def test_table_3_1_is_in_double_support():
 def test_fast_and_reference_engines_agree(knee):
     P = thesis_nominal()
     x0 = table_3_1_state()
-    a = KneedWalker(P, engine="fast", knee=knee).step(x0, SLOPE)
-    b = KneedWalker(P, engine="reference", knee=knee).step(x0, SLOPE)
+    a = KneedWalker(P, engine="fast", knee=knee, heel_strike="bilateral").step(x0, SLOPE)
+    b = KneedWalker(P, engine="reference", knee=knee, heel_strike="bilateral").step(x0, SLOPE)
     assert a.outcome is b.outcome is Outcome.STEP
     np.testing.assert_allclose(a.x_next, b.x_next, atol=1e-6)
     assert a.t_step == pytest.approx(b.t_step, abs=1e-6)
@@ -155,8 +155,8 @@ def test_fast_and_reference_engines_agree(knee):
 def test_compliant_and_plastic_knee_give_nearly_the_same_step():
     P = thesis_nominal()
     x0 = table_3_1_state()
-    a = KneedWalker(P, knee="compliant").step(x0, SLOPE)
-    b = KneedWalker(P, knee="plastic").step(x0, SLOPE)
+    a = KneedWalker(P, knee="compliant", heel_strike="bilateral").step(x0, SLOPE)
+    b = KneedWalker(P, knee="plastic", heel_strike="bilateral").step(x0, SLOPE)
     np.testing.assert_allclose(a.x_next, b.x_next, atol=5e-3)
 
 
@@ -240,7 +240,7 @@ def test_locked_point_foot_limit_reproduces_compass_gait():
     compass = _compass(m, b, I, leg.L_U + leg.L_B, P.M, SLOPE)
     x0 = np.array([0.2, 0.0, -0.25, 0.0, -1.1, 0.0, 0.5, 0.0])
     xc, tc = compass(x0[[0, 2, 4, 6]])
-    w = KneedWalker(P, knee="locked", ignore_early_scuff=True, foot_arc=(-1.0, 1.0), mu=50.0)
+    w = KneedWalker(P, knee="locked", ignore_early_scuff=True, foot_arc=(-1.0, 1.0), mu=50.0, heel_strike="bilateral")
     r = w.step(x0, SLOPE)
     assert r.outcome is Outcome.STEP
     assert r.t_step == pytest.approx(tc, abs=1e-6)

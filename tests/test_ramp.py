@@ -83,9 +83,6 @@ def test_first_step_matches_planar_model(built, spec, start):
     assert res.steps[0].length_m == pytest.approx(sr.metrics["step_length"], rel=0.05)
 
 
-@pytest.mark.xfail(strict=True, reason="3D unilateral contacts: the trailing leg leaves the "
-                   "ground with too little swing (planar unilateral heel strike); touchdown "
-                   "with the knee unlocked at step 2 (see docs/kneed_model.md and pipeline/ramps.py)")
 def test_walks_ten_steps_inside_planar_envelope(built, spec, start):
     res = ramps.simulate(spec, built.derivation.walker,
                          ramps.surface((start.slope_rad,), 10.0), start, max_steps=10,

@@ -123,16 +123,15 @@ def cmd_compare3d(args) -> int:
         return 0
     def rng(r):
         return "none" if r is None else f"{r[0]:g} … {r[1]:g} deg"
-    print(f"{'incline':>7} {'planar bilateral':>18} {'planar unilateral':>22} {'3D (MuJoCo)':>34}")
+    def planar(x):
+        return f"walks |λ| {x['max_abs_eigenvalue']:.2f}" if x["walks"] else x["outcome"]
+    print(f"{'incline':>7} {'planar unilateral':>18} {'planar bilateral':>18} {'3D (MuJoCo)':>34}")
     for r in doc["rows"]:
-        b, u, m = r["planar_bilateral"], r["planar_unilateral"], r["mujoco"]
-        bl = (f"walks |λ| {b['max_abs_eigenvalue']:.2f}" if b["walks"] else b["outcome"])
-        ul = ("walks" if u["walks"] else
-              f"{u['end']} after {u['steps_from_bilateral_fixed_point']}")
-        ml = f"{m['outcome']} after {m['steps']}"
-        print(f"{r['slope_deg']:>7.2f} {bl:>18} {ul:>22} {ml:>34}")
-    print(f"walks: planar bilateral {rng(doc['planar_bilateral_range_deg'])}, planar unilateral "
-          f"{rng(doc['planar_unilateral_range_deg'])}, 3D {rng(doc['mujoco_range_deg'])}; "
+        m = r["mujoco"]
+        print(f"{r['slope_deg']:>7.2f} {planar(r['planar_unilateral']):>18} "
+              f"{planar(r['planar_bilateral']):>18} {m['outcome'] + ' after ' + str(m['steps']):>34}")
+    print(f"walks: planar unilateral {rng(doc['planar_unilateral_range_deg'])}, planar bilateral "
+          f"{rng(doc['planar_bilateral_range_deg'])}, 3D {rng(doc['mujoco_range_deg'])}; "
           f"thesis Adams {rng(doc['thesis_adams_range_deg'])}")
     print(f"{len(changed)} file(s) written in {args.out}")
     return 0

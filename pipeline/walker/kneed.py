@@ -13,9 +13,10 @@ Conventions (all SI; every one is ours where the thesis is silent)
   hyperextension; the stop is at θK = +``knee_stop``.
 * Foot: the shank end at L_B from the knee lies on the foot circle ε behind its lowest
   point, so the circle centre is L_B − R cos ε along the shank and R sin ε forward of it.
-  The printed arc spans foot-frame angles ``foot_arc`` (default [−ε, +ε], measured from
-  the lowest point, forward positive; our assumption). Feet roll without slip; a contact
-  point beyond the arc is a ``fall``.
+  The printed arc spans foot-frame angles ±``PlanarLeg.foot_arc`` (measured from the
+  lowest point, forward positive; from the foot part's ``arc_half_angle_rad`` for a built
+  design, ±ε for the thesis nominal), or ``KneedOptions.foot_arc`` (back, front) when
+  given. Feet roll without slip; a contact point beyond the arc is a ``fall``.
 * Stance knee: held rigid at its section angle (must be on/past its stop); the hold
   torque λ1 must stay ≤ 0 (the stop can only push towards flexion), else ``knee_buckle``.
 * Swing knee: free until it reaches its stop. ``KneeModel.COMPLIANT``: one-sided
@@ -27,20 +28,22 @@ Conventions (all SI; every one is ours where the thesis is silent)
   swing foot passes the stance foot below the ground, when it emerges) after the swing foot
   circle centre has passed the stance foot's (x_C2 ≥ x_C1) and with its knee locked.
   Impact: inelastic and impulsive, no slip, no bounce; the new stance knee is locked
-  impulsively. ``HeelStrike.BILATERAL`` (default; the thesis's DAE reading): the trailing
+  impulsively. ``HeelStrike.UNILATERAL`` (default; physical, as in MuJoCo and on the
+  robot): the trailing foot and knee take the first consistent choice of {leaves / stays
+  (normal impulse ≥ 0)} × {free (not hyperextending) / locked (impulse ≤ 0)}; total angular
+  momentum about the new contact point is conserved when the trailing foot leaves.
+  ``HeelStrike.BILATERAL`` (the thesis's DAE reading, for reproducing it): the trailing
   foot's rolling constraint stays active through the impact (its normal impulse may be
   negative: the 4-multiplier double-stance system of thesis eq. 3-11 is applied as is), the
   trailing knee is free unless it would hyperextend past its stop (then locked); the
   post-impact velocity is the one-degree-of-freedom double-stance motion (trailing knee
   folding), and double stance lasts while the trailing foot's normal force is > 0 (often
   it is ≤ 0 at once: lift-off at the impact). This reproduces Table 3-1, which is such a
-  state (trailing foot on the ground at rest, its knee folding at −5 rad/s); the nominal
-  walker has a stable period-one gait only with it (docs/kneed_model.md).
-  ``HeelStrike.UNILATERAL``: the trailing foot and knee take the first consistent choice
-  of {leaves / stays (normal impulse ≥ 0)} × {free (not hyperextending) / locked (impulse
-  ≤ 0)}; total angular momentum about the new contact point is conserved when the trailing
-  foot leaves. ``LOCKED`` knees always use the unilateral impact (double stance with both
-  knees rigid has no degree of freedom).
+  state (trailing foot on the ground at rest, its knee folding at −5 rad/s). The two
+  conventions have different gaits with different basins: the unilateral gait has a
+  longer step and a slow trailing-knee fold (≈ −1.6 … −2 rad/s); a bilateral state does
+  not start it (docs/kneed_model.md). ``LOCKED`` knees always use the unilateral impact
+  (double stance with both knees rigid has no degree of freedom).
 * Section (Poincaré) state, just after heel strike, legs relabelled (new stance leg in
   slot 1): ``x = [θsU, θsK, θwU, θwK, θ̇sU, θ̇sK, θ̇wU, θ̇wK]`` (s stance, w swing).
   ``step`` places the stance foot's contact at x = 0, takes the hip velocity from
@@ -50,7 +53,8 @@ Conventions (all SI; every one is ours where the thesis is silent)
   ``n_trivial_multipliers`` = 8 − dim(image of the map): 4 for compliant knees with the
   bilateral impact (configuration 3 = 4 angles − swing foot on the ground, velocity 1),
   5 plastic (θsK on the stop), 2/3 with the unilateral impact, 3 for locked knees.
-  ``default_guess(slope)`` interpolates the nominal fixed points (−1.3° … −2.6°).
+  ``default_guess(slope)`` interpolates the nominal fixed points of the walker's
+  convention (unilateral, printed arc: −0.8° … −4.5°; bilateral: −1.3° … −2.6°).
 * Start of a step (also for arbitrary x0): the trailing foot counts as on the ground if its
   arc is within ``contact_tol`` of it; if it is then moving into the ground it gets the
   impact treatment; if it is pressed (double-stance normal force > 0) the step starts in
@@ -119,7 +123,7 @@ class KneedOptions:
     """Simulation options (see the module docstring)."""
 
     knee: KneeModel = KneeModel.COMPLIANT
-    heel_strike: HeelStrike = HeelStrike.BILATERAL
+    heel_strike: HeelStrike = HeelStrike.UNILATERAL
     mu: float = 0.8
     ignore_early_scuff: bool = False
     t_max: float = 3.0
@@ -281,9 +285,13 @@ class KneedWalker:
 
     def default_guess(self, slope: float) -> np.ndarray:
         """A starting state (8,) for ``find_gait`` at ``slope`` [rad]: the nominal walker's
-        period-one fixed points (compliant knee, bilateral heel strike), interpolated in
-        slope and clamped to the slope range they were computed on."""
-        return _guess_from_table(slope)
+        period-one fixed points under this walker's heel-strike convention (compliant knee;
+        unilateral: with the printed ±0.5 rad foot arc), interpolated in slope and clamped
+        to the slope range they were computed on. (The two conventions' gaits have
+        different basins: a bilateral state does not start a unilateral gait.)"""
+        if self.options.heel_strike is HeelStrike.BILATERAL:
+            return _guess_from_table(slope, _GUESS_SLOPES_DEG, _GUESS_STATES)
+        return _guess_from_table(slope, _UNI_GUESS_SLOPES_DEG, _UNI_GUESS_STATES)
 
     def setup(self, slope: float, stance: str = "outer"):
         """(p (27,), kp (KP_N,)) for a step with ``stance`` in slot 1."""
@@ -291,6 +299,7 @@ class KneedWalker:
         st_leg, sw_leg = self.params.leg(stance), self.params.leg(other)
         self._swing_leg_k, self._swing_leg_d = sw_leg.k, sw_leg.d
         self._swing_leg_stop, self._stance_leg_stop = sw_leg.knee_stop, st_leg.knee_stop
+        self._foot_arcs = (st_leg.foot_arc, sw_leg.foot_arc)
         p = param_vector(self.params, slope, stance)
         return p, self._kp(p)
 
@@ -305,9 +314,8 @@ class KneedWalker:
         kp[E.KP_MU] = o.mu
         kp[E.KP_HIPMIN] = o.fall_hip_fraction * (p[3 + 2] + p[3 + 7])
         for i, (ib, jf) in enumerate(((E.KP_ARC1B, E.KP_ARC1F), (E.KP_ARC2B, E.KP_ARC2F))):
-            eps = p[3 + 12 * i + 11]
-            arc = o.foot_arc if o.foot_arc is not None else (-eps, eps)
-            kp[ib], kp[jf] = arc
+            a = self._foot_arcs[i]
+            kp[ib], kp[jf] = o.foot_arc if o.foot_arc is not None else (-a, a)
         kp[E.KP_WIN] = o.clearance_window * sw[10]
         kp[E.KP_TOLF] = o.contact_impulse_tol
         kp[E.KP_TOLK] = o.knee_impulse_tol
@@ -704,10 +712,27 @@ _GUESS_STATES = np.array([
 ])
 
 
-def _guess_from_table(slope: float) -> np.ndarray:
+# Nominal fixed points with the unilateral heel strike and the printed foot arc ±0.5 rad
+# (thesis_nominal().with_values({"foot_arc": 0.5}), compliant knee, rtol 1e-9), by
+# continuation in slope from benchmarks/unilateral_search.py's seed at -1.2 deg.
+_UNI_GUESS_SLOPES_DEG = np.array([-0.80, -1.00, -1.20, -1.50, -2.00, -2.50, -3.00, -3.50, -4.00, -4.50])
+_UNI_GUESS_STATES = np.array([
+    [0.120017, 0.017490, -0.311024, 0.017490, -0.950983, 0.000000, -0.401378, -1.040818],
+    [0.144079, 0.017474, -0.335072, 0.017474, -1.048662, 0.000000, -0.338953, -1.326589],
+    [0.163853, 0.017475, -0.354847, 0.017475, -1.126974, 0.000000, -0.265342, -1.594972],
+    [0.188503, 0.017479, -0.379501, 0.017479, -1.222032, 0.000000, -0.144135, -1.973522],
+    [0.221386, 0.017487, -0.412391, 0.017487, -1.344301, 0.000000, 0.070816, -2.557871],
+    [0.247981, 0.017492, -0.438990, 0.017492, -1.439210, 0.000000, 0.291373, -3.099938],
+    [0.270559, 0.017496, -0.461571, 0.017496, -1.516577, 0.000000, 0.512975, -3.610823],
+    [0.290378, 0.017498, -0.481392, 0.017498, -1.581306, 0.000000, 0.734496, -4.098154],
+    [0.308248, 0.017501, -0.499265, 0.017501, -1.636030, 0.000000, 0.956336, -4.567842],
+    [0.324720, 0.017502, -0.515738, 0.017502, -1.682274, 0.000000, 1.179215, -5.024192],
+])
+
+
+def _guess_from_table(slope: float, slopes_deg: np.ndarray, states: np.ndarray) -> np.ndarray:
     d = math.degrees(slope)
-    s = _GUESS_SLOPES_DEG
-    if s.size == 1:
-        return _GUESS_STATES[0].copy()
-    order = np.argsort(s)
-    return np.array([np.interp(d, s[order], _GUESS_STATES[order, j]) for j in range(8)])
+    if slopes_deg.size == 1:
+        return states[0].copy()
+    order = np.argsort(slopes_deg)
+    return np.array([np.interp(d, slopes_deg[order], states[order, j]) for j in range(8)])
