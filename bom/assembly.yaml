@@ -110,7 +110,7 @@ segments:
 
   # ======================================================================= outer shanks
   outer_shank:
-    length_mm: 327               # Table 3-2 L_B: knee to the shank end on the foot circle
+    length_mm: 324               # Table 3-2 L_B: knee to the shank end on the foot circle
     lateral_mm: [130, -130]
     foot: {radius_mm: 120, eps_rad: 0.3662}
     placements:
@@ -124,37 +124,37 @@ segments:
       - {part: pulley_gt2_16t_4mm, label: left knee pulley, position_mm: [0, 0, 140]}
       - {part: pulley_gt2_16t_6mm, label: right knee pulley, position_mm: [0, 0, -140]}
       # shank shaft tilted 7 deg (lower end forward) from the knee piece's bore mouth
-      # (3, 48) to the foot's bore mouth (34.3, 302.95): puts the shank CoM forward (l_BX)
-      - {part: shaft_6x300, label: shank shaft, position_mm: [17.49, 166.01, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: knee hub, position_mm: [3.49, 51.97, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: foot hub, position_mm: [33.82, 298.98, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 51.97, 130], mirror_z: true}
-      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 51.97, 130], mirror_z: true}
-      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 51.97, 130], mirror_z: true}
-      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 298.98, 130], mirror_z: true}
-      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 298.98, 130], mirror_z: true}
-      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 298.98, 130], mirror_z: true}
+      # (3, 45) to the foot's bore mouth (34.3, 299.95): puts the shank CoM forward (l_BX)
+      - {part: shaft_6x300, label: shank shaft, position_mm: [17.49, 163.01, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: knee hub, position_mm: [3.49, 48.97, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: foot hub, position_mm: [33.82, 295.98, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 48.97, 130], mirror_z: true}
+      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 48.97, 130], mirror_z: true}
+      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 48.97, 130], mirror_z: true}
+      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 295.98, 130], mirror_z: true}
+      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 130], mirror_z: true}
+      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 130], mirror_z: true}
       # two equal collars moved symmetrically about the CoM change I_B at constant mass;
       # here both sit high, against the knee hub, to bring l_B down (Table 3-2 range)
       - part: collar_6mm
         label: upper inertia collar
-        position_mm: [4.46, 59.91, 130]
+        position_mm: [4.46, 56.91, 130]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
-        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 59.98, max_mm: 277.78}
+        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
       - part: collar_6mm
         label: lower inertia collar
-        position_mm: [5.44, 67.85, 130]
+        position_mm: [5.44, 64.85, 130]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
-        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 59.98, max_mm: 277.78}
-      - {part: spacer_id6_l15, label: foot-hub spacer, position_mm: [31.5, 280.12, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      # foot origin = foot-circle centre = (R sin eps, L_B - R cos eps) = (42.97, 214.96)
-      - {part: foot_outer, label: foot, position_mm: [42.97, 214.96, 120.0], mirror_z: true}
-      - {part: sole, label: sole, position_mm: [42.97, 214.96, 122.0], mirror_z: true}
-      - {part: imu_bno055, label: foot IMU, position_mm: [60.97, 315.45, 140], mirror_z: true}
-      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 315.45, 139], mirror_z: true}
-      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 315.45, 135], mirror_z: true}
+        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
+      - {part: spacer_id6_l15, label: foot-hub spacer, position_mm: [31.5, 277.12, 130], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      # foot origin = foot-circle centre = (R sin eps, L_B - R cos eps) = (42.97, 211.96)
+      - {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 120.0], mirror_z: true}
+      - {part: sole, label: sole, position_mm: [42.97, 211.96, 122.0], mirror_z: true}
+      - {part: imu_bno055, label: foot IMU, position_mm: [60.97, 312.45, 140], mirror_z: true}
+      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 312.45, 139], mirror_z: true}
+      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 312.45, 135], mirror_z: true}
 
   # ======================================================================= inner thigh
   # one wide thigh for the inner pair: four shafts in two rows (z = +-20), MCU and battery
@@ -208,7 +208,7 @@ segments:
   # ======================================================================= inner shank
   # the inner pair's shanks (rows z = +-20) with one knee piece and the two feet joined
   inner_shank:
-    length_mm: 327
+    length_mm: 324
     lateral_mm: [20, -20]
     foot: {radius_mm: 120, eps_rad: 0.3662}
     placements:
@@ -218,34 +218,34 @@ segments:
       - {part: collar_4mm, label: knee axle collars inner, position_mm: [0, 0, 36], mirror_z: true}
       - {part: spacer_id4_l21, label: knee axle spacers, position_mm: [0, 0, 30], mirror_z: true}
       # shank shafts tilted 7 deg (lower end forward) from the knee piece's bore mouth
-      # (3, 48) to the foot's bore mouth (34.3, 302.95): puts the shank CoM forward (l_BX)
-      - {part: shaft_6x300, label: shank shafts, position_mm: [17.49, 166.01, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: knee hubs, position_mm: [3.49, 51.97, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: foot hubs, position_mm: [33.82, 298.98, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 51.97, 20], mirror_z: true}
-      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 51.97, 20], mirror_z: true}
-      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 51.97, 20], mirror_z: true}
-      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 298.98, 20], mirror_z: true}
-      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 298.98, 20], mirror_z: true}
-      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 298.98, 20], mirror_z: true}
+      # (3, 45) to the foot's bore mouth (34.3, 299.95): puts the shank CoM forward (l_BX)
+      - {part: shaft_6x300, label: shank shafts, position_mm: [17.49, 163.01, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: knee hubs, position_mm: [3.49, 48.97, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: foot hubs, position_mm: [33.82, 295.98, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 48.97, 20], mirror_z: true}
+      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 48.97, 20], mirror_z: true}
+      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 48.97, 20], mirror_z: true}
+      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 295.98, 20], mirror_z: true}
+      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 20], mirror_z: true}
+      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 20], mirror_z: true}
       - part: collar_6mm
         label: upper inertia collars
-        position_mm: [4.46, 59.91, 20]
+        position_mm: [4.46, 56.91, 20]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
-        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 59.98, max_mm: 277.78}
+        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
       - part: collar_6mm
         label: lower inertia collars
-        position_mm: [5.44, 67.85, 20]
+        position_mm: [5.44, 64.85, 20]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
-        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 59.98, max_mm: 277.78}
-      - {part: spacer_id6_l15, label: foot-hub spacers, position_mm: [31.5, 280.12, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: foot_inner, label: feet, position_mm: [42.97, 214.96, 10.0], mirror_z: true}
-      - {part: sole, label: soles, position_mm: [42.97, 214.96, 12.0], mirror_z: true}
+        adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
+      - {part: spacer_id6_l15, label: foot-hub spacers, position_mm: [31.5, 277.12, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: foot_inner, label: feet, position_mm: [42.97, 211.96, 10.0], mirror_z: true}
+      - {part: sole, label: soles, position_mm: [42.97, 211.96, 12.0], mirror_z: true}
       # the shaft joining the inner feet, through their cross holes (foot x = -30, deck middle)
-      - {part: shaft_4x100, label: inner-feet link, position_mm: [12.97, 310.95, 0], axis: [0, 0, 1]}
-      - {part: collar_4mm, label: inner-feet link collars, position_mm: [12.97, 310.95, 40], mirror_z: true}
-      - {part: imu_bno055, label: foot IMUs, position_mm: [60.97, 315.45, 30], mirror_z: true}
-      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 315.45, 29], mirror_z: true}
-      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 315.45, 25], mirror_z: true}
+      - {part: shaft_4x100, label: inner-feet link, position_mm: [12.97, 307.95, 0], axis: [0, 0, 1]}
+      - {part: collar_4mm, label: inner-feet link collars, position_mm: [12.97, 307.95, 40], mirror_z: true}
+      - {part: imu_bno055, label: foot IMUs, position_mm: [60.97, 312.45, 30], mirror_z: true}
+      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 312.45, 29], mirror_z: true}
+      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 312.45, 25], mirror_z: true}

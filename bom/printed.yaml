@@ -61,8 +61,8 @@ parts:
     generator: knee_joint_shank
     # the D6 x 300 shank shaft leaves the bottom face at x = 3 mm, tilted 7 deg (lower end
     # forward) so the shank CoM lies forward of the knee-foot line (Table 3-2 l_BX); the 31.1 mm
-    # bore makes the shaft bottom in the foot's 12 mm bore; body 48 mm sets L_B = 327 mm (the L_B margin)
-    params: {variant: outer, body_length_mm: 48, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
+    # bore makes the shaft bottom in the foot's 12 mm bore; body 45 mm moves the shaft up (l_B)
+    params: {variant: outer, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
     material: petg
     print: petg_structural
     quantity: 2
@@ -71,7 +71,7 @@ parts:
     description: Knee joint - shank (inner leg pair, one piece)
     generator: knee_joint_shank
     # shafts as knee_joint_shank_outer; a 20 mm lightening window between the two rows
-    params: {variant: inner, core_window_mm: 20.0, body_length_mm: 48, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
+    params: {variant: inner, core_window_mm: 20.0, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
     material: petg
     print: petg_structural
     quantity: 1

@@ -166,11 +166,15 @@ class KneedSpec:
         return KneedWalker(w, engine=self.engine, **self.options)
 
     def guess(self, slope: float) -> np.ndarray:
+        """The walker's default guess at ``slope`` (nominal fixed points of its heel-strike
+        convention; a bilateral state such as Table 3-1 does not start a unilateral gait)."""
+        return np.asarray(self.model().default_guess(slope), dtype=float)
+
+    def thesis_state(self, slope: float) -> np.ndarray:
+        """Table 3-1 (the thesis's start for its walk-N-steps classification)."""
         from pipeline.walker.kneed import table_3_1_state
 
         return np.asarray(table_3_1_state(), dtype=float)
-
-    thesis_state = guess
 
     def design_value(self, name: str, legs: Legs) -> float:
         """The design's value of ``name``: the hip's, one leg's, or the mean of both legs."""

@@ -97,7 +97,7 @@ def test_si_conversion(bom):
     assert bom.materials["petg"].youngs_modulus_pa == pytest.approx(2.1e9)
     thigh = bom.segments[SegmentName.OUTER_THIGH]
     assert thigh.length_m == pytest.approx(0.276)
-    assert bom.segments[SegmentName.OUTER_SHANK].length_m == pytest.approx(0.327)
+    assert bom.segments[SegmentName.OUTER_SHANK].length_m == pytest.approx(0.324)
     assert bom.segments[SegmentName.HIP].length_m is None
     foot = bom.segments[SegmentName.INNER_SHANK].foot
     assert foot.radius_m == pytest.approx(0.12) and foot.eps_rad == pytest.approx(0.3662)

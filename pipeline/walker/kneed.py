@@ -644,7 +644,8 @@ class KneedWalker:
     def _fail(self, ev, run: _Run, at_start=False):
         outcome, text = {
             E.E_FLIGHT1: (Outcome.FLIGHT, "stance foot unloaded"),
-            E.E_SLIP1: (Outcome.SLIP, "stance foot friction ratio above mu"),
+            E.E_SLIP1: (Outcome.SLIP, "friction beyond mu at a foot on the ground (stance or "
+                                      "trailing: the violations are integrated together)"),
             E.E_SLIP2: (Outcome.SLIP, "trailing foot friction ratio above mu"),
             E.E_BUCKLE1: (Outcome.KNEE_BUCKLE, "stance knee hold torque left the stop's side"),
             E.E_HIP: (Outcome.FALL, "hip too low"),
@@ -665,6 +666,14 @@ class KneedWalker:
         else:
             qd_p, imp, foot_on, k_lock = self._impact_lcp(
                 y, p, ["f2", "k2"], "f1", "k1", knee_free_ok=not locked)
+        o = self.options
+        physical = o.heel_strike is HeelStrike.UNILATERAL or locked
+        feet = ["f2"] + (["f1"] if foot_on and physical else [])
+        excess = sum(max(0.0, abs(imp[f + "x"]) - o.mu * max(imp[f + "n"], 0.0)) for f in feet)
+        if excess > o.contact_impulse_tol:
+            run.detail = (f"heel-strike impulse outside the friction cone (mu = {o.mu:g}) by "
+                          f"{excess:.3g} N s")
+            return Outcome.SLIP, None, {}
         q = y[:6]
         qn = np.array([q[0], q[1], q[4], q[5], q[2], q[3]])
         qdn = np.array([qd_p[0], qd_p[1], qd_p[4], qd_p[5], qd_p[2], qd_p[3]])
