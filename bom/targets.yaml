@@ -7,9 +7,7 @@ parameters:
   m_U:  {unit: kg, nominal: 0.42, range: [0.32, 0.52], step: 0.005}
   I_U:  {unit: kg*m^2, nominal: 0.0028, range: [0.0015, 0.0078], step: 0.00025}
   # Lengths are set by the printed geometry and the shaft cuts, known to about +-1 mm: they
-  # must keep 3 mm (3x that tolerance), not 10 % of the +-50 mm sweep. The default design's
-  # L_B margin is 5 mm (the walking region's edge at -2.5 deg is at L_B = 0.319 m): thin;
-  # a 5 mm longer shank would centre it (see generated/maps/L_B.png).
+  # must keep 3 mm (3x that tolerance), not 10 % of the +-50 mm sweep.
   L_U:  {unit: m, nominal: 0.2760, range: [0.226, 0.326], step: 0.0025, margin: 0.003}
   l_U:  {unit: m, nominal: 0.12, range: [0.10, 0.14], step: 0.001}
   k:    {unit: N*m/rad, nominal: 880, range: [490, 1270], step: 19.5}
@@ -25,10 +23,11 @@ parameters:
 # as a fraction of the map's range (a parameter may override it with `margin`, SI units).
 margin_fraction_of_range: 0.10
 # Incline interval [gentlest, steepest] (deg, downhill negative) the design must walk on
-# (a stable period-one gait of the planar model): our choice, inside the Adams result
-# (walks -0.9 ... -4.7 deg, steady to about -3.5 deg, FACTS section 5). The default design
-# walks stably on -2.4 ... -3.8 deg in the planar model (README), so this requirement
-# guards that band; the Table 3-2 nominal walks on -1.3 ... -2.65 deg.
+# (a stable period-one gait of the planar model with the physical, unilateral heel strike
+# and the printed foot arc): our choice, inside the Adams result (walks -0.9 ... -4.7 deg,
+# steady to about -3.5 deg, FACTS section 5). The default design walks stably on about
+# -0.9 ... -4.9 deg (README, docs/kneed_model.md); the Table 3-2 nominal with the printed
+# arc on -0.8 ... -4.5 deg.
 walk_incline_deg: [-2.5, -3.5]
 # Incline axis of the stability maps (deg): the thesis does not state it; 0 ... -6 deg
 # covers all its ramps (-0.9 ... -5 deg).

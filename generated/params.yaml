@@ -55,54 +55,54 @@ legs:
       deviation_pct: null
       in_range: null
     m_B:
-      value: 0.345837439
+      value: 0.344408049
       unit: kg
       nominal: 0.26
       range:
       - 0.1804
       - 0.3404
-      deviation: 0.085837439
-      deviation_pct: 33.0143996
+      deviation: 0.0844080489
+      deviation_pct: 32.4646342
       in_range: false
     I_B:
-      value: 0.00550721657
+      value: 0.00542883301
       unit: kg*m^2
       nominal: 0.0032
       range:
       - 0.0012
       - 0.0052
-      deviation: 0.00230721657
-      deviation_pct: 72.100518
+      deviation: 0.00222883301
+      deviation_pct: 69.6510317
       in_range: false
     L_B:
-      value: 0.327
+      value: 0.324
       unit: m
       nominal: 0.324
       range:
       - 0.274
       - 0.374
-      deviation: 0.003
-      deviation_pct: 0.925925926
+      deviation: 0.0
+      deviation_pct: 0.0
       in_range: true
     l_B:
-      value: 0.162372514
+      value: 0.160402233
       unit: m
       nominal: 0.1411
       range:
       - 0.1211
       - 0.1611
-      deviation: 0.0212725143
-      deviation_pct: 15.0761973
-      in_range: false
+      deviation: 0.0193022331
+      deviation_pct: 13.679825
+      in_range: true
     l_BX:
-      value: 0.0190950847
+      value: 0.0191743347
       unit: m
       nominal: 0.0227
       range:
       - 0.0167
       - 0.0287
-      deviation: -0.00360491525
-      deviation_pct: -15.8806839
+      deviation: -0.00352566529
+      deviation_pct: -15.5315652
       in_range: true
     R:
       value: 0.12
@@ -206,54 +206,54 @@ legs:
       deviation_pct: null
       in_range: null
     m_B:
-      value: 0.359757981
+      value: 0.358328591
       unit: kg
       nominal: 0.26
       range:
       - 0.1804
       - 0.3404
-      deviation: 0.0997579811
-      deviation_pct: 38.3684543
+      deviation: 0.098328591
+      deviation_pct: 37.8186889
       in_range: false
     I_B:
-      value: 0.00574620207
+      value: 0.00566711752
       unit: kg*m^2
       nominal: 0.0032
       range:
       - 0.0012
       - 0.0052
-      deviation: 0.00254620207
-      deviation_pct: 79.5688146
+      deviation: 0.00246711752
+      deviation_pct: 77.0974224
       in_range: false
     L_B:
-      value: 0.327
+      value: 0.324
       unit: m
       nominal: 0.324
       range:
       - 0.274
       - 0.374
-      deviation: 0.003
-      deviation_pct: 0.925925926
+      deviation: 0.0
+      deviation_pct: 0.0
       in_range: true
     l_B:
-      value: 0.171015958
+      value: 0.168994507
       unit: m
       nominal: 0.1411
       range:
       - 0.1211
       - 0.1611
-      deviation: 0.0299159583
-      deviation_pct: 21.2019548
+      deviation: 0.0278945066
+      deviation_pct: 19.7693172
       in_range: false
     l_BX:
-      value: 0.0189668265
+      value: 0.0190424861
       unit: m
       nominal: 0.0227
       range:
       - 0.0167
       - 0.0287
-      deviation: -0.0037331735
-      deviation_pct: -16.4456983
+      deviation: -0.00365751392
+      deviation_pct: -16.1123961
       in_range: true
     R:
       value: 0.12
@@ -334,11 +334,11 @@ convention:
   note: 'pair: a planar leg = both physical legs of a pair, M = the whole hip; physical_leg: half robot
     (masses and inertias halved, k and d per stop)'
 total_mass:
-  value: 3.70288083
+  value: 3.70002205
   unit: kg
   note: the whole physical robot
   target: 3.7
-  deviation: 0.00288082904
+  deviation: 2.20488819e-05
 hip_com:
   value:
   - 0.0
@@ -346,4 +346,4 @@ hip_com:
   - 0.0
   unit: m
   note: hip CoM in the hip frame; the planar model puts M on the hip axis
-bom_sha256: 576f00023c9323b7bb51156050302bf35f3d843b31128a2dea93afd65f6c33c3
+bom_sha256: c7154568e5142c21b17da4513f062832b2f8a18534ee37b79030ac4dc3bd56b1

@@ -11,10 +11,10 @@
     <numeric name="knee_stop_outer_knee_left" size="3" data="440.0 13.0 0.01745329252"/>
     <numeric name="knee_stop_outer_knee_right" size="3" data="440.0 13.0 0.01745329252"/>
     <numeric name="knee_stop_inner_knee" size="3" data="880.0 26.0 0.01745329252"/>
-    <numeric name="foot_arc_outer_left_foot" size="1" data="0.3662"/>
-    <numeric name="foot_arc_outer_right_foot" size="1" data="0.3662"/>
-    <numeric name="foot_arc_inner_foot_0" size="1" data="0.3662"/>
-    <numeric name="foot_arc_inner_foot_1" size="1" data="0.3662"/>
+    <numeric name="foot_arc_outer_left_foot" size="1" data="0.5"/>
+    <numeric name="foot_arc_outer_right_foot" size="1" data="0.5"/>
+    <numeric name="foot_arc_inner_foot_0" size="1" data="0.5"/>
+    <numeric name="foot_arc_inner_foot_1" size="1" data="0.5"/>
   </custom>
   <worldbody>
     <geom name="ground" type="plane" size="0 0 1" quat="0.999657324976 0 0.026176948308 0" contype="0" conaffinity="1" rgba="0.8 0.8 0.8 1"/>

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import time
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Callable, Mapping, Sequence
 
@@ -310,6 +311,44 @@ def run_margin_job(job: MarginJob) -> Margin:
                   "bisection", reason, at_bound and not bf)
 
 
+# ======================================================================= map sources
+class StoredMaps:
+    """Read-only lookup by cache key of the maps in ``maps.json`` (``pdw maps`` writes it
+    into ``generated/maps/``, committed with the design): a fresh clone's ``pdw check``
+    takes the margins of an unchanged design from there instead of bisecting. A map whose
+    key differs (another design, grid, options or engine source) is never used."""
+
+    def __init__(self, path: Path | str):
+        import json
+
+        self.path = Path(path)
+        self._by_key: dict[str, dict] = {}
+        try:
+            doc = json.loads(self.path.read_text())
+            for m in (doc.get("maps") or {}).values():
+                if isinstance(m, dict) and isinstance(m.get("cache_key"), str):
+                    self._by_key[m["cache_key"]] = m
+        except (OSError, ValueError, AttributeError):
+            pass
+
+    def get(self, key: str) -> dict | None:
+        return self._by_key.get(key)
+
+
+class FirstHit:
+    """``get(key)`` from the first of several map sources that has it."""
+
+    def __init__(self, *sources):
+        self.sources = sources
+
+    def get(self, key: str) -> dict | None:
+        for s in self.sources:
+            hit = s.get(key)
+            if hit is not None:
+                return hit
+        return None
+
+
 # ======================================================================= efficiency
 @dataclass(frozen=True)
 class LegAlignment:
@@ -496,7 +535,7 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
     return CheckReport(criteria, margins, time.perf_counter() - t0)
 
 
-__all__ = ["CheckReport", "Criterion", "LegAlignment", "Margin", "MarginJob", "ProbeResult",
+__all__ = ["CheckReport", "Criterion", "FirstHit", "StoredMaps", "LegAlignment", "Margin", "MarginJob", "ProbeResult",
            "Prober", "bisect_margin", "check_design", "locked_leg_alignment",
            "margin_from_map", "margin_from_mask", "required_columns_ok", "required_slopes",
            "run_margin_job"]

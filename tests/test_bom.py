@@ -361,3 +361,32 @@ def test_missing_file(tmp_path):
     (d / "targets.yaml").unlink()
     probs = _problems(d)
     assert len(probs) == 1 and "targets.yaml:1:" in probs[0] and "cannot be read" in probs[0]
+
+
+def test_foot_arc_comes_from_the_foot_part(bom):
+    from pipeline.bom import SegmentName as S
+
+    for seg in (S.OUTER_SHANK, S.INNER_SHANK):
+        foot = bom.segments[seg].foot
+        assert foot.arc_half_rad == bom.printed["foot_outer" if seg is S.OUTER_SHANK
+                                                else "foot_inner"].params.arc_half_angle_rad
+        assert foot.arc_half_rad > foot.eps_rad
+
+
+def test_feet_of_one_leg_must_share_their_arc(tmp_path):
+    d = _copy(tmp_path)
+    _edit(d, "printed.yaml", "params: {variant: outer, shaft_offset_x_mm: 34.30,",
+          "params: {variant: outer, arc_half_angle_rad: 0.45, shaft_offset_x_mm: 34.30,")
+    _edit(d, "assembly.yaml", "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 120.0], mirror_z: true}",
+          "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 120.0]}\n"
+          "      - {part: foot_inner, label: foot, position_mm: [42.97, 211.96, -120.0]}")
+    probs = _problems(d)
+    assert any("different printed arcs" in p and "outer_shank" in p for p in probs), probs
+
+
+def test_eps_must_lie_on_the_printed_arc(tmp_path):
+    d = _copy(tmp_path)
+    line = _edit(d, "assembly.yaml", "    foot: {radius_mm: 120, eps_rad: 0.3662}",
+                 "    foot: {radius_mm: 120, eps_rad: 0.52}")
+    msg = _one(_problems(d), f"assembly.yaml:{line}:", "segments.outer_shank.foot.eps_rad")
+    assert "not on the printed arc" in msg

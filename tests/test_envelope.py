@@ -108,3 +108,23 @@ def test_report_lists_every_failed_criterion():
     text = r.table()
     assert "FAIL" in text and "b: why" in text and "info" in text
     assert r.to_dict()["failed"] == ["b", "d"]
+
+
+def test_stored_maps_match_by_key_only(tmp_path):
+    import json
+
+    from pipeline.envelope import FirstHit, StoredMaps
+    from pipeline.maps import MapCache
+
+    entry = {"cache_key": "k1", "labels": [["walks"]]}
+    (tmp_path / "maps.json").write_text(json.dumps({"maps": {"m_U": entry}}))
+    stored = StoredMaps(tmp_path / "maps.json")
+    assert stored.get("k1") == entry and stored.get("k2") is None
+    assert StoredMaps(tmp_path / "missing.json").get("k1") is None
+    (tmp_path / "bad.json").write_text("{not json")
+    assert StoredMaps(tmp_path / "bad.json").get("k1") is None
+    cache = MapCache(tmp_path / "cache")
+    cache.put("k2", {"cache_key": "k2"})
+    both = FirstHit(cache, stored)
+    assert both.get("k2") == {"cache_key": "k2"} and both.get("k1") == entry
+    assert both.get("k3") is None

@@ -45,6 +45,16 @@ def _cache_dir(args):
     return MapCache(default_cache_dir(REPO_ROOT))
 
 
+def _map_sources(args):
+    """The map cache, then the committed ``maps.json`` (``--maps DIR``), for the gate."""
+    from pipeline.envelope import FirstHit, StoredMaps
+
+    cache = _cache_dir(args)
+    if getattr(args, "no_cache", False):
+        return cache
+    return FirstHit(cache, StoredMaps(Path(args.maps) / "maps.json"))
+
+
 def _options(args):
     from pipeline.maps import MapOptions
 
@@ -111,6 +121,9 @@ def register(sub) -> None:
                                    "every failed criterion.")
     _common(c)
     c.add_argument("--json", action="store_true", help="print JSON")
+    c.add_argument("--maps", type=Path, default=REPO_ROOT / "generated" / "maps", metavar="DIR",
+                   help="also take margins from DIR/maps.json where its maps match the "
+                        "design and engine exactly (default generated/maps)")
     c.add_argument("--incline-step", type=float, default=0.5, metavar="DEG",
                    help="incline spacing of the margin search (default 0.5 deg)")
     c.set_defaults(func=cmd_check)
@@ -197,7 +210,7 @@ def cmd_check(args) -> int:
     with _executor(args) as ex:
         try:
             report = check_design(walker, targets, options=opts, engine=args.engine,
-                                  cache=_cache_dir(args), executor=ex,
+                                  cache=_map_sources(args), executor=ex,
                                   check_step_deg=args.incline_step, only=args.only,
                                   stress=stress_criterion(args.bom))
         except ValueError as e:
