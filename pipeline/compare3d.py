@@ -54,6 +54,7 @@ class CompareOptions:
     slopes_deg: tuple[float, ...] = DEFAULT_SLOPES_DEG
     steps: int = DEFAULT_STEPS
     trace_slope_deg: float | None = None
+    ramps: tuple[int, ...] = (1, 2, 3)
 
     def __post_init__(self):
         if not self.slopes_deg:
@@ -62,6 +63,10 @@ class CompareOptions:
             raise ValueError(f"inclines must be finite, got {self.slopes_deg}")
         if self.steps < 1:
             raise ValueError(f"steps must be >= 1, got {self.steps}")
+        from pipeline.ramps import RAMPS
+        bad = [r for r in self.ramps if r not in RAMPS]
+        if bad:
+            raise ValueError(f"unknown ramp(s) {bad}; allowed: {sorted(RAMPS)}")
 
 
 def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
@@ -74,6 +79,7 @@ def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
     return digest({"version": VERSION, "walker": walker.to_flat(), "bom": bom_sha256,
                    "slopes_deg": [float(s) for s in options.slopes_deg],
                    "steps": options.steps, "trace": options.trace_slope_deg,
+                   "ramps": list(options.ramps),
                    "mujoco": mujoco.__version__,
                    "sources": {s: file_digest(str(root / s)) for s in _SOURCES}})
 
@@ -158,6 +164,34 @@ def _mujoco_run(spec, walker, slope: float, g, steps: int, record: bool):
     return d, res
 
 
+def _ramp_run(spec, walker, k: int, record: bool):
+    """One of the thesis's ramps (FACTS section 5) from the planar fixed point at its first
+    plateau: per plateau walked / fell, steps, settling, step length, speed."""
+    from pipeline import ramps
+    from pipeline.errors import PdwError
+
+    ramp = ramps.RAMPS[k]
+    surf = ramps.ramp_surface(ramp)
+    try:
+        start = ramps.planar_start(walker, surf.plateau_slopes_rad[0])
+    except PdwError as e:
+        return {"ramp": k, "name": ramp.name, "outcome": "no_start", "detail": str(e),
+                "plateaus": []}, None
+    res = ramps.simulate(spec, walker, surf, start, record=record)
+    plateaus = [{kk: (_f(v) if isinstance(v, float) else v) for kk, v in p.items()}
+                for p in ramps.plateau_summary(res, surf)]
+    walked = [p["slope_deg"] for p in plateaus if p["status"] == "walked"]
+    fell = [p["slope_deg"] for p in plateaus if p["status"] not in ("walked", "not reached")]
+    settle = [p["settle_steps"] for p in plateaus[1:] if p["status"] == "walked"
+              and p["settle_steps"] is not None]
+    return {"ramp": k, "name": ramp.name, "outcome": res.outcome.value, "detail": res.detail,
+            "steps": res.n_steps, "start": start.note,
+            "walked_deg": [walked[0], walked[-1]] if walked else None,
+            "fell_at_deg": fell[0] if fell else None,
+            "settle_steps_max": max(settle) if settle else None,
+            "plateaus": plateaus}, res
+
+
 def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOptions(),
             progress: bool = False) -> tuple[dict, bytes]:
     """(document, PNG) of the comparison (module docstring)."""
@@ -197,11 +231,19 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
         if w.trajectories:
             planar_trace = (np.concatenate([tr.t for tr in w.trajectories]),
                             np.concatenate([tr.qd[:, 0] for tr in w.trajectories]))
+    ramp_docs, ramp1 = [], None
+    for k in options.ramps:
+        d, res = _ramp_run(spec, walker, k, record=(k == options.ramps[0]))
+        ramp_docs.append(d)
+        if k == options.ramps[0]:
+            ramp1 = (d, res)
     doc = {
         "key": comparison_key(walker, bom_sha256, options),
+        "ramps": ramp_docs,
         "units": {"slope": "deg (negative downhill)", "step_length": "m", "speed": "m/s",
                   "period": "s"},
         "options": {"slopes_deg": list(options.slopes_deg), "steps": options.steps,
+                    "ramps": list(options.ramps), "trace_slope_deg": options.trace_slope_deg,
                     "planar_walk_steps": PLANAR_WALK_STEPS},
         "thesis_adams_range_deg": list(THESIS_ADAMS_RANGE_DEG),
         "planar_bilateral_range_deg": _span([r["slope_deg"] for r in rows
@@ -212,7 +254,7 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
         "trace_slope_deg": tdeg,
         "rows": rows,
     }
-    png = figure(doc, planar_trace, runs[tdeg])
+    png = figure(doc, planar_trace, runs[tdeg], ramp1)
     return doc, png
 
 
@@ -221,23 +263,26 @@ def _span(deg: Sequence[float]):
     return [max(deg), min(deg)] if deg else None
 
 
-def figure(doc: Mapping, planar_trace, run) -> bytes:
-    """Steps walked against incline (planar and thesis bands shaded) and the hip velocity
-    of the planar gait and the 3D run at ``doc['trace_slope_deg']``."""
+def figure(doc: Mapping, planar_trace, run, ramp=None) -> bytes:
+    """Steps walked against incline (planar and thesis bands shaded), the hip velocity of
+    the planar gait and the 3D run at ``doc['trace_slope_deg']``, and (``ramp`` = (summary,
+    SimResult)) the first ramp's hip velocity and plateau inclines against time."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     rows = doc["rows"]
     deg = np.array([r["slope_deg"] for r in rows])
-    fig, ax = plt.subplots(2, 1, figsize=(9, 6.5))
+    n = 3 if ramp is not None and ramp[1] is not None else 2
+    fig, ax = plt.subplots(n, 1, figsize=(9, 3.3 * n))
     a = ax[0]
     lo, hi = doc["thesis_adams_range_deg"]
     a.axvspan(hi, lo, color="0.85", label="thesis Adams: walks")
-    for key, colour, lab in (("planar_bilateral", "tab:green", "planar, bilateral heel strike"),
-                             ("planar_unilateral", "tab:orange", "planar, unilateral heel strike")):
+    for key, colour, lab, dy in (
+            ("planar_unilateral", "tab:orange", "planar, unilateral heel strike", 2.0),
+            ("planar_bilateral", "tab:green", "planar, thesis bilateral heel strike", 1.0)):
         ok = [r[key]["walks"] for r in rows]
-        a.scatter(deg[ok], np.full(sum(ok), doc["options"]["steps"] + 1.5), marker="s",
+        a.scatter(deg[ok], np.full(sum(ok), doc["options"]["steps"] + dy), marker="s",
                   color=colour, label=f"{lab}: stable gait")
     n3 = np.array([r["mujoco"]["steps"] for r in rows])
     a.bar(deg, n3, width=0.3, color="tab:blue", label="3D (MuJoCo): steps walked")
@@ -262,6 +307,20 @@ def figure(doc: Mapping, planar_trace, run) -> bytes:
     b.set_title(f"hip velocity at {doc['trace_slope_deg']:.2f} deg (the two legs differ: "
                 "alternating steps differ)", fontsize=9)
     b.legend(fontsize=7)
+    if n == 3:
+        summary, res = ramp
+        c = ax[2]
+        c.plot(res.trace.t, res.trace.hip_speed, color="k", lw=0.5)
+        c.set_xlabel("time [s]")
+        c.set_ylabel("hip velocity along the ground [m/s]")
+        c2 = c.twinx()
+        tt = [s_.t_s for s_ in res.steps]
+        inc = [summary["plateaus"][s_.plateau]["slope_deg"] for s_ in res.steps]
+        c2.step(tt, inc, where="post", color="tab:red", lw=0.8)
+        c2.set_ylabel("plateau incline [deg]", color="tab:red")
+        c.set_title(f"3D on {summary['name']}: {summary['outcome']} "
+                    f"(walked {summary['walked_deg']} deg, fell at {summary['fell_at_deg']} deg; "
+                    "thesis Adams: walks to -4.7, falls at -4.8)", fontsize=8)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100, metadata={"Software": None})

@@ -172,9 +172,11 @@ class Start:
 
 
 def planar_start(params, slope: float, toward: float = math.radians(-3.0)) -> Start:
-    """The planar fixed point at ``slope``, else at the nearest incline towards ``toward``
-    (0.1° steps) that has one."""
-    from pipeline.walker.gait import find_gait
+    """The planar fixed point at ``slope``. If the default guess does not converge there,
+    the nearest incline towards ``toward`` (0.1° steps) that has one is found and the gait
+    is continued back to ``slope`` in slope; if the branch ends first, the last incline it
+    reached is used (and said in ``note``)."""
+    from pipeline.walker.gait import continue_in_slope, find_gait
     from pipeline.walker.kneed import KneedWalker
 
     w = KneedWalker(params)
@@ -183,11 +185,21 @@ def planar_start(params, slope: float, toward: float = math.radians(-3.0)) -> St
     for i in range(max(n, 1) + 1):
         s = slope + i * step
         g = find_gait(w, s, w.default_guess(s), try_period_two=False, settle_steps=10)
-        if g.state is not None and g.outcome.walks:
-            note = ("planar fixed point at the first incline" if i == 0 else
-                    f"no planar fixed point at {math.degrees(slope):.2f} deg; "
-                    f"used the one at {math.degrees(s):.2f} deg")
-            return Start(s, np.asarray(g.state, dtype=float), note)
+        if g.state is None or not g.outcome.walks:
+            continue
+        if i == 0:
+            return Start(s, np.asarray(g.state, dtype=float),
+                         "planar fixed point at the first incline")
+        back = [slope + j * step for j in range(i, -1, -1)]
+        c = continue_in_slope(w, back, g.state)
+        reached = [(v, gg) for v, gg in zip(c.values, c.gaits)
+                   if gg is not None and gg.state is not None and gg.outcome.walks and gg.stable]
+        v, gg = reached[-1] if reached else (s, g)
+        note = ("planar fixed point at the first incline (continued in slope from "
+                f"{math.degrees(s):.2f} deg)" if abs(v - slope) < 1e-12 else
+                f"no planar fixed point at {math.degrees(slope):.2f} deg; used the one at "
+                f"{math.degrees(v):.2f} deg")
+        return Start(v, np.asarray(gg.state, dtype=float), note)
     raise PdwError(f"the planar walker has no fixed point between {math.degrees(slope):.2f} "
                    f"and {math.degrees(toward):.2f} deg to start from")
 

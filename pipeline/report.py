@@ -450,13 +450,15 @@ def threed_section(out_dir: Path, walker, bom_sha256: str) -> dict:
                                     CompareOptions, comparison_key)
 
     doc = _read_json(out_dir / COMPARE_FILE)
-    base = {"available": False, "rows": [], "thesis_range_deg": list(THESIS_ADAMS_RANGE_DEG)}
+    base = {"available": False, "rows": [], "ramps": [],
+            "thesis_range_deg": list(THESIS_ADAMS_RANGE_DEG)}
     if not isinstance(doc, Mapping) or "rows" not in doc:
         return {**base, "status": na(f"no {COMPARE_FILE} (run `pdw compare3d`)")}
     try:
         o = doc["options"]
-        key = comparison_key(walker, bom_sha256, CompareOptions(tuple(o["slopes_deg"]),
-                                                                int(o["steps"])))
+        key = comparison_key(walker, bom_sha256, CompareOptions(
+            tuple(o["slopes_deg"]), int(o["steps"]), o.get("trace_slope_deg"),
+            tuple(o.get("ramps", ()))))
     except (KeyError, TypeError, ValueError) as e:
         return {**base, "status": na(f"unreadable {COMPARE_FILE}: {e}")}
     fresh = doc.get("key") == key
@@ -472,9 +474,13 @@ def threed_section(out_dir: Path, walker, bom_sha256: str) -> dict:
                      "unilateral_legs_m": _leg_lengths(u),
                      "mujoco": m["outcome"], "mujoco_steps": m["steps"],
                      "mujoco_detail": m.get("detail", ""), "mujoco_legs_m": _leg_lengths(m)})
+    ramps = [{"ramp": d.get("ramp"), "name": d.get("name"), "outcome": d.get("outcome"),
+              "walked_deg": d.get("walked_deg"), "fell_at_deg": d.get("fell_at_deg"),
+              "settle_steps_max": d.get("settle_steps_max"), "steps": d.get("steps"),
+              "detail": d.get("detail", "")} for d in doc.get("ramps", [])]
     png = out_dir / COMPARE_PNG
     state = "fresh" if fresh else "stale (computed for another design or code: run `pdw compare3d`)"
-    return {**base, "available": True, "fresh": fresh, "rows": rows,
+    return {**base, "available": True, "fresh": fresh, "rows": rows, "ramps": ramps,
             "steps": doc["options"]["steps"],
             "status": f"{COMPARE_FILE}: {state}; {len(rows)} inclines, the 3D model walked up "
                       f"to {doc['options']['steps']} steps on each",

@@ -13,7 +13,7 @@ from pipeline.atomic import dumps_json  # noqa: E402
 from pipeline.report import threed_section  # noqa: E402
 
 SLOPE_DEG = -3.0
-OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3)
+OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3, ramps=(3,))
 
 
 @pytest.fixture(scope="module")
@@ -30,6 +30,24 @@ def test_options_reject_bad_values():
         compare3d.CompareOptions(steps=0)
     with pytest.raises(ValueError, match="finite"):
         compare3d.CompareOptions(slopes_deg=(math.nan,))
+    with pytest.raises(ValueError, match="unknown ramp"):
+        compare3d.CompareOptions(ramps=(4,))
+
+
+def test_ramp_3_like_the_thesis(result):
+    """Ramp 3 (-2 ... -5 deg by -0.5, 10 m plateaus) in 3D: the thesis's Adams model walked
+    to -4.7 deg and settled within 3-4 steps of each change; ours walks every plateau from
+    -2 deg to at least -4 deg, settles within 8 steps, and ends with a named outcome."""
+    (r,) = result[0]["ramps"]
+    assert r["ramp"] == 3 and r["walked_deg"][0] == -2.0
+    assert r["walked_deg"][1] <= -4.0
+    assert r["settle_steps_max"] is not None and r["settle_steps_max"] <= 8
+    assert r["outcome"] in ("walked",) or r["outcome"].startswith("fall")
+    if r["fell_at_deg"] is not None:
+        assert r["fell_at_deg"] < r["walked_deg"][1]
+    walked = [p for p in r["plateaus"] if p["status"] == "walked"]
+    speeds = [p["speed_m_s"] for p in walked]
+    assert all(a < b for a, b in zip(speeds, speeds[1:]))   # steeper: faster
 
 
 @pytest.mark.parametrize("convention", ["unilateral", "bilateral"])
@@ -108,8 +126,8 @@ def test_report_section_fresh_stale_missing(result, built, tmp_path):
 def test_cli_writes_files_and_rejects_bad_steps(tmp_path, capsys):
     from pipeline.cli import main
 
-    rc = main(["compare3d", "--slopes-deg", "-8", "--steps", "2", "--out", str(tmp_path),
-               "--json"])
+    rc = main(["compare3d", "--slopes-deg", "-8", "--steps", "2", "--ramps", "--out",
+               str(tmp_path), "--json"])
     assert rc == 0
     doc = json.loads(capsys.readouterr().out)
     assert (tmp_path / compare3d.COMPARE_FILE).is_file()
@@ -118,4 +136,5 @@ def test_cli_writes_files_and_rejects_bad_steps(tmp_path, capsys):
     assert not row["mujoco"]["walks"] and row["mujoco"]["outcome"] != "steps_done"
     assert np.isclose(row["slope_deg"], -8.0)
     assert main(["compare3d", "--steps", "0", "--out", str(tmp_path / "x")]) != 0
+    assert main(["compare3d", "--ramps", "7", "--out", str(tmp_path / "x")]) != 0
     assert not (tmp_path / "x").exists()

@@ -111,7 +111,7 @@ def cmd_compare3d(args) -> int:
     try:
         opts = compare3d.CompareOptions(
             slopes_deg=tuple(args.slopes_deg) if args.slopes_deg else compare3d.DEFAULT_SLOPES_DEG,
-            steps=args.steps)
+            steps=args.steps, ramps=tuple(args.ramps))
     except ValueError as e:
         raise PdwError(str(e)) from e
     sha = json.loads(result.files["massprops.json"].decode())["bom_sha256"]
@@ -133,6 +133,11 @@ def cmd_compare3d(args) -> int:
     print(f"walks: planar unilateral {rng(doc['planar_unilateral_range_deg'])}, planar bilateral "
           f"{rng(doc['planar_bilateral_range_deg'])}, 3D {rng(doc['mujoco_range_deg'])}; "
           f"thesis Adams {rng(doc['thesis_adams_range_deg'])}")
+    for rp in doc["ramps"]:
+        w = rp.get("walked_deg")
+        print(f"{rp['name']}: {rp['outcome']}; walked "
+              f"{'none' if not w else f'{w[0]:g} … {w[1]:g} deg'}, fell at "
+              f"{rp.get('fell_at_deg')}, settles within {rp.get('settle_steps_max')} steps")
     print(f"{len(changed)} file(s) written in {args.out}")
     return 0
 
@@ -146,6 +151,8 @@ def register_compare3d(sub) -> None:
     c.add_argument("--slopes-deg", type=float, nargs="+", metavar="DEG",
                    help="inclines [deg] (default -1 ... -5 by 0.5)")
     c.add_argument("--steps", type=int, default=20, help="3D steps per incline (default 20)")
+    c.add_argument("--ramps", type=int, nargs="*", default=[1, 2, 3], metavar="N",
+                   help="thesis ramps to walk as well (default 1 2 3; none: --ramps)")
     c.add_argument("--json", action="store_true", help="print the document as JSON")
     c.add_argument("--bom", default="bom", help="BOM directory (default bom)")
     c.add_argument("--out", default="generated", help="output directory (default generated)")
