@@ -144,12 +144,13 @@ def cmd_compare3d(args) -> int:
 
 def register_compare3d(sub) -> None:
     c = sub.add_parser("compare3d", help="3D (MuJoCo) vs planar walking envelope",
-                       description="Per incline: the planar gait with the thesis's bilateral "
-                                   "heel strike, with a unilateral (push-only) one, and the 3D "
-                                   "model's walk from the planar fixed point. Writes "
-                                   "<out>/compare3d.json and compare3d.png (read by the report).")
+                       description="Per incline: the planar gait with the physical (unilateral) "
+                                   "heel strike, with the thesis's bilateral one, and the 3D "
+                                   "model's walk from the planar fixed point; then the thesis's "
+                                   "ramps in 3D. Writes <out>/compare3d.json and compare3d.png "
+                                   "(read by the report).")
     c.add_argument("--slopes-deg", type=float, nargs="+", metavar="DEG",
-                   help="inclines [deg] (default -1 ... -5 by 0.5)")
+                   help="inclines [deg] (default -0.5 ... -5.5 by 0.5)")
     c.add_argument("--steps", type=int, default=20, help="3D steps per incline (default 20)")
     c.add_argument("--ramps", type=int, nargs="*", default=[1, 2, 3], metavar="N",
                    help="thesis ramps to walk as well (default 1 2 3; none: --ramps)")
