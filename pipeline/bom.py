@@ -31,6 +31,7 @@ from typing import Any, ClassVar, Mapping, Union
 import numpy as np
 
 from pipeline.errors import ValidationError
+from pipeline.massprops import FdmSettings
 from pipeline.model import SPECS
 from pipeline.yamlsrc import YamlSource, format_path, load_yaml_source
 
@@ -173,16 +174,11 @@ class BoughtPart:
 
 
 @dataclass(frozen=True)
-class PrintSettings:
-    """FDM print settings (named profile or inline). Lengths in m; infill in [0, 1]."""
+class PrintSettings(FdmSettings):
+    """FDM print settings of a printed part: :class:`pipeline.massprops.FdmSettings` (lengths
+    in m, infill in [0, 1]) with the profile's ``name`` ("" for an inline mapping)."""
 
-    name: str
-    perimeters: int
-    line_width_m: float
-    layer_height_m: float
-    top_layers: int
-    bottom_layers: int
-    infill_fraction: float
+    name: str = ""
 
 
 @dataclass(frozen=True)

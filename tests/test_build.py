@@ -86,7 +86,9 @@ def test_bom_total_equals_sum_of_segments(first):
 # masses, so m_U ~0.65 and m_B ~0.34-0.36 kg (README, "How close the default design
 # is to Table 3-2"). strict: once the design is
 # in range the XPASS fails, so remove the marker then.
-DESIGN_OPEN = pytest.mark.xfail(strict=True, reason="default design not yet tuned to Table 3-2")
+DESIGN_OPEN = pytest.mark.xfail(strict=True, reason=(
+    "the BOM's masses put m_U, m_B, I_B, l_B outside Table 3-2; positions cannot fix masses "
+    "(needs a lighter design or weighed parts: README, How close the default design is)"))
 
 
 @DESIGN_OPEN
