@@ -3,6 +3,8 @@
     .venv/bin/python benchmarks/bench_kneed.py [--repeat N]
 
 Prints per case the outcome, the max state difference after one step and the speed ratio.
+The walker: the Table 3-2 nominal with the printed foot arc (±0.5 rad) and the default
+(unilateral) heel strike, started from its own fixed points (``default_guess``).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import time
 import numpy as np
 
 from pipeline.model import thesis_nominal
-from pipeline.walker.kneed import KneedWalker, table_3_1_state
+from pipeline.walker.kneed import KneedWalker
 
 
 def _time(w, x0, slope, repeat):
@@ -31,13 +33,13 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=5)
     args = ap.parse_args(argv)
-    P = thesis_nominal()
-    x0 = table_3_1_state()
+    P = thesis_nominal().with_values({"foot_arc": 0.5})
     cases = [(knee, deg) for knee in ("plastic", "compliant") for deg in (-2.0, -3.0, -4.0)]
     ok = True
     print(f"{'knee':10s} {'slope':>6s} {'outcome':8s} {'max|dx|':>9s} {'fast ms':>8s} {'ref ms':>8s} {'ratio':>6s}")
     for knee, deg in cases:
         s = math.radians(deg)
+        x0 = KneedWalker(P).default_guess(s)
         rf, tf = _time(KneedWalker(P, engine="fast", knee=knee), x0, s, args.repeat)
         rr, tr = _time(KneedWalker(P, engine="reference", knee=knee), x0, s, max(1, args.repeat // 2))
         same = rf.outcome is rr.outcome

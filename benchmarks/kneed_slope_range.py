@@ -1,5 +1,6 @@
-"""Incline range of the nominal kneed walker: continuation in slope (0.1° steps, 0 … −6°)
-from its −2° fixed point (``find_slope_range``). Prints each slope's outcome, max|λ|,
+"""Incline range of the nominal kneed walker with the thesis's bilateral heel strike (the
+source of ``kneed._GUESS_STATES``): continuation in slope (0.1° steps, 0 … −6°) from its
+−2° fixed point (``find_slope_range``). Prints each slope's outcome, max|λ|,
 step period/length and the fixed point. Run: ``python benchmarks/kneed_slope_range.py
 [compliant|plastic]`` (about 1 min)."""
 
@@ -14,7 +15,7 @@ from pipeline.walker.kneed import KneedWalker
 
 
 def main(knee: str = "compliant") -> None:
-    w = KneedWalker(thesis_nominal(), knee=knee)
+    w = KneedWalker(thesis_nominal(), knee=knee, heel_strike="bilateral")
     slopes = [math.radians(-0.1 * i) for i in range(60, -1, -1)]   # −6° … 0°, ascending
     seed = min(range(len(slopes)), key=lambda i: abs(slopes[i] - math.radians(-2.0)))
     sr = find_slope_range(w, slopes, w.default_guess(slopes[seed]), seed_order=[seed],

@@ -1,8 +1,9 @@
 """Period-one gaits of the planar kneed walker with the *unilateral* (physical) heel strike.
 
 ``KneedOptions(heel_strike="unilateral")``: at heel strike the trailing foot leaves unless
-it is pressed (complementarity, normal impulse >= 0), unlike the default ``"bilateral"``
-(thesis) convention in which the ground pulls the trailing foot (docs/kneed_model.md).
+it is pressed (complementarity, normal impulse >= 0; the pipeline's default since this
+search), unlike the thesis's ``"bilateral"`` convention in which the ground pulls the
+trailing foot (docs/kneed_model.md). The bilateral guesses below are taken explicitly.
 
 What it does
 ------------
@@ -199,7 +200,7 @@ def diagnose(slope_deg: float = -2.0) -> None:
     """The nominal walker started in the bilateral gait's state under the unilateral impact."""
     s = math.radians(slope_deg)
     p = thesis_nominal()
-    wb = KneedWalker(p)
+    wb = KneedWalker(p, heel_strike="bilateral")
     wu = KneedWalker(p, heel_strike="unilateral")
     x0 = wb.default_guess(s)
     rb, ru = wb.step(x0, s), wu.step(x0, s)
