@@ -4,7 +4,8 @@ For each incline of a list (default −0.5° … −5.5° by 0.5°, constant slo
 
 * **planar, unilateral heel strike** (push-only ground, as in MuJoCo and on the robot; the
   pipeline's model, used by ``pdw maps`` and ``pdw check``): a period-one gait by
-  :func:`pipeline.walker.gait.find_gait` from the convention's default guess, confirmed by
+  :func:`pipeline.walker.gait.find_gait` by continuation in slope from the middle incline
+  outwards (from the convention's default guess where that fails), confirmed by
   a forward walk; its max |λ|, step length, speed, and the two legs' step lengths and
   periods (the *leg mismatch*);
 * **planar, bilateral heel strike** (the thesis's DAE convention, in which the ground pulls
@@ -199,22 +200,36 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
     from pipeline.walker.kneed import KneedWalker
 
     slopes = [math.radians(s) for s in options.slopes_deg]
-    rows, runs, gaits = [], {}, {}
-    it = slopes
+    runs, gaits = {}, {}
+    it = None
     if progress:
         from tqdm import tqdm
-        it = tqdm(slopes, desc="3D vs planar", unit="incline")
+        it = tqdm(total=len(slopes), desc="3D vs planar", unit="incline")
     from pipeline.walker.kneed import HeelStrike
 
+    # continuation from the middle incline outwards (each side from the middle's gaits)
+    mid = len(slopes) // 2
+    order = list(range(mid, len(slopes))) + list(range(mid - 1, -1, -1))
+    by_index, start_last = {}, None
     last = {HeelStrike.UNILATERAL: None, HeelStrike.BILATERAL: None}
-    for s in it:
+    for i in order:
+        if i == mid - 1 and start_last is not None:
+            last = dict(start_last)
+        s = slopes[i]
         uni, g = _planar(walker, s, HeelStrike.UNILATERAL, last)
         bi, _ = _planar(walker, s, HeelStrike.BILATERAL, last)
+        if i == mid:
+            start_last = dict(last)
         d3, res = _mujoco_run(spec, walker, s, g, options.steps, record=True)
         deg = math.degrees(s)
-        rows.append({"slope_deg": round(deg, 9), "planar_bilateral": bi,
-                     "planar_unilateral": uni, "mujoco": d3})
+        by_index[i] = {"slope_deg": round(deg, 9), "planar_bilateral": bi,
+                       "planar_unilateral": uni, "mujoco": d3}
         runs[deg], gaits[deg] = res, g
+        if it is not None:
+            it.update(1)
+    if it is not None:
+        it.close()
+    rows = [by_index[i] for i in range(len(slopes))]
     walk_deg = [r["slope_deg"] for r in rows if r["planar_unilateral"]["walks"]]
     if options.trace_slope_deg is not None:
         tdeg = min(runs, key=lambda d: abs(d - options.trace_slope_deg))
