@@ -91,3 +91,34 @@ def test_simulate_writes_plot_and_steps(capsys, tmp_path):
 def test_kneed_rejects_unknown_parameter(capsys):
     rc, _, err = run(capsys, "gait", "--model", "kneed", "--slope-deg", "-3", "--set", "m_X=1")
     assert rc == 2 and "unknown parameter" in err
+
+
+@pytest.mark.skipif(not HAS_KNEED, reason="kneed model not available")
+def test_kneed_heel_strike_conventions(capsys, tmp_path):
+    """The thesis's bilateral impact reproduces Table 3-1 (trailing knee folding at about
+    -5 rad/s near -1.4 deg); the default physical one is a different, slower-folding gait."""
+    import math
+    from dataclasses import fields
+
+    import yaml
+
+    from pipeline.model import PlanarLeg, thesis_nominal
+
+    P = thesis_nominal()
+    leg = {f.name: getattr(P.outer, f.name) for f in fields(PlanarLeg)}
+    path = tmp_path / "nominal.yaml"
+    path.write_text(yaml.safe_dump({"legs": {"outer": leg, "inner": leg},
+                                    "hip": {"M": P.M, "I_H": P.I_H}}))
+    rc, out, _ = run(capsys, "gait", "--model", "kneed", "--slope-deg", "-1.4", "--heel-strike",
+                     "bilateral", "--params", str(path), "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["outcome"] == "converged"
+    assert d["fixed_point"]["dtheta_wK"] == pytest.approx(-5.06, abs=0.15)
+    assert math.isclose(d["fixed_point"]["theta_sU"], 0.124, abs_tol=0.005)
+    rc, out, _ = run(capsys, "gait", "--model", "kneed", "--slope-deg", "-1.4",
+                     "--params", str(path), "--json")
+    assert rc == 0
+    d = json.loads(out)
+    assert d["outcome"] == "converged" and d["stable"]
+    assert -3.0 < d["fixed_point"]["dtheta_wK"] < -1.0

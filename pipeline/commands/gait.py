@@ -76,6 +76,8 @@ def _kneed_setup(args) -> ModelSetup:
     kw = {}
     if args.engine:
         kw["engine"] = args.engine
+    if getattr(args, "heel_strike", None):
+        kw["heel_strike"] = args.heel_strike
     try:
         model = kneed.KneedWalker(params, **kw)
     except (TypeError, ValueError) as e:
@@ -137,6 +139,9 @@ def _common(p: argparse.ArgumentParser) -> None:
                         "present, else the thesis nominal)")
     p.add_argument("--engine", choices=("fast", "reference"),
                    help="kneed: integration engine")
+    p.add_argument("--heel-strike", choices=("unilateral", "bilateral"),
+                   help="kneed: physical unilateral impact (default) or the thesis's "
+                        "bilateral one (reproduces Table 3-1)")
     p.add_argument("--state", type=float, nargs="+", metavar="X",
                    help="initial section state, in the model's state order")
     p.add_argument("--from-table-3-1", action="store_true",
