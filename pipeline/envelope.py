@@ -228,20 +228,21 @@ class Prober:
         total = value - near
         h_min = abs(total) / (self.substeps * 2 ** self.max_halvings)
         h = total / self.substeps
-        v, x_prev, h_prev = near, None, None
+        v, x_prev, h_prev, J = near, None, None, None
         while abs(value - v) > 1e-12 * max(1.0, abs(value)):
             step = h if abs(h) < abs(value - v) else value - v
             guess = x if x_prev is None else x + (x - x_prev) * (step / h_prev)
-            g = _fixed_point(self._model(v + step), s, guess)
+            g = _fixed_point(self._model(v + step), s, guess, J)
             if g.state is None:
                 if x_prev is not None:   # the secant may overshoot: try the plain guess
-                    g = _fixed_point(self._model(v + step), s, x)
+                    g = _fixed_point(self._model(v + step), s, x, J)
                 if g.state is None:
                     h = 0.5 * step
                     if abs(h) < h_min:
                         return None   # the branch ends (or turns) before ``value``
                     continue
             x_prev, h_prev, x, v = x, step, g.state, v + step
+            J = g.newton.jacobian if g.newton is not None else None
             h = step * 1.5 if abs(step * 1.5) <= abs(total / self.substeps) else total / self.substeps
         gs, cs = classify_slopes(self._model(value), (s,), [(0, x)], self.spec.guess,
                                  self.options)

@@ -61,7 +61,7 @@ from pipeline.walker.gait import (Gait, GaitOutcome, continuation, find_gait, ga
 from pipeline.walker.outcomes import Outcome, StepResult
 
 MAPS_VERSION = 2  # bump when the classification below changes meaning
-JAC_REL_STEP = 1e-6  # relative step of the multipliers' central differences (find_gait's)
+JAC_REL_STEP = 1e-6  # relative step of the multipliers' (forward) differences
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
@@ -414,8 +414,8 @@ def _confirm(model, g: Gait, options: MapOptions) -> CellResult:
 
 def _solve(model, slope: float, guess: np.ndarray) -> Gait:
     """Period-one gait near ``guess``: Newton, then (converged) the multipliers and
-    metrics, as ``find_gait(..., settle_steps=0, try_period_two=False)`` (without its
-    repeated identical Newton from the same guess when the first fails)."""
+    metrics, as ``find_gait(..., settle_steps=0, try_period_two=False, central=False)``
+    (without its repeated identical Newton from the same guess when the first fails)."""
     g = _fixed_point(model, slope, guess)
     if g.outcome is not GaitOutcome.CONVERGED:
         return g
@@ -423,21 +423,33 @@ def _solve(model, slope: float, guess: np.ndarray) -> Gait:
 
 
 def _with_multipliers(model, g: Gait) -> Gait:
-    """A converged gait of ``_fixed_point`` completed with multipliers and metrics."""
+    """A converged gait of ``_fixed_point`` completed with multipliers (forward
+    differences from the converged map value: n map evaluations, not 2n) and metrics."""
     try:
         return gait_at(model, g.state, g.slope, 1, GaitOutcome.CONVERGED, g.newton,
-                      JAC_REL_STEP)
+                       JAC_REL_STEP, central=False)
     except ArithmeticError as e:  # e.g. a degenerate zero-time "gait" (standing still)
         return Gait(GaitOutcome.NO_FIXED_POINT, g.slope, tuple(model.state_names),
                     reason=f"gait search failed: {type(e).__name__}: {e}")
 
 
-def _fixed_point(model, slope: float, guess: np.ndarray) -> Gait:
+def _jacobian_of(g: Gait | None) -> np.ndarray | None:
+    """The best ∂P/∂x estimate a converged gait carries (multipliers', else Newton's)."""
+    if g is None or g.outcome is not GaitOutcome.CONVERGED:
+        return None
+    if g.jacobian is not None:
+        return g.jacobian
+    return None if g.newton is None else g.newton.jacobian
+
+
+def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None = None) -> Gait:
     """A period-one fixed point by Newton only (outcome CONVERGED with ``state`` and
-    ``newton``, no multipliers: for continuation steps whose result is not reported)."""
+    ``newton``, no multipliers: for continuation steps whose result is not reported).
+    ``J0``: a neighbouring fixed point's ∂P/∂x to start Newton from (see
+    :func:`newton_fixed_point`)."""
     names = tuple(model.state_names)
     try:
-        nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope)
+        nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0)
     except ArithmeticError as e:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names,
                     reason=f"gait search failed: {type(e).__name__}: {e}")
@@ -534,16 +546,24 @@ def classify_slopes(model, slopes: Sequence[float], seeds: Sequence[tuple[int, n
             if not idx:
                 continue
             vals = [slopes[i]] + [slopes[j] for j in idx]
+            cell_of = {v: j for v, j in zip(vals[1:], idx)}
+            last_J = [_jacobian_of(g)]   # Newton starts from the latest neighbour's ∂P/∂x
 
             def solve(s, x, _i=i, _g=g):
-                return _g if s == slopes[_i] else _fixed_point(model, s, x)
-            c = continuation(solve, vals, g.state)
-            for k, gg in enumerate(c.gaits[1:]):
-                if gg is not None and gg.outcome is GaitOutcome.CONVERGED:
-                    # multipliers only for the cells (not the halved continuation steps)
-                    gg = _with_multipliers(model, gg)
-                    if gg.outcome is GaitOutcome.CONVERGED:
-                        gaits[idx[k]] = gg
+                if s == slopes[_i]:
+                    return _g
+                gg = _fixed_point(model, s, x, last_J[0])
+                if gg.outcome is GaitOutcome.CONVERGED:
+                    j = cell_of.get(s)
+                    if j is not None:
+                        # multipliers only for the cells (not the halved continuation steps)
+                        gm = _with_multipliers(model, gg)
+                        if gm.outcome is GaitOutcome.CONVERGED:
+                            gaits[j] = gm
+                            gg = gm
+                    last_J[0] = _jacobian_of(gg)
+                return gg
+            continuation(solve, vals, g.state)
 
     for i, x in seeds:
         if cells[i] is not None:
@@ -650,14 +670,20 @@ def run_spine(job: SpineJob) -> tuple[str, list[np.ndarray | None]]:
         return job.map_name, out
     out[job.start] = np.asarray(g0.state)
 
+    last_J = [_jacobian_of(g0)]
+
     def solve(v: float, x: np.ndarray) -> Gait:
         if abs(v - job.start) < 1e-12:
             return g0
-        return _fixed_point(model_at(v), job.slope, x)
+        g = _fixed_point(model_at(v), job.slope, x, last_J[0])
+        if g.outcome is GaitOutcome.CONVERGED:
+            last_J[0] = _jacobian_of(g)
+        return g
 
     for idx in (list(range(job.start, n)), list(range(job.start, -1, -1))):
         if len(idx) < 2:
             continue
+        last_J[0] = _jacobian_of(g0)
         c = continuation(solve, [float(k) for k in idx], g0.state)
         for k, g in zip(idx, c.gaits):
             if g is not None and g.outcome is GaitOutcome.CONVERGED:

@@ -65,7 +65,7 @@ def test_solve_equals_find_gait(gait):
     m, g = gait
     guess = g.state * (1 + 2e-2)
     a = _solve(m, GAMMA, guess)
-    b = find_gait(m, GAMMA, guess, settle_steps=0, try_period_two=False)
+    b = find_gait(m, GAMMA, guess, settle_steps=0, try_period_two=False, central=False)
     assert a.outcome is b.outcome
     assert np.array_equal(a.state, b.state)
     assert np.array_equal(a.eigenvalues, b.eigenvalues)

@@ -148,6 +148,7 @@ class NewtonResult:
     residual: float                        # ‖P(x) − x‖∞ at the returned x
     step_outcome: Outcome | None = None    # the map's failure when stop is STEP_FAILED
     history: list[float] = field(default_factory=list)
+    jacobian: np.ndarray | None = None     # last estimate of ∂Pⁿ/∂x (n, n), Broyden-updated
 
     @property
     def converged(self) -> bool:
@@ -157,14 +158,18 @@ class NewtonResult:
 def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_strides: int = 1,
                        tol: float = 1e-10, max_iter: int = 40, rel_step: float = 1e-7,
                        max_halvings: int = 10, max_step: float = 0.5,
-                       broyden: bool = True) -> NewtonResult:
+                       broyden: bool = True, J0: np.ndarray | None = None) -> NewtonResult:
     """Damped Newton on F(x) = Pⁿ(x) − x from ``x0`` (n,).
 
     Each iteration solves DF·dx = −F, limits ‖dx‖∞ to ``max_step``, and halves dx (up to
     ``max_halvings`` times) until the map succeeds and ‖F‖∞ decreases. DF = J − I with a
     forward-difference J; with ``broyden`` (default) J is computed once and then updated by
     Broyden's rank-one formula (one map evaluation per iteration instead of n + 1); it is
-    recomputed by finite differences whenever an iteration fails to halve ‖F‖∞.
+    recomputed by finite differences when two iterations in a row fail to halve ‖F‖∞ or
+    the line search fails with it. ``J0`` (n, n): an estimate of ∂Pⁿ/∂x to start from
+    (e.g. a neighbouring fixed point's multiplier Jacobian in a continuation) instead of
+    finite differences; it is replaced by them as soon as it misleads.
+    The returned ``jacobian`` is the last estimate of ∂Pⁿ/∂x (Broyden-updated).
     Stops: CONVERGED when ‖F‖∞ ≤ ``tol``; STEP_FAILED if the map fails at ``x0``;
     SINGULAR; LINE_SEARCH; MAX_ITERATIONS.
     """
@@ -175,10 +180,18 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
     F = r.x - x
     res = float(np.max(np.abs(F)))
     hist = [res]
-    DF: np.ndarray | None = None
+    eye = np.eye(x.size)
+    DF: np.ndarray | None = None if J0 is None else np.asarray(J0, dtype=float) - eye
+    from_fd = False    # DF is a finite-difference Jacobian, possibly Broyden-updated
+    slow = 0           # iterations in a row that did not halve ‖F‖∞
+
+    def done(stop, it):
+        jac = None if DF is None else DF + eye
+        return NewtonResult(x, stop, it, res, history=hist, jacobian=jac)
+
     for it in range(1, max_iter + 1):
         if res <= tol:
-            return NewtonResult(x, NewtonStop.CONVERGED, it - 1, res, history=hist)
+            return done(NewtonStop.CONVERGED, it - 1)
         fresh = DF is None
         if fresh:
             J = map_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step,
@@ -188,19 +201,17 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
                                  rel_step=rel_step * 1e-2, central=False, px=r.x)
             if J is None:
                 return NewtonResult(x, NewtonStop.STEP_FAILED, it, res, None, hist)
-            DF = J - np.eye(x.size)
+            DF = J - eye
+            from_fd, slow = True, 0
         try:
             dx = np.linalg.solve(DF, -F)
         except np.linalg.LinAlgError:
+            dx = None
+        if dx is None or not np.all(np.isfinite(dx)):
             if not fresh:
                 DF = None
                 continue
-            return NewtonResult(x, NewtonStop.SINGULAR, it, res, history=hist)
-        if not np.all(np.isfinite(dx)):
-            if not fresh:
-                DF = None
-                continue
-            return NewtonResult(x, NewtonStop.SINGULAR, it, res, history=hist)
+            return done(NewtonStop.SINGULAR, it)
         big = float(np.max(np.abs(dx)))
         if big > max_step:
             dx *= max_step / big
@@ -217,19 +228,20 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
             if not fresh:
                 DF = None          # the secant model misled the search: start afresh
                 continue
-            return NewtonResult(x, NewtonStop.LINE_SEARCH, it, res, history=hist)
+            return done(NewtonStop.LINE_SEARCH, it)
         if broyden:
             good = rest <= 0.5 * res
-            if good or fresh:
-                DF = DF + np.outer(Ft - F - DF @ dx, dx) / float(dx @ dx)
-            if not good:
+            slow = 0 if good else slow + 1
+            DF = DF + np.outer(Ft - F - DF @ dx, dx) / float(dx @ dx)
+            # a slow iteration: the estimate is poor; from a given J0 drop it at once, from
+            # finite differences after a second one in a row
+            if slow and (not from_fd or slow >= 2):
                 DF = None
         else:
             DF = None
         x, r, F, res = xt, rt, Ft, rest
         hist.append(res)
-    stop = NewtonStop.CONVERGED if res <= tol else NewtonStop.MAX_ITERATIONS
-    return NewtonResult(x, stop, max_iter, res, history=hist)
+    return done(NewtonStop.CONVERGED if res <= tol else NewtonStop.MAX_ITERATIONS, max_iter)
 
 
 # ---------------------------------------------------------------------------------------
@@ -263,6 +275,7 @@ class Gait:
     steps: list[StepResult] = field(default_factory=list)
     newton: NewtonResult | None = None
     reason: str = ""
+    jacobian: np.ndarray | None = None     # ∂P/∂x (n, n) the multipliers came from
 
     @property
     def walks(self) -> bool:
@@ -307,13 +320,26 @@ class Gait:
 
 
 def floquet(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
-            rel_step: float = 1e-6) -> tuple[np.ndarray, np.ndarray] | None:
+            rel_step: float = 1e-6, central: bool = True,
+            px: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """(nontrivial, trivial) eigenvalues of ∂Pⁿ/∂x at ``x``; None if the Jacobian fails.
 
     The ``model.n_trivial_multipliers`` eigenvalues of smallest modulus are the trivial
     ones (section constraints). Nontrivial ones are sorted by decreasing modulus.
+    ``central``/``px`` as :func:`map_jacobian` (forward differences: half the map
+    evaluations, error O(rel_step) instead of O(rel_step²)).
     """
-    J = map_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step, central=True)
+    r = floquet_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step,
+                         central=central, px=px)
+    return None if r is None else r[:2]
+
+
+def floquet_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
+                     rel_step: float = 1e-6, central: bool = True, px: np.ndarray | None = None
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """:func:`floquet` and the Jacobian ∂Pⁿ/∂x (n, n) it came from."""
+    J = map_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step, central=central,
+                     px=px)
     if J is None:
         return None
     lam = np.linalg.eigvals(J)
@@ -321,7 +347,7 @@ def floquet(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1
     k = int(getattr(model, "n_trivial_multipliers", 0))
     trivial, rest = lam[order[:k]], lam[order[k:]]
     rest = rest[np.argsort(-np.abs(rest), kind="stable")]
-    return rest, trivial
+    return rest, trivial, J
 
 
 _METRIC_MAX = ("peak_knee_torque", "friction_ratio")
@@ -349,9 +375,11 @@ def summarize_steps(steps: Sequence[StepResult]) -> dict:
 
 
 def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
-            outcome: GaitOutcome, newton: NewtonResult, rel_step: float) -> Gait:
+            outcome: GaitOutcome, newton: NewtonResult, rel_step: float,
+            central: bool = True) -> Gait:
     """The :class:`Gait` at a converged fixed point ``x`` of the ``n_strides`` stride map:
-    multipliers (central differences of relative step ``rel_step``), step metrics."""
+    multipliers (central, or with ``central`` False forward, differences of relative step
+    ``rel_step``; their Jacobian is kept as ``Gait.jacobian``), step metrics."""
     names = tuple(model.state_names)
     r = stride_map(model, x, slope, n_strides=n_strides)
     if r.x is None:   # cannot happen for a converged point, but never trust it silently
@@ -366,7 +394,8 @@ def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names, newton=newton,
                     reason=f"degenerate fixed point (step length below {min_len:g} "
                            f"{getattr(model, 'length_unit', 'm')} or zero step time)")
-    fl = floquet(model, x, slope, n_strides=n_strides, rel_step=rel_step)
+    fl = floquet_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step,
+                          central=central, px=r.x)
     g = Gait(outcome, slope, names, state=x.copy(), newton=newton, steps=r.steps)
     g.step_period = r.time / len(r.steps)
     g.stride_period = r.time / n_strides
@@ -376,7 +405,7 @@ def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
     if fl is None:
         g.reason = "Jacobian evaluation failed near the fixed point"
     else:
-        g.eigenvalues, g.trivial_eigenvalues = fl
+        g.eigenvalues, g.trivial_eigenvalues, g.jacobian = fl
         g.max_abs_eigenvalue = float(np.max(np.abs(g.eigenvalues))) if g.eigenvalues.size else 0.0
         g.stable = g.max_abs_eigenvalue < 1.0
     g.metrics = summarize_steps(r.steps)
@@ -388,7 +417,7 @@ def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
 def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
               tol: float = 1e-10, max_iter: int = 40, rel_step: float = 1e-7,
               jac_rel_step: float = 1e-6, settle_steps: int = 30,
-              try_period_two: bool = True) -> Gait:
+              try_period_two: bool = True, central: bool = True) -> Gait:
     """Period-one gait near ``x0`` (default ``model.default_guess(slope)``).
 
     1. Newton from ``x0``. 2. If that fails, walk ``settle_steps`` strides forward from
@@ -396,7 +425,8 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
     the state reached with Newton. 3. If period one still fails, and the walk survived,
     look for a period-two gait (a fixed point of P² whose two states differ).
     The returned outcome is CONVERGED, PERIOD_TWO, the step failure of the walk from
-    ``x0``, or NO_FIXED_POINT (``reason`` says why).
+    ``x0``, or NO_FIXED_POINT (``reason`` says why). ``central``: multipliers from central
+    (default) or forward differences (:func:`gait_at`).
     """
     names = tuple(model.state_names)
     if x0 is None:
@@ -408,7 +438,8 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
     kw = dict(tol=tol, max_iter=max_iter, rel_step=rel_step)
     nr = newton_fixed_point(model, x0, slope, **kw)
     if nr.converged:
-        return gait_at(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step)
+        return gait_at(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step,
+                       central)
     first = nr
     # 2. settle by walking, then polish
     w = walks(model, x0, slope, settle_steps * len(stances(model)), record=False)
@@ -420,7 +451,8 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
     xs = w.states[-1] if model.symmetric else w.states[-1 - (len(w.states) - 1) % 2]
     nr = newton_fixed_point(model, xs, slope, **kw)
     if nr.converged:
-        return gait_at(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step)
+        return gait_at(model, nr.x, slope, 1, GaitOutcome.CONVERGED, nr, jac_rel_step,
+                       central)
     if try_period_two:
         g2 = find_period_two(model, slope, xs, tol=tol, max_iter=max_iter, rel_step=rel_step,
                              jac_rel_step=jac_rel_step)
@@ -714,5 +746,6 @@ walk = walks
 
 __all__ = ["Continuation", "Gait", "GaitOutcome", "MapResult", "NewtonResult", "NewtonStop",
            "SlopeRange", "Walk", "continuation", "continue_in_parameter", "continue_in_slope",
-           "find_gait", "find_period_two", "find_slope_range", "floquet", "map_jacobian", "newton_fixed_point",
+           "find_gait", "find_period_two", "find_slope_range", "floquet", "floquet_jacobian",
+           "map_jacobian", "newton_fixed_point",
            "stances", "stride_map", "summarize_steps", "walk", "walks"]
