@@ -62,6 +62,9 @@ from pipeline.walker.outcomes import Outcome, StepResult
 
 MAPS_VERSION = 2  # bump when the classification below changes meaning
 JAC_REL_STEP = 1e-6  # relative step of the multipliers' (forward) differences
+# Newton in the maps: the stride map integrated at rtol 1e-9 is smooth to about 1e-10 …
+# 1e-9 (step-size decisions); below that Newton only fights noise (newton_fixed_point).
+NEWTON = dict(tol=1e-9, stall_tol=1e-8, max_iter=15, max_halvings=4)
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
@@ -124,7 +127,7 @@ class MapOptions:
     legs: Legs = Legs.BOTH
     centre: Centre = Centre.DESIGN
     seed_tries: int = 7
-    confirm_converged_tol: float = 1e-9
+    confirm_converged_tol: float = 1e-7
 
     def __post_init__(self):
         object.__setattr__(self, "method", Method(self.method))
@@ -449,7 +452,7 @@ def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None =
     :func:`newton_fixed_point`)."""
     names = tuple(model.state_names)
     try:
-        nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0)
+        nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0, **NEWTON)
     except ArithmeticError as e:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names,
                     reason=f"gait search failed: {type(e).__name__}: {e}")

@@ -179,3 +179,85 @@ def test_continuation_in_parameter_and_slope_range():
     sr = find_slope_range(Limited(A), np.linspace(-0.5, 0.5, 11), np.array([0.1, 0.0]))
     assert sr.interval() == pytest.approx((-0.3, 0.3))
     assert len(sr.walking()) == 7
+
+
+class Counting:
+    """Wraps a step model and counts its steps."""
+
+    def __init__(self, model):
+        self.model, self.n = model, 0
+        self.state_names, self.symmetric = model.state_names, model.symmetric
+
+    def step(self, x0, slope, **kw):
+        self.n += 1
+        return self.model.step(x0, slope, **kw)
+
+
+class Quadratic(Linear):
+    """x' = x* + A d + c d² (componentwise) with d = x − x*: Newton is needed, not one step."""
+
+    def step(self, x0, slope, *, stance="outer", record=False):
+        xs = self.xstar(slope)
+        d = np.asarray(x0) - xs
+        return StepResult(Outcome.STEP, xs + self.A @ d + 0.8 * d ** 2, 1.0, {})
+
+
+class Noisy(Linear):
+    """A linear map whose value carries deterministic noise of amplitude ``eps`` (like an
+    integrated map at its tolerance)."""
+
+    eps = 1e-10
+
+    def step(self, x0, slope, *, stance="outer", record=False):
+        r = super().step(x0, slope)
+        # piecewise constant in x (like an integrator's step-size decisions): F cannot be
+        # driven below ~eps
+        noise = self.eps * (np.floor(np.asarray(x0) * 1e12) % 7 - 3) / 3
+        return StepResult(r.outcome, r.x_next + noise, r.t_step, r.metrics)
+
+
+def test_newton_from_a_neighbours_jacobian_saves_the_finite_differences():
+    A = np.array([[0.4, 0.2], [-0.1, 0.3]])
+    m = Counting(Quadratic(A))
+    x0 = m.model.xstar(0.01) + np.array([0.02, -0.01])
+    fd = newton_fixed_point(m, x0, 0.01)
+    n_fd, m.n = m.n, 0
+    from_J0 = newton_fixed_point(m, x0, 0.01, J0=A)
+    assert fd.converged and from_J0.converged
+    assert np.allclose(from_J0.x, fd.x, atol=1e-10)
+    assert np.allclose(fd.x, m.model.xstar(0.01), atol=1e-10)
+    assert m.n <= n_fd - 2        # the n = 2 finite-difference evaluations are not needed
+    # the Jacobian it returns is close to the true one at the fixed point (A)
+    assert np.allclose(from_J0.jacobian, A, atol=0.05)
+
+
+def test_newton_with_a_misleading_J0_still_converges():
+    A = np.array([[0.4, 0.2], [-0.1, 0.3]])
+    m = Quadratic(A)
+    x0 = m.xstar(0.0) + np.array([0.05, 0.05])
+    nr = newton_fixed_point(m, x0, 0.0, J0=-5.0 * np.eye(2))
+    assert nr.converged and np.allclose(nr.x, m.xstar(0.0), atol=1e-10)
+
+
+def test_newton_stops_at_the_noise_floor_with_stall_tol():
+    m = Noisy(np.array([[0.5, 0.1], [0.0, -0.3]]))
+    x0 = m.xstar(0.0) + 0.01
+    strict = newton_fixed_point(m, x0, 0.0, tol=1e-13)
+    assert not strict.converged                      # below the noise: cannot converge
+    nr = newton_fixed_point(m, x0, 0.0, tol=1e-13, stall_tol=1e-8)
+    assert nr.converged and nr.residual <= 1e-8
+    assert np.max(np.abs(nr.x - m.xstar(0.0))) < 1e-8
+    assert nr.iterations < strict.iterations
+
+
+def test_forward_difference_multipliers_match_central():
+    from pipeline.walker.gait import floquet
+    A = np.array([[0.4, 0.2], [-0.1, 0.3]])
+    m = Quadratic(A)
+    xs = m.xstar(0.0)
+    central = np.sort_complex(floquet(m, xs, 0.0)[0])
+    forward = np.sort_complex(floquet(m, xs, 0.0, central=False)[0])
+    exact = np.sort_complex(np.linalg.eigvals(A))
+    assert np.allclose(central, exact, atol=1e-8)
+    assert np.allclose(forward, exact, rtol=0, atol=1e-5)
+    assert not np.allclose(forward, exact, rtol=0, atol=1e-9)   # O(h) error, visible

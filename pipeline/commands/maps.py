@@ -62,7 +62,8 @@ def _options(args):
         return MapOptions(method=getattr(args, "method", "continuation"),
                           confirm_steps=args.steps, legs=getattr(args, "legs", "both"),
                           centre=getattr(args, "centre", "design"),
-                          confirm_converged_tol=getattr(args, "confirm_tol", 1e-9))
+                          confirm_converged_tol=getattr(args, "confirm_tol",
+                                                        MapOptions.confirm_converged_tol))
     except ValueError as e:
         raise PdwError(str(e)) from None
 
@@ -89,9 +90,10 @@ def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
                    help="parallel workers (default: all cores)")
     p.add_argument("--steps", type=int, default=30, metavar="N",
                    help="steps of the confirming forward walk (default 30)")
-    p.add_argument("--confirm-tol", type=float, default=1e-9, metavar="TOL",
+    p.add_argument("--confirm-tol", type=float, default=1e-7, metavar="TOL",
                    help="the confirming walk stops early once back within TOL of the fixed "
-                        "point and contracting (default 1e-9; 0: always walk all steps)")
+                        "point and contracting (default 1e-7: the 1e-3 perturbation decayed "
+                        "10^4-fold; 0: always walk all steps)")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
     p.add_argument("--no-cache", action="store_true", help="neither read nor write .cache/maps")

@@ -15,9 +15,11 @@ Reichelt, the MATLAB ode15s formulas), the modified-divided-difference array ``D
 (``MAX_ORDER + 3`` rows) rescaled by ``change_D`` whenever the step size changes, the
 simplified Newton iteration (at most 4 iterations, scipy's convergence-rate test and
 tolerance ``max(10 eps / rtol, min(0.03, sqrt(rtol)))``) with an LU factorisation of
-``I - c h J`` that is reused across steps and refactored only after a step-size/order
-change, the Jacobian recomputed only when Newton fails with a Jacobian that was not
-fresh (otherwise the step is halved), the local error estimate ``error_const[k] * d``
+``I - (h / alpha_k) J`` that is reused across steps and refactored only after an
+order/step change, a Newton failure or the cut of the last step to ``t_end`` (as in
+scipy it is kept after an error-test rejection), the Jacobian recomputed (at the
+predictor) only when Newton fails with a Jacobian that was not fresh (a failure with a
+fresh one halves the step), the local error estimate ``error_const[k] * d``
 in the RMS norm scaled by ``atol + rtol |y_new|``, the step rejection factor
 ``max(0.2, safety * err ** (-1 / (k + 1)))``, and the order/step selection after
 ``k + 1`` equal steps among orders ``k - 1, k, k + 1`` (growth capped at 10). The
@@ -48,8 +50,10 @@ What differs
   non-finite value during a Newton iteration counts as a Newton failure, a non-finite
   Newton solution or error norm as a rejected step (scipy would accept a NaN error
   norm); a singular ``I - c h J`` counts as a Newton failure. Step sizes below
-  ``10 ulp(t)`` give ``STATUS_HMIN`` (scipy's "step size too small"), so the
-  integration always terminates. No ``max_step``.
+  ``10 ulp(t)`` give ``STATUS_HMIN`` (scipy's "step size too small"), or
+  ``STATUS_NONFINITE`` if the rejections of that step were caused by non-finite values
+  (the DOPRI5 engine returns ``STATUS_HMIN`` there), so the integration always
+  terminates. No ``max_step``.
 * The number of RHS evaluations is not returned (the 8-tuple is kept); count them with a
   counting ``rhs`` if needed (see ``benchmarks/bench_bdf.py``).
 """
@@ -270,7 +274,11 @@ def _num_jac(t, y, f, threshold, factor, p, mode, kp, J):
 
 
 def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
-    """scipy ``solve_bdf_system``: simplified Newton; returns (converged, n_iter)."""
+    """scipy ``solve_bdf_system``: simplified Newton.
+
+    Returns ``(converged, n_iter, nonfinite)``; ``nonfinite`` flags a failure caused by a
+    non-finite rhs value or Newton correction (not in scipy).
+    """
     n = y.shape[0]
     f = np.empty(n)
     dy = np.empty(n)
@@ -279,16 +287,19 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
         d[i] = 0.0
     dy_norm_old = -1.0
     converged = False
+    nonfinite = False
     k = 0
     for k in range(NEWTON_MAXITER):
         rhs(t_new, y, p, mode, kp, f)
         if not _finite(f):
+            nonfinite = True
             break
         for i in range(n):
             dy[i] = c * f[i] - psi[i] - d[i]
         _lu_solve(LU, piv, dy)
         dy_norm = _rms(dy, scale)
         if not np.isfinite(dy_norm):
+            nonfinite = True
             break
         has_rate = dy_norm_old >= 0.0
         rate = dy_norm / dy_norm_old if (has_rate and dy_norm_old > 0.0) else 0.0
@@ -302,7 +313,7 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
             converged = True
             break
         dy_norm_old = dy_norm
-    return converged, k + 1
+    return converged, k + 1, nonfinite
 
 
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
@@ -394,6 +405,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             h_abs = min_step
             n_equal_steps = 0
         current_jac = False
+        nonfinite = False   # a rejection of this step was caused by non-finite values
         accepted = False
         n_iter = 1
         safety = 0.9
@@ -403,7 +415,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         last = False
         while not accepted:
             if h_abs < min_step:
-                return STATUS_HMIN, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
+                st = STATUS_NONFINITE if nonfinite else STATUS_HMIN
+                return st, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
             h = h_abs
             t_new = t + h
             last = False
@@ -440,9 +453,13 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                         LU[i, i] += 1.0
                     lu_singular = not _lu_factor(LU, piv)
                     lu_ok = True
-                if not lu_singular:
-                    converged, n_iter = _newton(t_new, y_predict, c, psi, LU, piv, scale,
-                                                newton_tol, p, mode, kp, y_new, d)
+                if lu_singular:
+                    nonfinite = nonfinite or not _finite(J.ravel())
+                else:
+                    converged, n_iter, bad = _newton(t_new, y_predict, c, psi, LU, piv,
+                                                     scale, newton_tol, p, mode, kp,
+                                                     y_new, d)
+                    nonfinite = nonfinite or bad
                 if not converged:
                     if current_jac:
                         break
@@ -465,6 +482,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             error_norm = _rms(err, scale)
             if not (_finite(y_new) and np.isfinite(error_norm)):
                 # not in scipy: never accept a non-finite solution
+                nonfinite = True
                 h_abs *= 0.25
                 _change_D(D, order, 0.25)
                 n_equal_steps = 0

@@ -158,7 +158,8 @@ class NewtonResult:
 def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_strides: int = 1,
                        tol: float = 1e-10, max_iter: int = 40, rel_step: float = 1e-7,
                        max_halvings: int = 10, max_step: float = 0.5,
-                       broyden: bool = True, J0: np.ndarray | None = None) -> NewtonResult:
+                       broyden: bool = True, J0: np.ndarray | None = None,
+                       stall_tol: float = 0.0) -> NewtonResult:
     """Damped Newton on F(x) = Pⁿ(x) − x from ``x0`` (n,).
 
     Each iteration solves DF·dx = −F, limits ‖dx‖∞ to ``max_step``, and halves dx (up to
@@ -170,6 +171,9 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
     (e.g. a neighbouring fixed point's multiplier Jacobian in a continuation) instead of
     finite differences; it is replaced by them as soon as it misleads.
     The returned ``jacobian`` is the last estimate of ∂Pⁿ/∂x (Broyden-updated).
+    ``stall_tol``: the map's noise floor (an integrated map is smooth only to about its
+    integration tolerance): once ‖F‖∞ ≤ ``stall_tol``, the line search halves at most twice
+    and, if ‖F‖∞ still does not decrease, Newton stops CONVERGED there.
     Stops: CONVERGED when ‖F‖∞ ≤ ``tol``; STEP_FAILED if the map fails at ``x0``;
     SINGULAR; LINE_SEARCH; MAX_ITERATIONS.
     """
@@ -215,7 +219,8 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
         big = float(np.max(np.abs(dx)))
         if big > max_step:
             dx *= max_step / big
-        for _ in range(max_halvings + 1):
+        noisy = res <= stall_tol
+        for _ in range((min(max_halvings, 2) if noisy else max_halvings) + 1):
             xt = x + dx
             rt = stride_map(model, xt, slope, n_strides=n_strides)
             if rt.x is not None:
@@ -225,6 +230,8 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
                     break
             dx *= 0.5
         else:
+            if noisy:
+                return done(NewtonStop.CONVERGED, it)
             if not fresh:
                 DF = None          # the secant model misled the search: start afresh
                 continue
@@ -241,7 +248,8 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
             DF = None
         x, r, F, res = xt, rt, Ft, rest
         hist.append(res)
-    return done(NewtonStop.CONVERGED if res <= tol else NewtonStop.MAX_ITERATIONS, max_iter)
+    return done(NewtonStop.CONVERGED if res <= max(tol, stall_tol) else
+                NewtonStop.MAX_ITERATIONS, max_iter)
 
 
 # ---------------------------------------------------------------------------------------
