@@ -62,9 +62,12 @@ from pipeline.walker.outcomes import Outcome, StepResult
 
 MAPS_VERSION = 2  # bump when the classification below changes meaning
 JAC_REL_STEP = 1e-6  # relative step of the multipliers' (forward) differences
-# Newton in the maps: the stride map integrated at rtol 1e-9 is smooth to about 1e-10 …
-# 1e-9 (step-size decisions); below that Newton only fights noise (newton_fixed_point).
-NEWTON = dict(tol=1e-9, stall_tol=1e-8, max_iter=15, max_halvings=4)
+# Newton in the maps. A model may declare ``map_noise``: the level to which its stride
+# map is smooth (an integrated map: about its integration tolerance, through step-size
+# decisions); Newton converges at max(NEWTON_TOL, map_noise) and stops stalling at 10×
+# that (newton_fixed_point's stall_tol) instead of fighting noise.
+NEWTON_TOL = 1e-10
+NEWTON = dict(max_iter=15, max_halvings=4)
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
@@ -452,7 +455,9 @@ def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None =
     :func:`newton_fixed_point`)."""
     names = tuple(model.state_names)
     try:
-        nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0, **NEWTON)
+        noise = float(getattr(model, "map_noise", 0.0))
+        nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0,
+                                tol=max(NEWTON_TOL, noise), stall_tol=10.0 * noise, **NEWTON)
     except ArithmeticError as e:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names,
                     reason=f"gait search failed: {type(e).__name__}: {e}")

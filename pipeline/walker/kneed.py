@@ -278,6 +278,13 @@ class KneedWalker:
         self._integ = _integrate_fast if self.engine is Engine.FAST else _integrate_reference
 
     @property
+    def map_noise(self) -> float:
+        """Level to which the stride map is smooth in x (its integration's rtol): Newton
+        in the maps converges there (pipeline.maps.NEWTON)."""
+        o = self.options
+        return o.rtol if self.engine is Engine.FAST else o.ref_rtol
+
+    @property
     def n_trivial_multipliers(self) -> int:
         """Structurally zero Floquet multipliers of the 8-dim section map (see the module
         docstring): the image of P has dimension 8 − n."""
