@@ -44,7 +44,7 @@ HIP_TRACE_STEPS = 4
 VERSION = 1
 _OTHER = {"outer": "inner", "inner": "outer"}
 _SOURCES = ("compare3d.py", "ramps.py", "mjcf.py", "walker/kneed.py", "walker/kneed_eom.py",
-            "walker/gait.py", "walker/integrate.py")
+            "walker/gait.py", "walker/integrate.py", "walker/bdf.py")
 
 
 @dataclass(frozen=True)

@@ -209,13 +209,15 @@ class KneedSpec:
                 "options": jsonable(self.options)}
 
     def version(self) -> dict[str, str]:
+        import pipeline.walker.bdf as b
         import pipeline.walker.gait as g
         import pipeline.walker.integrate as i
         import pipeline.walker.kneed as k
         import pipeline.walker.kneed_eom as e
         import pipeline.walker.outcomes as o
 
-        files = [k.__file__, e.__file__, i.__file__, o.__file__, g.__file__, __file__]
+        files = [k.__file__, e.__file__, i.__file__, b.__file__, o.__file__, g.__file__,
+                 __file__]
         gen = Path(k.__file__).with_name("_kneed_generated.py")
         if gen.exists():
             files.append(str(gen))

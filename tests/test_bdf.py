@@ -27,29 +27,56 @@ _A = np.array([[-6000.0, 10.0, 3.0],
 _Y0 = np.array([1.0, 1.0, 0.5])
 
 
+# One (rhs, mon) pair for all synthetic systems (one numba compilation), the system
+# chosen by mode[0]: 0 linear y' = A y (A = p[:n*n] row-major), 1 the event system
+# below, 2 the blow-up y' = y^2.
+
+
 @njit(cache=True)
-def _lin_rhs(t, y, p, mode, kp, out):
+def _rhs(t, y, p, mode, kp, out):
     n = y.shape[0]
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += p[n * i + j] * y[j]
-        out[i] = s
+    if mode[0] == 0:
+        for i in range(n):
+            s = 0.0
+            for j in range(n):
+                s += p[n * i + j] * y[j]
+            out[i] = s
+    elif mode[0] == 1:
+        out[0] = -p[0] * y[0]
+        out[1] = -6000.0 * (y[1] - y[0])
+        out[2] = -1.0
+        out[3] = y[4]
+        out[4] = -p[1] * p[1] * y[3]
+        if y[0] < p[4]:
+            out[0] = np.nan
+    else:
+        out[0] = y[0] * y[0]
 
 
 @njit(cache=True)
-def _lin_mon(y, p, mode, kp, g, a):
-    g[0] = 1.0
-    a[0] = y[1]
+def _mon(y, p, mode, kp, g, a):
+    if mode[0] == 1:
+        g[0] = y[0] - p[2]
+        g[1] = y[0] - p[3]
+        g[2] = y[2]
+        a[0] = y[0]
+        a[1] = -y[0]
+        a[2] = y[3]
+    else:
+        g[0] = 1.0
+        a[0] = y[0]
 
 
-_LIN = bdf.bind(_lin_rhs, _lin_mon, "test_bdf_linear")
+_INTEG = bdf.bind(_rhs, _mon, "test_bdf_synthetic")
 _I0 = np.zeros(1, dtype=np.int64)
+_MODE_LIN = np.array([0], dtype=np.int64)
+_MODE_EV = np.array([1], dtype=np.int64)
+_MODE_BLOW = np.array([2], dtype=np.int64)
 
 
 def _lin(t_end, rtol, atol, record=True, max_steps=200000):
-    return _LIN(_Y0, 0.0, t_end, _A.ravel().copy(), _I0, np.zeros(1), _I0, rtol, atol, 0.0,
-                record, 1, 1, max_steps)
+    return _INTEG(_Y0, 0.0, t_end, _A.ravel().copy(), _MODE_LIN, np.zeros(1), _I0, rtol,
+                  atol, 0.0, record, 1, 1, max_steps)
 
 
 def _rel_err_vs_expm(tt, yy):
@@ -90,41 +117,18 @@ def test_max_steps():
 
 
 # -- events --------------------------------------------------------------------------------
-# y0' = -a y0 (a = p[0]); y1' = -6000 (y1 - y0) (stiff); y2' = -1; (y3, y4) oscillator with
-# y3' = y4, y4' = -w^2 y3 (w = p[1]). NaN rhs when y0 < p[4].
+# mode 1: y0' = -a y0 (a = p[0]); y1' = -6000 (y1 - y0) (stiff); y2' = -1; (y3, y4)
+# oscillator y3' = y4, y4' = -w^2 y3 (w = p[1]); NaN rhs when y0 < p[4].
 # g0 = y0 - p[2], g1 = y0 - p[3] (c values), g2 = y2; a = [y0, -y0, y3]
 
-
-@njit(cache=True)
-def _ev_rhs(t, y, p, mode, kp, out):
-    out[0] = -p[0] * y[0]
-    out[1] = -6000.0 * (y[1] - y[0])
-    out[2] = -1.0
-    out[3] = y[4]
-    out[4] = -p[1] * p[1] * y[3]
-    if y[0] < p[4]:
-        out[0] = np.nan
-
-
-@njit(cache=True)
-def _ev_mon(y, p, mode, kp, g, a):
-    g[0] = y[0] - p[2]
-    g[1] = y[0] - p[3]
-    g[2] = y[2]
-    a[0] = y[0]
-    a[1] = -y[0]
-    a[2] = y[3]
-
-
-_EV = bdf.bind(_ev_rhs, _ev_mon, "test_bdf_events")
 _AEV, _W = 3.0, 7.0
 
 
 def _ev(mask, c0, c1, y2_0=1.0, nan_below=-1.0, t_end=5.0):
     y0 = np.array([2.0, 0.0, y2_0, 0.0, 1.0])
     p = np.array([_AEV, _W, c0, c1, nan_below])
-    return _EV(y0, 0.0, t_end, p, _I0, np.zeros(1), np.asarray(mask, dtype=np.int64),
-               1e-9, 1e-11, 0.0, True, 3, 3)
+    return _INTEG(y0, 0.0, t_end, p, _MODE_EV, np.zeros(1), np.asarray(mask, dtype=np.int64),
+                  1e-9, 1e-11, 0.0, True, 3, 3)
 
 
 def _t_cross(c):
@@ -145,7 +149,7 @@ def test_event_time_closed_form_and_accumulators():
     p = np.array([_AEV, _W, 0.5, -1.0, -1.0])
     samples = []
     for yy in ty:
-        _ev_mon(yy, p, _I0, np.zeros(1), g, a)
+        _mon(yy, p, _MODE_EV, np.zeros(1), g, a)
         samples.append(a.copy())
     np.testing.assert_array_equal(acc, np.max(samples, axis=0))
     assert acc[0] == 2.0                    # start state
@@ -188,18 +192,10 @@ def test_t_end_and_nonfinite():
     assert t <= _t_cross(1.0) + 1e-9 and np.all(np.isfinite(y))
 
 
-@njit(cache=True)
-def _blow_rhs(t, y, p, mode, kp, out):
-    out[0] = y[0] * y[0]
-
-
-_BLOW = bdf.bind(_blow_rhs, _lin_mon, "test_bdf_blowup")
-
-
 def test_blowup_terminates():
     """y' = y^2, y(0) = 1 blows up at t = 1: must stop (no hang) before it."""
-    st, ev, t, y, acc, tt, ty, n = _BLOW(np.array([1.0]), 0.0, 2.0, np.zeros(1), _I0,
-                                         np.zeros(1), _I0, 1e-9, 1e-11, 0.0, False, 1, 1)
+    st, ev, t, y, acc, tt, ty, n = _INTEG(np.array([1.0]), 0.0, 2.0, np.zeros(1), _MODE_BLOW,
+                                          np.zeros(1), _I0, 1e-9, 1e-11, 0.0, False, 1, 1)
     assert st in (STATUS_NONFINITE, STATUS_HMIN, STATUS_MAXSTEPS)
     assert t < 1.0
 
@@ -242,8 +238,7 @@ def knee_phase(built):
 def test_walker_knee_phase_matches_dopri5(knee_phase):
     from pipeline.walker import kneed_eom as E
 
-    integ = bdf.bind(E.FAST.rhs, E.FAST.monitor, "kneed_bdf_test")
-    rb = integ(*knee_phase, E.N_EV, E.N_ACC)
+    rb = E.integrate_stiff(*knee_phase)
     rd = E.integrate_fast(*knee_phase)
     assert rd[0] == STATUS_EVENT
     assert rb[0] == rd[0] and rb[1] == rd[1]
@@ -254,3 +249,23 @@ def test_walker_knee_phase_matches_dopri5(knee_phase):
     assert np.max(np.abs(rb[4][fin] - rd[4][fin]), initial=0.0) < 1e-6
     # the point of the exercise: the stiff mode no longer limits the step
     assert rb[7] < 0.6 * rd[7]
+
+
+def test_walker_step_with_the_stiff_option_matches(built):
+    """``KneedOptions(stiff_bdf=True)``: same outcome, next state and step time as DOPRI5."""
+    from pipeline.walker.gait import find_gait
+    from pipeline.walker.kneed import KneedOptions, KneedWalker
+
+    w = built.derivation.walker
+    s = math.radians(-3.0)
+    ref = KneedWalker(w)
+    g = find_gait(ref, s, ref.default_guess(s), settle_steps=0, try_period_two=False)
+    stiff = KneedWalker(w, options=KneedOptions(stiff_bdf=True))
+    for stance in ("outer", "inner"):
+        a = ref.step(g.state, s, stance=stance)
+        b = stiff.step(g.state, s, stance=stance)
+        assert a.outcome is b.outcome
+        assert abs(a.t_step - b.t_step) < 1e-8
+        assert np.max(np.abs(a.x_next - b.x_next)) < 1e-7
+        assert a.metrics["knee_strike_time"] == pytest.approx(b.metrics["knee_strike_time"],
+                                                              abs=1e-9)

@@ -49,7 +49,7 @@ What differs
 * Robustness: a non-finite ``rhs``/state at the start returns ``STATUS_NONFINITE``; a
   non-finite value during a Newton iteration counts as a Newton failure, a non-finite
   Newton solution or error norm as a rejected step (scipy would accept a NaN error
-  norm); a singular ``I - c h J`` counts as a Newton failure. Step sizes below
+  norm); a singular ``I - (h / alpha_k) J`` counts as a Newton failure. Step sizes below
   ``10 ulp(t)`` give ``STATUS_HMIN`` (scipy's "step size too small"), or
   ``STATUS_NONFINITE`` if the rejections of that step were caused by non-finite values
   (the DOPRI5 engine returns ``STATUS_HMIN`` there), so the integration always
@@ -318,6 +318,53 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
 
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
               n_ev, n_acc, max_steps=200000):
+    """Integrate y' = rhs from ``t0`` until the first event, ``t_end`` or a failure.
+
+    Template: only the versions compiled by :func:`bind` (with ``rhs``/``mon`` bound)
+    are callable.
+
+    Parameters
+    ----------
+    y0 : ndarray (n,)
+        Initial state (not modified).
+    t0, t_end : float
+        Start and end time (``t_end > t0``; forward integration only).
+    p : ndarray
+        Float parameters passed to ``rhs``/``mon``.
+    mode : ndarray of int
+        Integer mode flags passed to ``rhs``/``mon``.
+    kp : ndarray
+        Float phase parameters passed to ``rhs``/``mon``.
+    mask : ndarray of int (n_ev,)
+        0 event off, 1 on, 2 on with a negative start value counted as 0.
+    rtol, atol : float
+        Relative and absolute tolerance (scalars).
+    h_fixed : float
+        Ignored (BDF is always adaptive); kept for interface compatibility.
+    record : bool
+        Return the trajectory samples (start, accepted steps, event).
+    n_ev, n_acc : int
+        Sizes of ``g`` and ``a`` filled by ``mon``.
+    max_steps : int
+        Accepted-step limit (``STATUS_MAXSTEPS``).
+
+    Returns
+    -------
+    status : int
+        0 event, 1 ``t_end`` reached, 2 non-finite, 3 too many steps, 4 step underflow.
+    event : int
+        Index of the event that fired, or -1.
+    t : float
+        Final time (event time, ``t_end`` or where it stopped).
+    y : ndarray (n,)
+        State at ``t`` (dense output at an event).
+    acc : ndarray (n_acc,)
+        Max of ``a`` over the start, accepted steps and event state (−inf initially).
+    traj_t, traj_y : ndarray (m,), (m, n)
+        Trajectory samples (empty unless ``record``).
+    n_steps : int
+        Number of accepted steps.
+    """
     n = y0.shape[0]
     y = y0.copy()
     t = t0
@@ -399,6 +446,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     while True:
         if steps >= max_steps:
             return STATUS_MAXSTEPS, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
+        if t_end - t <= 1e-14 * max(1.0, abs(t)):   # as integrate.py
+            return STATUS_TEND, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:
             _change_D(D, order, min_step / h_abs)

@@ -71,6 +71,13 @@ Conventions (all SI; every one is ours where the thesis is silent)
   the stance foot; ignored with ``ignore_early_scuff``, McGeer), ``knee_buckle`` (stance
   hold torque on the wrong side, the stance knee is flexed at the start, or touchdown with
   the swing knee unlocked), ``timeout`` (``t_max``), ``nonfinite``.
+* Integration (``Engine.FAST``): numba DOPRI5 (:mod:`pipeline.walker.integrate`) at
+  ``rtol``/``atol``. The engaged compliant-stop phase is stiff (a knee-damping mode near
+  −d/I ≈ −6000 1/s holds DOPRI5 to h ≈ 3e-4 s, ~90 % of a step's RK steps); with
+  ``stiff_bdf`` that phase uses the numba BDF (:mod:`pipeline.walker.bdf`), about 3×
+  faster there, but its step map is smooth only to ~1e-8 (Newton/order decisions), so
+  finite-difference multipliers at relative step 1e-6 come out wrong by tens of percent:
+  it is off by default and for forward simulation only (benchmarks/bench_bdf.py).
 * Metrics: ``step_length`` x_contact(new) − x_contact(old) at heel strike [m];
   ``min_clearance`` height of the swing arc's lowest point at the instant the swing
   foot circle centre passes the stance foot's (x_C2 = x_C1, located as an event) [m]
@@ -138,6 +145,7 @@ class KneedOptions:
     rtol: float = 1e-9
     atol: float = 1e-11
     h_fixed: float = 0.0
+    stiff_bdf: bool = False
     ref_rtol: float = 1e-11
     ref_atol: float = 1e-13
     max_phases: int = 40
@@ -174,7 +182,8 @@ def table_3_1_state() -> np.ndarray:
 
 # -- engines: integrate one phase -----------------------------------------------------------
 
-def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record):
+def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
+                         stiff=False):
     from scipy.integrate import solve_ivp
 
     ns = E.PY
@@ -224,9 +233,12 @@ def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, r
     return status, -1, ts[-1], ys[-1], acc, ts, ys
 
 
-def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record):
+def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
+                    stiff=False):
+    integ = E.integrate_stiff if stiff and opts.stiff_bdf and opts.h_fixed <= 0 else \
+        E.integrate_fast
     try:
-        st, ev, t, y, acc, tt, ty, _ = E.integrate_fast(
+        st, ev, t, y, acc, tt, ty, _ = integ(
             y0, t0, t_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed, record)
     except Exception as exc:  # singular KKT system etc.
         return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None
@@ -400,29 +412,35 @@ class KneedWalker:
     def _impact_lcp(self, y, p, fixed, foot, knee, knee_free_ok=True):
         """Impact with constraints ``fixed`` plus the first consistent choice for the
         (foot, knee) pair, e.g. foot="f1", knee="k1". Returns (qd⁺, impulses, foot_on,
-        knee_locked)."""
+        knee_locked).
+
+        The pair is a 2-contact LCP with a positive definite Delassus matrix, so exactly one
+        choice is consistent; when rounding leaves none within 1e-12, the choice with the
+        smallest complementarity violation is taken (never an arbitrary one)."""
         q = y[:6]
         leg = int(foot[1])
         kidx = 3 if knee == "k1" else 5
         choices = [(False, False), (False, True), (True, False), (True, True)]
         if not knee_free_ok:
             choices = [c for c in choices if c[1]]
+        best = None
         for foot_on, knee_lock in choices:
             rows = list(fixed) + ([foot] if foot_on else []) + ([knee] if knee_lock else [])
             qd_p, imp = self.impact(y, p, rows)
-            ok = True
             if foot_on:
-                ok &= imp[foot + "n"] >= -1e-12
+                viol = max(0.0, -imp[foot + "n"])
             else:
                 J, _ = self._contact(q, qd_p, p, leg)
-                ok &= (J @ qd_p)[1] >= -1e-12
+                viol = max(0.0, -(J @ qd_p)[1])
             if knee_lock and knee_free_ok:
-                ok &= imp[knee] <= 1e-12
-            else:
-                ok &= qd_p[kidx] <= 1e-12 or q[kidx] < self._stop_of(knee, p) - 1e-9
-            if ok:
+                viol += max(0.0, imp[knee])
+            elif not q[kidx] < self._stop_of(knee, p) - 1e-9:
+                viol += max(0.0, qd_p[kidx])
+            if viol <= 1e-12:
                 return qd_p, imp, foot_on, knee_lock
-        return qd_p, imp, foot_on, knee_lock
+            if best is None or viol < best[0]:
+                best = (viol, (qd_p, imp, foot_on, knee_lock))
+        return best[1]
 
     def _impact_knee(self, y, p, fixed, knee, knee_free_ok=True):
         """Impact with the constraints ``fixed`` and the first consistent choice for
@@ -565,13 +583,13 @@ class KneedWalker:
                     run.t = t
                     return self._fail(k, run, at_start=True)
             st, ev, t1, y1, acc, tt, ty = self._integ(y.copy(), t, o.t_max, p, mode, kp, mask,
-                                                      o, record)
+                                                      o, record, stiff=engaged)
             run.acc = np.maximum(run.acc, acc)
             if record and tt is not None:
                 run.ts.append(np.asarray(tt))
                 run.ys.append(np.asarray(ty))
             if ds:
-                run.double_stance_time = t1 - 0.0
+                run.double_stance_time = t1   # double stance only starts a step (t = 0)
             run.t = t = float(t1)
             y = np.asarray(y1, dtype=float).copy()
             run.y_end = y

@@ -33,6 +33,7 @@ import numpy as np
 from numba import njit
 
 from pipeline.walker import _kneed_generated as _gen
+from pipeline.walker import bdf as _bdf
 from pipeline.walker import integrate as _integ
 
 # mode indices
@@ -287,9 +288,18 @@ FAST = _build_fast()
 
 
 _INTEGRATE = _integ.bind(FAST.rhs, FAST.monitor, "kneed")
+_INTEGRATE_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, "kneed")
 
 
 def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record):
     """Run the numba integrator (:mod:`pipeline.walker.integrate`) on the kneed RHS."""
     return _INTEGRATE(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                       N_EV, N_ACC)
+
+
+def integrate_stiff(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record):
+    """:func:`integrate_fast` with the numba BDF (:mod:`pipeline.walker.bdf`): for the
+    stiff engaged-knee-stop phase (a knee-damping mode of ≈ −d/I ≈ −6000 1/s limits
+    DOPRI5 to h ≈ 3e-4 s there). ``h_fixed`` is ignored."""
+    return _INTEGRATE_STIFF(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
+                            N_EV, N_ACC)
