@@ -3,14 +3,14 @@ engine, the ratio to the reference (scipy) engine on the same sample of cells, a
 the two engines give identical walk/fall labels; optionally the time of a whole map.
 
     .venv/bin/python benchmarks/bench_maps.py [--cells N] [--param k] [--nominal]
-                                              [--no-reference] [--map]
+                                              [--no-reference] [--map] [--all]
 
 The sample: the design (or thesis nominal) walker, one column of PARAM at the design
 value, N inclines spread evenly over the map axis (so walking and failing cells in their
 map proportions) plus the required interval's middle (the seed); cells are classified
 with the map's continuation method (seeded like `pdw maps`). The first (JIT) call is
 excluded from the timing. ``--map``: also one whole map of PARAM (`compute_maps`, local
-processes, no cache), and the extrapolation to the full map set.
+processes, no cache), and the extrapolation to the full map set; ``--all``: the full set.
 """
 
 from __future__ import annotations
@@ -54,6 +54,8 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=30)
     ap.add_argument("--no-reference", action="store_true", help="skip the scipy engine")
     ap.add_argument("--map", action="store_true", help="also time one whole map of PARAM")
+    ap.add_argument("--all", action="store_true",
+                    help="also time the full map set (no cache: 20-30 min on 2 cores)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     a = ap.parse_args()
     from pipeline.build import compute
@@ -88,17 +90,20 @@ def main() -> int:
     full = sum(len(q.axis.values) * len(q.slopes) for q in reqs)
     print(f"full map set: {len(reqs)} maps, {full} cells; at the sample rate on {a.jobs} "
           f"processes: {full / (rate * a.jobs) / 60:.1f} min")
-    if a.map:
+    if a.map or a.all:
         from pipeline.maps import compute_maps, make_executor
-        q = requests_from_targets(spec, targets, opts, [a.param])[0]
+        names = None if a.all else [a.param]
+        qs = requests_from_targets(spec, targets, opts, names)
         t0 = time.perf_counter()
         with make_executor("local", a.jobs) as ex:
-            m = compute_maps(spec, [q], opts, executor=ex)[a.param]
+            maps = compute_maps(spec, qs, opts, executor=ex, progress=True)
         dt = time.perf_counter() - t0
-        n = m.walk_mask().size
-        print(f"map {a.param}: {n} cells in {dt:.1f} s = {n / dt:.2f} cells/s on {a.jobs} "
-              f"processes ({int(m.walk_mask().sum())} walk); full set at this rate: "
-              f"{full / (n / dt) / 60:.1f} min")
+        n = sum(m.walk_mask().size for m in maps.values())
+        nw = sum(int(m.walk_mask().sum()) for m in maps.values())
+        what = "full map set" if a.all else f"map {a.param}"
+        print(f"{what}: {n} cells in {dt:.1f} s = {n / dt:.2f} cells/s on {a.jobs} "
+              f"processes ({nw} walk)" + ("" if a.all else
+                                          f"; full set at this rate: {full / (n / dt) / 60:.1f} min"))
     return 0 if same else 1
 
 
