@@ -40,7 +40,7 @@ def _counting_rhs(t, y, p, mode, kp, out):
 
 
 def knee_phase():
-    """Arguments of the stiff phase call (as tests/test_bdf.py and /tmp/prof.py)."""
+    """Arguments of the stiff phase call (as the ``knee_phase`` fixture of tests/test_bdf.py)."""
     from pipeline.build import compute
     from pipeline.maps import KneedSpec
     from pipeline.walker.gait import find_gait

@@ -219,7 +219,7 @@ class Prober:
         to first order); a step whose Newton fails is halved, up to ``max_halvings``
         times. Returns (gait, cell), or None if the continuation does not reach ``value``.
         """
-        from pipeline.maps import _fixed_point
+        from pipeline.maps import _fixed_point, _jacobian_of
 
         x = next((s for i, s in self.known[near] if i == j), None)
         if x is None:
@@ -242,7 +242,7 @@ class Prober:
                         return None   # the branch ends (or turns) before ``value``
                     continue
             x_prev, h_prev, x, v = x, step, g.state, v + step
-            J = g.newton.jacobian if g.newton is not None else None
+            J = _jacobian_of(g)
             h = step * 1.5 if abs(step * 1.5) <= abs(total / self.substeps) else total / self.substeps
         gs, cs = classify_slopes(self._model(value), (s,), [(0, x)], self.spec.guess,
                                  self.options)

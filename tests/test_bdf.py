@@ -208,7 +208,7 @@ def knee_phase(built):
     """Arguments of the 4th phase integration of one outer-stance step at a -3° slope.
 
     Rebuilt here (the design's gait, then ``KneedWalker.step`` with
-    ``kneed_eom.integrate_fast`` wrapped to capture the call) as /tmp/prof.py did.
+    ``kneed_eom.integrate_fast`` wrapped to capture the call).
     """
     from pipeline.maps import KneedSpec
     from pipeline.walker import kneed_eom as E

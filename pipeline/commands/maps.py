@@ -62,8 +62,9 @@ def _options(args):
         return MapOptions(method=getattr(args, "method", "continuation"),
                           confirm_steps=args.steps, legs=getattr(args, "legs", "both"),
                           centre=getattr(args, "centre", "design"),
-                          confirm_converged_tol=getattr(args, "confirm_tol",
-                                                        MapOptions.confirm_converged_tol))
+                          confirm_converged_tol=(MapOptions.confirm_converged_tol
+                                                 if getattr(args, "confirm_tol", None) is None
+                                                 else args.confirm_tol))
     except ValueError as e:
         raise PdwError(str(e)) from None
 
@@ -90,7 +91,7 @@ def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
                    help="parallel workers (default: all cores)")
     p.add_argument("--steps", type=int, default=30, metavar="N",
                    help="steps of the confirming forward walk (default 30)")
-    p.add_argument("--confirm-tol", type=float, default=1e-7, metavar="TOL",
+    p.add_argument("--confirm-tol", type=float, default=None, metavar="TOL",
                    help="the confirming walk stops early once back within TOL of the fixed "
                         "point and contracting (default 1e-7: the 1e-3 perturbation decayed "
                         "10^4-fold; 0: always walk all steps)")
