@@ -5,7 +5,7 @@ walker's stiff engaged-compliant-knee phase.
 
 The phase is the 4th phase integration of one outer-stance step of the repository's
 design (bom/) on its gait at a -3° slope (captured by wrapping
-``kneed_eom.integrate_fast`` during ``KneedWalker.step``). Prints one line per
+``KneedWalker.phase_calls``). Prints one line per
 integrator: wall time per call (after a JIT warm-up, mean over ``--repeat`` calls),
 accepted steps, RHS evaluations (counted by a separately bound counting rhs, which
 includes the finite-difference Jacobian's evaluations for BDF) and the difference of the
@@ -50,18 +50,7 @@ def knee_phase():
     m = spec.model()
     s = math.radians(-3.0)
     g = find_gait(m, s, spec.guess(s))
-    caps = []
-    orig = E.integrate_fast
-
-    def wrap(*a):
-        caps.append([np.array(x, copy=True) if isinstance(x, np.ndarray) else x for x in a])
-        return orig(*a)
-
-    E.integrate_fast = wrap
-    try:
-        m.step(g.state, s, stance="outer")
-    finally:
-        E.integrate_fast = orig
+    caps = m.phase_calls(g.state, s, stance="outer")
     return caps[3]
 
 
@@ -72,10 +61,10 @@ def main(argv=None) -> int:
     a = knee_phase()
     y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record = a
     engines = {
-        "dopri5": (dopri.bind(E.FAST.rhs, E.FAST.monitor, "kneed"),
-                   dopri.bind(_counting_rhs, E.FAST.monitor, "kneed_count_dopri")),
-        "bdf": (bdf.bind(E.FAST.rhs, E.FAST.monitor, "kneed_bdf"),
-                bdf.bind(_counting_rhs, E.FAST.monitor, "kneed_count_bdf")),
+        "dopri5": (dopri.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{E.SOURCE_DIGEST}"),
+                   dopri.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_dopri_{E.SOURCE_DIGEST}")),
+        "bdf": (bdf.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{E.SOURCE_DIGEST}"),
+                bdf.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_bdf_{E.SOURCE_DIGEST}")),
     }
     res = {}
     print(f"stiff phase: t0={t0:.6f}  mode={mode.tolist()}  rtol={rtol:g} atol={atol:g}")

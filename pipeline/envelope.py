@@ -287,29 +287,53 @@ class MarginJob:
     tol: float
 
 
-def run_margin_job(job: MarginJob) -> Margin:
-    """Bisection margin of one parameter (both directions)."""
+@dataclass(frozen=True)
+class MarginSide:
+    """One direction of a bisection margin: ``direction`` (−1 below, +1 above the design),
+    the distance to the first failing value, whether one was found, why it fails, and
+    whether the search stopped at the parameter's physical lower bound."""
+
+    direction: int
+    distance: float
+    found: bool
+    reason: str
+    at_bound: bool = False
+
+
+def run_margin_side(job: MarginJob, direction: int) -> MarginSide:
+    """Bisection margin of one parameter in one ``direction`` (±1)."""
     probe = Prober(job.spec, job.name, job.slopes, job.options, job.seeds)
-    half = 0.5 * job.width
+    reach = 0.5 * job.width
     start = job.limit if job.limit > 0 else job.tol * 4
-    out = []
     at_bound = False
-    for direction in (-1, 1):
-        reach = half
-        if direction < 0 and job.lower_bound is not None:
-            vals = job.spec.leg_values(job.name, job.design, job.options.legs)
-            bound = min(vals) - job.lower_bound
-            at_bound = bound < half
-            reach = min(half, bound)
-        if reach <= 0:
-            out.append((0.0, False, "at the physical lower bound"))
-            continue
-        out.append(bisect_margin(probe, job.design, direction, min(start, reach), reach,
-                                 job.tol))
-    (b, bf, br), (a, af, ar) = out
+    if direction < 0 and job.lower_bound is not None:
+        vals = job.spec.leg_values(job.name, job.design, job.options.legs)
+        bound = min(vals) - job.lower_bound
+        at_bound = bound < reach
+        reach = min(reach, bound)
+    if reach <= 0:
+        return MarginSide(direction, 0.0, False, "at the physical lower bound", at_bound)
+    d, found, reason = bisect_margin(probe, job.design, direction, min(start, reach), reach,
+                                     job.tol)
+    return MarginSide(direction, d, found, reason, at_bound)
+
+
+def combine_sides(job: MarginJob, below: MarginSide, above: MarginSide) -> Margin:
+    """The two directions' results as one :class:`Margin`."""
+    b, bf, br = below.distance, below.found, below.reason
+    a, af, ar = above.distance, above.found, above.reason
     reason = br if (bf and (not af or b <= a)) else ar
     return Margin(job.name, job.unit, job.design, job.width, b, a, bf, af, job.limit,
-                  "bisection", reason, at_bound and not bf)
+                  "bisection", reason, below.at_bound and not bf)
+
+
+def run_margin_job(job: MarginJob) -> Margin:
+    """Bisection margin of one parameter (both directions, one after the other)."""
+    return combine_sides(job, run_margin_side(job, -1), run_margin_side(job, 1))
+
+
+def _margin_side_task(arg: tuple[MarginJob, int]) -> MarginSide:
+    return run_margin_side(*arg)
 
 
 # ======================================================================= map sources
@@ -506,12 +530,20 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
         else:
             job = MarginJob(spec, a.name, a.unit, a.design, a.width, t.margin, thin,
                             thin_seeds, options, _LOWER_BOUND.get(a.name), a.step / 4)
-            jobs[executor.submit(run_margin_job, job)] = a.name
+            # the two directions are independent jobs (twice the parallelism)
+            for direction in (-1, 1):
+                jobs[executor.submit(_margin_side_task, (job, direction))] = job
+    sides: dict[str, dict[int, MarginSide]] = {}
     pending = set(jobs)
     while pending:
         done, pending = executor.wait_first(pending)
         for f in done:
-            margins.append(f.result())
+            job = jobs[f]
+            side = f.result()
+            got = sides.setdefault(job.name, {})
+            got[side.direction] = side
+            if len(got) == 2:
+                margins.append(combine_sides(job, got[-1], got[1]))
     order = {n: i for i, n in enumerate(MAP_PARAMETERS)}
     margins.sort(key=lambda m: order.get(m.parameter, 99))
     for m in margins:
@@ -537,6 +569,6 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
 
 
 __all__ = ["CheckReport", "Criterion", "FirstHit", "StoredMaps", "LegAlignment", "Margin", "MarginJob", "ProbeResult",
-           "Prober", "bisect_margin", "check_design", "locked_leg_alignment",
+           "MarginSide", "Prober", "bisect_margin", "combine_sides", "check_design", "locked_leg_alignment",
            "margin_from_map", "margin_from_mask", "required_columns_ok", "required_slopes",
-           "run_margin_job"]
+           "run_margin_job", "run_margin_side"]

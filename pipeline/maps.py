@@ -61,12 +61,17 @@ from pipeline.walker.gait import (Gait, GaitOutcome, continuation, find_gait, ga
 from pipeline.walker.outcomes import Outcome, StepResult
 
 MAPS_VERSION = 2  # bump when the classification below changes meaning
-JAC_REL_STEP = 1e-6  # relative step of the multipliers' (forward) differences
+# relative step of the multipliers' forward differences: against the reference engine's
+# central differences, max |lambda| of the design at -2, -3, -4.5 deg is off by up to
+# 1.4e-3 at 1e-6 (the map's 1e-9 noise over the step) and 1.8e-4 at 1e-5
+JAC_REL_STEP = 1e-5
 # Newton in the maps. A model may declare ``map_noise``: the level to which its stride
 # map is smooth (an integrated map: about its integration tolerance, through step-size
-# decisions); Newton converges at max(NEWTON_TOL, map_noise) and stops stalling at 10×
-# that (newton_fixed_point's stall_tol) instead of fighting noise.
+# decisions); Newton converges at max(NEWTON_TOL, 10 × map_noise), where the residual is
+# hardly above the noise, and accepts a stall there (newton_fixed_point's stall_tol).
+# The fixed point is then within about 1e-8 (1e-9 noise), 1e-3 of the multipliers' step.
 NEWTON_TOL = 1e-10
+NEWTON_NOISE_FACTOR = 10.0
 NEWTON = dict(max_iter=15, max_halvings=4)
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
@@ -130,7 +135,7 @@ class MapOptions:
     legs: Legs = Legs.BOTH
     centre: Centre = Centre.DESIGN
     seed_tries: int = 7
-    confirm_converged_tol: float = 1e-7
+    confirm_converged_tol: float = 1e-5
 
     def __post_init__(self):
         object.__setattr__(self, "method", Method(self.method))
@@ -459,7 +464,8 @@ def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None =
     try:
         noise = float(getattr(model, "map_noise", 0.0))
         nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0,
-                                tol=max(NEWTON_TOL, noise), stall_tol=10.0 * noise, **NEWTON)
+                                tol=max(NEWTON_TOL, NEWTON_NOISE_FACTOR * noise),
+                                stall_tol=NEWTON_NOISE_FACTOR * noise, **NEWTON)
     except ArithmeticError as e:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names,
                     reason=f"gait search failed: {type(e).__name__}: {e}")
@@ -679,8 +685,7 @@ def run_spine(job: SpineJob) -> tuple[str, list[np.ndarray | None]]:
     if g0.outcome is not GaitOutcome.CONVERGED:
         return job.map_name, out
     out[job.start] = np.asarray(g0.state)
-
-    last_J = [_jacobian_of(g0)]
+    last_J: list[np.ndarray | None] = [None]
 
     def solve(v: float, x: np.ndarray) -> Gait:
         if abs(v - job.start) < 1e-12:

@@ -205,11 +205,8 @@ def test_blowup_terminates():
 
 @pytest.fixture(scope="module")
 def knee_phase(built):
-    """Arguments of the 4th phase integration of one outer-stance step at a -3° slope.
-
-    Rebuilt here (the design's gait, then ``KneedWalker.step`` with
-    ``kneed_eom.integrate_fast`` wrapped to capture the call).
-    """
+    """Arguments of the 4th phase integration of one outer-stance step at a -3° slope
+    (the design's gait; ``KneedWalker.phase_calls``)."""
     from pipeline.maps import KneedSpec
     from pipeline.walker import kneed_eom as E
     from pipeline.walker.gait import find_gait
@@ -218,16 +215,7 @@ def knee_phase(built):
     m = spec.model()
     s = math.radians(-3.0)
     g = find_gait(m, s, spec.guess(s))
-    caps = []
-    orig = E.integrate_fast
-
-    def wrap(*a):
-        caps.append([np.array(x, copy=True) if isinstance(x, np.ndarray) else x for x in a])
-        return orig(*a)
-
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(E, "integrate_fast", wrap)
-        m.step(g.state, s, stance="outer")
+    caps = m.phase_calls(g.state, s, stance="outer")
     assert len(caps) >= 4
     args = caps[3]
     # it is the compliant-stop phase (mode[M_SPRING]) at the strict tolerances

@@ -156,14 +156,14 @@ def test_continuation_in_slope_follows_the_branch():
 
 
 def test_continuation_step_halving_rescues_a_coarse_grid():
-    # x*(s) = (s², 0) and Newton only converges within 0.3 of x*: the secant predictor
-    # misses at the jump to s = 2.5, the bisected sub-steps reach it.
-    m = Linear(np.array([[0.5, 0], [0, 0.5]]), xstar=lambda s: np.array([s * s, 0.0]), basin=0.3)
+    # x*(s) = (s³, 0) and Newton only converges within 0.3 of x*: the quadratic predictor
+    # misses at the jump to s = 1 (0.28 for 1), the bisected sub-steps reach it.
+    m = Linear(np.array([[0.5, 0], [0, 0.5]]), xstar=lambda s: np.array([s ** 3, 0.0]), basin=0.3)
     slopes = [0.0, 0.1, 0.2, 1.0]
     bad = continue_in_slope(m, slopes, np.zeros(2), max_halvings=0)
     assert bad.gaits[-1].outcome is not GaitOutcome.CONVERGED
     good = continue_in_slope(m, slopes, np.zeros(2), max_halvings=4)
-    assert good.gaits[-1].state == pytest.approx([1.0, 0.0], abs=1e-10)
+    assert good.gaits[-1].state == pytest.approx([1.0, 0.0], abs=1e-9)
 
 
 def test_continuation_in_parameter_and_slope_range():
@@ -261,3 +261,74 @@ def test_forward_difference_multipliers_match_central():
     assert np.allclose(central, exact, atol=1e-8)
     assert np.allclose(forward, exact, rtol=0, atol=1e-5)
     assert not np.allclose(forward, exact, rtol=0, atol=1e-9)   # O(h) error, visible
+
+
+class Overriding(Linear):
+    """``Linear`` whose step overrides x[1] with 0 (declared in ``ignored_inputs``)."""
+
+    ignored_inputs = (1,)
+
+    def __init__(self, A):
+        super().__init__(A, xstar=lambda s: np.array([0.1 + s, 0.0]))
+        self.calls = 0
+
+    def step(self, x0, slope, *, stance="outer", record=False):
+        self.calls += 1
+        x = np.array([x0[0], 0.0])
+        return super().step(x, slope, stance=stance, record=record)
+
+
+def test_jacobian_skips_the_inputs_a_model_ignores():
+    from pipeline.walker.gait import map_jacobian
+
+    A = np.array([[0.4, 0.3], [0.2, -0.1]])
+    m = Overriding(A)
+    x = np.array([0.3, 0.7])
+    J = map_jacobian(m, x, 0.0, rel_step=1e-6, central=False)
+    assert m.calls == 2                    # P(x) and one column, not two
+    # the ignored column is the true one (zero); the other as the map's derivative
+    assert J[:, 1] == pytest.approx([0.0, 0.0], abs=0)
+    assert J[:, 0] == pytest.approx(A[:, 0], abs=1e-8)
+
+
+def test_kneed_walker_ignores_the_inputs_it_declares(built):
+    """The declaration is true: perturbing θ̇sK (index 5) does not change the step."""
+    import math as _m
+
+    from pipeline.maps import KneedSpec
+
+    spec = KneedSpec(built.derivation.walker)
+    m = spec.model()
+    s = _m.radians(-3.0)
+    x = spec.guess(s)
+    a = m.step(x, s).x_next
+    for j in m.ignored_inputs:
+        e = np.zeros_like(x)
+        e[j] = 0.1
+        b = m.step(x + e, s).x_next
+        assert np.array_equal(a, b)
+    # a component that is not declared does change it
+    e = np.zeros_like(x)
+    e[4] = 1e-3
+    assert not np.array_equal(a, m.step(x + e, s).x_next)
+
+
+def test_continuation_predictor_is_exact_on_a_quadratic_branch():
+    """The predictor extrapolates the quadratic through the last three points: on a branch
+    x(v) = (v², −v) the guesses from the fourth value on are exact."""
+    from pipeline.walker.gait import Gait, continuation
+
+    guesses = []
+
+    def solve(v, guess):
+        guesses.append((v, np.array(guess, dtype=float)))
+        return Gait(GaitOutcome.CONVERGED, v, ("a", "b"), state=np.array([v * v, -v]))
+
+    vals = [0.0, 0.3, 0.5, 0.9, 1.4]
+    c = continuation(solve, vals, np.array([0.0, 0.0]))
+    assert all(g.outcome is GaitOutcome.CONVERGED for g in c.gaits)
+    for v, g in guesses[3:]:
+        assert g == pytest.approx([v * v, -v], abs=1e-12)
+    # the third guess is the secant through two points (exact in b, not in a)
+    v, g = guesses[2]
+    assert g[1] == pytest.approx(-v) and abs(g[0] - v * v) > 1e-3

@@ -109,18 +109,24 @@ def map_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: in
     """Finite-difference Jacobian ∂P/∂x, (n, n); None if the map fails at a perturbed state.
 
     ``central`` uses 2n evaluations (error O(h²)); otherwise n forward differences from
-    ``px`` = P(x) (computed if not given).
+    ``px`` = P(x) (computed if not given). Columns of the components a model declares in
+    ``ignored_inputs`` (section-state indices its step overrides) are 0 without
+    evaluations.
     """
     x = np.asarray(x, dtype=float)
     n = x.size
     h = _fd_scale(x, rel_step)
     J = np.empty((n, n))
+    ignored = set(getattr(model, "ignored_inputs", ()))
     if not central and px is None:
         r = stride_map(model, x, slope, n_strides=n_strides)
         if r.x is None:
             return None
         px = r.x
     for j in range(n):
+        if j in ignored:
+            J[:, j] = 0.0
+            continue
         e = np.zeros(n)
         e[j] = h[j]
         rp = stride_map(model, x + e, slope, n_strides=n_strides)
@@ -515,8 +521,8 @@ def continuation(solve: Callable[[float, np.ndarray], Gait], values: Sequence[fl
                  desc: str = "continuation") -> Continuation:
     """Natural-parameter continuation: ``solve(value, guess)`` at each value in order.
 
-    The guess is the previous converged state, extrapolated linearly from the last two
-    (secant predictor). On failure the interval from the last converged value is bisected,
+    The guess is extrapolated from the last converged states: the quadratic through the
+    last three (linear through two; after the first, the state itself). On failure the interval from the last converged value is bisected,
     recursively up to ``max_halvings`` levels (intermediate solutions are not reported);
     if it still fails, the branch has ended: that value gets the failed Gait and the
     remaining ones None. Only period-one gaits (CONVERGED) continue a branch; the first
@@ -530,18 +536,26 @@ def continuation(solve: Callable[[float, np.ndarray], Gait], values: Sequence[fl
         bar = tqdm(total=len(vals), desc=desc, unit="pt", leave=False)
     last_v: float | None = None
     last_x = np.asarray(x0, dtype=float)
-    prev: tuple[float, np.ndarray] | None = None
+    hist: list[tuple[float, np.ndarray]] = []   # the last three converged (value, state)
 
     def predict(v: float) -> np.ndarray:
-        if prev is None or last_v is None or prev[0] == last_v:
+        """Lagrange extrapolation through the last (up to) three converged states."""
+        if len(hist) < 2:
             return last_x
-        slope_dir = (last_x - prev[1]) / (last_v - prev[0])
-        return last_x + slope_dir * (v - last_v)
+        out = np.zeros_like(last_x)
+        for i, (vi, xi) in enumerate(hist):
+            w = 1.0
+            for j, (vj, _) in enumerate(hist):
+                if j != i:
+                    w *= (v - vj) / (vi - vj)
+            out += w * xi
+        return out
 
     def accept(v: float, g: Gait) -> None:
-        nonlocal prev, last_v, last_x
-        prev = (last_v, last_x) if last_v is not None else None
+        nonlocal last_v, last_x
         last_v, last_x = v, g.state
+        hist.append((v, np.asarray(g.state, dtype=float)))
+        del hist[:-3]
 
     def reach(target: float, depth: int) -> Gait:
         g = solve(target, predict(target))

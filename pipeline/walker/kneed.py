@@ -297,6 +297,12 @@ class KneedWalker:
         return o.rtol if self.engine is Engine.FAST else o.ref_rtol
 
     @property
+    def ignored_inputs(self) -> tuple[int, ...]:
+        """Section-state indices the step overrides (:meth:`initial_full_state`): θ̇sK, and
+        θ̇wK with locked knees."""
+        return (5, 7) if self.options.knee is KneeModel.LOCKED else (5,)
+
+    @property
     def n_trivial_multipliers(self) -> int:
         """Structurally zero Floquet multipliers of the 8-dim section map (see the module
         docstring): the image of P has dimension 8 − n."""
@@ -458,6 +464,27 @@ class KneedWalker:
         return self._stance_leg_stop if knee == "k1" else self._swing_leg_stop
 
     # -- the step ---------------------------------------------------------------------
+    def phase_calls(self, x0, slope: float, *, stance: str = "outer") -> list[list]:
+        """Arguments (copies) of each DOPRI5 phase integration of one fast-engine step from
+        ``x0``, ``(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record)``: for
+        tests and benchmarks of the integrators on the walker's own phases."""
+        if self.engine is not Engine.FAST:
+            raise ValueError("phase_calls needs the fast engine")
+        calls = []
+        orig = E.integrate_fast
+
+        def capture(*a):
+            calls.append([np.array(v, copy=True) if isinstance(v, np.ndarray) else v
+                          for v in a])
+            return orig(*a)
+
+        E.integrate_fast = capture
+        try:
+            self.step(x0, slope, stance=stance)
+        finally:
+            E.integrate_fast = orig
+        return calls
+
     def step(self, x0, slope: float, *, stance: str = "outer", record: bool = False) -> StepResult:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (8,):

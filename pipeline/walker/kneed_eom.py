@@ -267,6 +267,23 @@ def _build_py():
     return ns
 
 
+def _source_digest() -> str:
+    """Digest of this file and the generated one. Numba's disk cache checks only the file
+    that defines a function, so the compiled functions (and the integrators bound to
+    them, which inline them) carry it in their names to be recompiled when either
+    file changes."""
+    import hashlib
+    from pathlib import Path
+
+    h = hashlib.sha1()
+    for f in (__file__, _gen.__file__):
+        h.update(Path(f).read_bytes())
+    return h.hexdigest()[:12]
+
+
+SOURCE_DIGEST = _source_digest()
+
+
 def _build_fast():
     g = {"np": np, "__name__": __name__,
          **{k: v for k, v in globals().items() if k.isupper()}}
@@ -277,7 +294,9 @@ def _build_fast():
         g[n] = f
         setattr(ns, n, f)
     for f in _CORE:
-        nf = njit(cache=True)(types.FunctionType(f.__code__, g, f.__name__))
+        nf = types.FunctionType(f.__code__, g, f.__name__)
+        nf.__qualname__ = f"{f.__name__}_{SOURCE_DIGEST}"
+        nf = njit(cache=True)(nf)
         g[f.__name__] = nf
         setattr(ns, f.__name__, nf)
     return ns
@@ -287,8 +306,8 @@ PY = _build_py()
 FAST = _build_fast()
 
 
-_INTEGRATE = _integ.bind(FAST.rhs, FAST.monitor, "kneed")
-_INTEGRATE_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, "kneed")
+_INTEGRATE = _integ.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
+_INTEGRATE_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
 
 
 def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record):
