@@ -195,8 +195,9 @@ class Prober:
     nearest to the new one (initially ``seeds``: (slope index, state))."""
 
     def __init__(self, spec, name: str, slopes: Sequence[float], options: MapOptions,
-                 seeds: Sequence[tuple[int, np.ndarray]]):
+                 seeds: Sequence[tuple[int, np.ndarray]], resolution: float = 0.0):
         self.spec, self.name, self.slopes, self.options = spec, name, tuple(slopes), options
+        self.resolution = resolution
         self.known: dict[float, list] = {spec.design_value(name, options.legs): list(seeds)}
         self.calls = 0
 
@@ -226,7 +227,7 @@ class Prober:
             return None
         s = self.slopes[j]
         total = value - near
-        h_min = abs(total) / (self.substeps * 2 ** self.max_halvings)
+        h_min = max(abs(total) / (self.substeps * 2 ** self.max_halvings), self.resolution)
         h = total / self.substeps
         v, x_prev, h_prev, J = near, None, None, None
         while abs(value - v) > 1e-12 * max(1.0, abs(value)):
@@ -302,7 +303,7 @@ class MarginSide:
 
 def run_margin_side(job: MarginJob, direction: int) -> MarginSide:
     """Bisection margin of one parameter in one ``direction`` (±1)."""
-    probe = Prober(job.spec, job.name, job.slopes, job.options, job.seeds)
+    probe = Prober(job.spec, job.name, job.slopes, job.options, job.seeds, 0.5 * job.tol)
     reach = 0.5 * job.width
     start = job.limit if job.limit > 0 else job.tol * 4
     at_bound = False

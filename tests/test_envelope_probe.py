@@ -3,10 +3,14 @@ stable period-one gait exists for 0 < γ < 0.0151 (Garcia et al. 1998): with the
 shifted by c, the probe at slopes γ ∈ {0.004, 0.008} must pass iff both 0 < γ + c < 0.0151,
 also for values far from the known ones (direct Newton and the continuation retry)."""
 
+import math
+
+import numpy as np
 import pytest
 
 from pipeline.envelope import Prober
 from pipeline.maps import MapOptions, SimplestSpec, classify_slopes
+from pipeline.walker.outcomes import Outcome, StepResult
 
 SLOPES = (0.004, 0.008)
 OPTS = MapOptions(confirm_steps=6)
@@ -54,3 +58,56 @@ def test_a_side_ending_at_the_physical_bound_without_failure_does_not_limit():
     ok[0] = False
     mf = margin_from_mask("p", "kg", values, ok, 0.001, 0.02, 0.002, below_bounded=True)
     assert mf.margin == pytest.approx(0.001) and not mf.below_at_bound and not mf.passed
+
+
+class _Fold:
+    """1-D map P(x) = x + (v + γ − x²)/2: the fixed point √(v + γ) (multiplier 1 − √(v + γ),
+    stable) exists only for v + γ > 0 — a fold at v = −γ; far states fall."""
+
+    state_names = ("x",)
+    symmetric = True
+    n_trivial_multipliers = 0
+
+    def __init__(self, v, counter):
+        self.v, self.counter = v, counter
+
+    def step(self, x0, slope, *, stance="outer", record=False):
+        self.counter[0] += 1
+        x = float(x0[0])
+        if abs(x) > 5:
+            return StepResult(Outcome.FALL, None, 1.0)
+        return StepResult(Outcome.STEP, np.array([x + 0.5 * (self.v + slope - x * x)]), 1.0,
+                          {"step_length": 0.5})
+
+
+class _FoldSpec(SimplestSpec):
+    PARAMETERS = {"v": 0.0}
+
+    def __init__(self):
+        self.counter = [0]
+
+    def model(self, assign=None):
+        return _Fold((assign or {}).get("v", 0.0), self.counter)
+
+    def guess(self, slope):
+        return np.array([math.sqrt(slope)])
+
+
+def test_retry_stops_halving_at_the_resolution():
+    """A probe past a fold (no gait) is retried by continuation, whose steps halve down to
+    ``resolution`` and not below: the same verdicts as the finest search (the fold at
+    v = −0.004 for the inclines 0.004, 0.008), with fewer stride maps."""
+    def run(resolution):
+        spec = _FoldSpec()
+        gaits, cells = classify_slopes(spec.model(), SLOPES, [(1, spec.guess(0.008))],
+                                       spec.guess, OPTS)
+        assert all(c.walks for c in cells)
+        p = Prober(spec, "v", SLOPES, OPTS, [(j, g.state) for j, g in enumerate(gaits)],
+                   resolution)
+        spec.counter[0] = 0
+        return [p(v).ok for v in (-0.0035, -0.0045, -0.0041)], spec.counter[0]
+
+    full, n_full = run(0.0)
+    coarse, n_coarse = run(2e-4)
+    assert full == coarse == [True, False, False]
+    assert n_coarse < 0.8 * n_full
