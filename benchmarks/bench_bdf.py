@@ -1,12 +1,13 @@
-"""NDF/BDF (:mod:`pipeline.walker.bdf`) vs DOPRI5 (:mod:`pipeline.walker.integrate`) on the
-walker's stiff engaged-compliant-knee phase.
+"""NDF/BDF (:mod:`pipeline.walker.bdf`) vs DOPRI5 (:mod:`pipeline.walker.integrate`), with
+equal error weights and with the stop's rate weighted (``dopri5 w``, the walker's
+default: ``KneedOptions.stop_rate_tol_factor``), on the walker's stiff
+engaged-compliant-knee phase.
 
     .venv/bin/python benchmarks/bench_bdf.py [--repeat N]
 
 The phase is the 4th phase integration of one outer-stance step of the repository's
-design (bom/) on its gait at a -3° slope (captured by wrapping
-``KneedWalker.phase_calls``). Prints one line per
-integrator: wall time per call (after a JIT warm-up, mean over ``--repeat`` calls),
+design (bom/) on its gait at a -3° slope (``KneedWalker.phase_calls``). Prints one line
+per integrator: wall time per call (after a JIT warm-up, mean over ``--repeat`` calls),
 accepted steps, RHS evaluations (counted by a separately bound counting rhs, which
 includes the finite-difference Jacobian's evaluations for BDF) and the difference of the
 event time / event state from the DOPRI5 result; plus scipy's ``solve_ivp(BDF)`` on the
@@ -26,6 +27,7 @@ from numba import njit
 from pipeline.walker import bdf
 from pipeline.walker import integrate as dopri
 from pipeline.walker import kneed_eom as E
+from pipeline.walker.kneed import KneedOptions
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -51,7 +53,7 @@ def knee_phase():
     s = math.radians(-3.0)
     g = find_gait(m, s, spec.guess(s))
     caps = m.phase_calls(g.state, s, stance="outer")
-    return caps[3]
+    return caps[3][:11]     # without its error weights (the 12th argument)
 
 
 def main(argv=None) -> int:
@@ -60,24 +62,32 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     a = knee_phase()
     y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record = a
+    tag = E.SOURCE_DIGEST
+    dop = (dopri.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{tag}"),
+           dopri.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_dopri_{tag}"))
+    ones = np.ones(E.NY)
+    weighted = ones.copy()
+    weighted[11] = KneedOptions().stop_rate_tol_factor
+    # name: (integrator, its rhs-counting twin, extra trailing arguments)
     engines = {
-        "dopri5": (dopri.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{E.SOURCE_DIGEST}"),
-                   dopri.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_dopri_{E.SOURCE_DIGEST}")),
-        "bdf": (bdf.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{E.SOURCE_DIGEST}"),
-                bdf.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_bdf_{E.SOURCE_DIGEST}")),
+        "dopri5": dop + ((ones,),),
+        "dopri5 w": dop + ((weighted,),),
+        "bdf": (bdf.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{tag}"),
+                bdf.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_bdf_{tag}"), ()),
     }
     res = {}
     print(f"stiff phase: t0={t0:.6f}  mode={mode.tolist()}  rtol={rtol:g} atol={atol:g}")
     print(f"{'integrator':12s} {'ms/call':>8s} {'steps':>6s} {'rhs':>6s} {'event':>5s} "
           f"{'t_ev - t0':>12s} {'|dt_ev|':>9s} {'max|dy_ev|':>10s}")
-    for name, (f, fc) in engines.items():
-        out = f(*a, E.N_EV, E.N_ACC)  # warm-up (compilation / cache load)
+    for name, (f, fc, extra) in engines.items():
+        out = f(*a, E.N_EV, E.N_ACC, *extra)  # warm-up (compilation / cache load)
         t1 = time.perf_counter()
         for _ in range(args.repeat):
-            out = f(*a, E.N_EV, E.N_ACC)
+            out = f(*a, E.N_EV, E.N_ACC, *extra)
         ms = (time.perf_counter() - t1) / args.repeat * 1e3
         kpc = np.concatenate([kp, [0.0]])
-        fc(y0, t0, t_end, p, mode, kpc, mask, rtol, atol, h_fixed, record, E.N_EV, E.N_ACC)
+        fc(y0, t0, t_end, p, mode, kpc, mask, rtol, atol, h_fixed, record, E.N_EV, E.N_ACC,
+           *extra)
         res[name] = out
         ref = res["dopri5"]
         dt = abs(out[2] - ref[2])

@@ -218,9 +218,11 @@ def knee_phase(built):
     caps = m.phase_calls(g.state, s, stance="outer")
     assert len(caps) >= 4
     args = caps[3]
-    # it is the compliant-stop phase (mode[M_SPRING]) at the strict tolerances
+    # it is the compliant-stop phase (mode[M_SPRING]) at the strict tolerances, with the
+    # stop's rate weighted in DOPRI5's error control (the 12th argument)
     assert args[4][E.M_SPRING] == 1 and args[7] == 1e-9 and args[8] == 1e-11
-    return args
+    assert len(args) == 12 and args[11][11] == 30.0 and np.sum(args[11] != 1.0) == 1
+    return args[:11]
 
 
 def test_walker_knee_phase_matches_dopri5(knee_phase):
@@ -237,6 +239,24 @@ def test_walker_knee_phase_matches_dopri5(knee_phase):
     assert np.max(np.abs(rb[4][fin] - rd[4][fin]), initial=0.0) < 1e-6
     # the point of the exercise: the stiff mode no longer limits the step
     assert rb[7] < 0.6 * rd[7]
+
+
+def test_weighting_the_stop_rate_keeps_the_phase_and_saves_steps(knee_phase):
+    """DOPRI5 with θ̇wK's tolerance × 30 (``KneedOptions.stop_rate_tol_factor``) on the
+    stiff phase: the same event, time and state as with equal weights to ~1e-9, and the
+    step nears the stability limit (−6100 1/s: h ≤ 3.3/6100 s) instead of the error
+    estimate's."""
+    from pipeline.walker import kneed_eom as E
+
+    w = np.ones(E.NY)
+    w[11] = 30.0
+    rd = E.integrate_fast(*knee_phase)
+    rw = E.integrate_fast(*knee_phase, w)
+    assert rw[0] == rd[0] == STATUS_EVENT and rw[1] == rd[1]
+    assert abs(rw[2] - rd[2]) < 1e-10
+    assert np.max(np.abs(rw[3] - rd[3])) < 1e-8
+    assert rw[7] < 0.8 * rd[7]
+    assert (rw[2] - knee_phase[1]) / rw[7] < 3.3 / 6000
 
 
 def test_walker_step_with_the_stiff_option_matches(built):

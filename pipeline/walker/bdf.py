@@ -65,7 +65,7 @@ from numba import njit
 
 from pipeline.walker.integrate import (  # noqa: F401  (STATUS_* re-exported)
     STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS, STATUS_NONFINITE, STATUS_TEND, _finite,
-    _record)
+    _record, start_events)
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
@@ -382,11 +382,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     if not (_finite(y) and _finite(f0)):
         return STATUS_NONFINITE, -1, t, y, acc, tr_t[:0], tr_y[:0], 0
     mon(y, p, mode, kp, g0, a)
-    for i in range(n_acc):
-        acc[i] = max(acc[i], a[i])
-    for k in range(n_ev):
-        if mask[k] == 2 and g0[k] < 0.0:
-            g0[k] = 0.0
+    start_events(g0, a, acc, mask)
     if record:
         tr_t[0] = t
         tr_y[0] = y

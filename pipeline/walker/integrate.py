@@ -1,11 +1,16 @@
 """Numba Dormand–Prince 5(4) integrator with event location (adaptive or fixed step).
 
 ``bind(rhs, mon, tag)`` returns a compiled ``integrate(y0, t0, t_end, p, mode, kp, mask,
-rtol, atol, h_fixed, record, n_ev, n_acc)`` for the numba-compiled ``rhs(t, y, p, mode, kp,
+rtol, atol, h_fixed, record, n_ev, n_acc, err_weight)`` for the numba-compiled ``rhs(t, y, p, mode, kp,
 out)`` and ``mon``; it integrates y' = rhs from ``t0`` until the first event, ``t_end``, a
 non-finite value or a step-count limit. (The functions are bound as globals rather than
 passed as arguments so that numba can cache the compiled code on disk; ``tag`` must be
 unique per (rhs, mon) pair.)
+
+Error control: the RMS over components of the embedded error estimate, component i
+scaled by ``(atol + rtol·|y_i|)·err_weight[i]`` (``err_weight`` (n,): per-component
+tolerance factors, e.g. > 1 for a strongly damped component whose local errors decay
+at once).
 
 Events: ``mon(y, p, mode, kp, g, a)`` fills event values ``g`` (n_ev,) and accumulator
 samples ``a`` (n_acc,). Event k (``mask[k] != 0``) fires when ``g[k]`` goes from ``>= 0`` to
@@ -59,7 +64,7 @@ def _rk_step(t, y, h, k0, p, mode, kp, K, ynew):
 
 
 @njit(cache=True)
-def _err_norm(y, ynew, K, h, rtol, atol):
+def _err_norm(y, ynew, K, h, rtol, atol, wt):
     n = y.shape[0]
     s = 0.0
     for i in range(n):
@@ -67,7 +72,7 @@ def _err_norm(y, ynew, K, h, rtol, atol):
         for j in range(7):
             e += _E[j] * K[j, i]
         e *= h
-        sc = atol + rtol * max(abs(y[i]), abs(ynew[i]))
+        sc = (atol + rtol * max(abs(y[i]), abs(ynew[i]))) * wt[i]
         s += (e / sc) ** 2
     return np.sqrt(s / n)
 
@@ -88,6 +93,17 @@ def _record(tr_t, tr_y, nrec, t, y):
 
 
 @njit(cache=True)
+def start_events(g0, a, acc, mask):
+    """Book the monitor's values at the start of an integration: accumulators ``acc``
+    take the samples ``a``; an event with ``mask == 2`` that starts below 0 counts as 0."""
+    for i in range(acc.shape[0]):
+        acc[i] = max(acc[i], a[i])
+    for k in range(g0.shape[0]):
+        if mask[k] == 2 and g0[k] < 0.0:
+            g0[k] = 0.0
+
+
+@njit(cache=True)
 def _finite(y):
     for v in y:
         if not np.isfinite(v):
@@ -96,7 +112,7 @@ def _finite(y):
 
 
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-              n_ev, n_acc, max_steps=200000):
+              n_ev, n_acc, err_weight, max_steps=200000):
     n = y0.shape[0]
     y = y0.copy()
     t = t0
@@ -118,11 +134,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     if not (_finite(y) and _finite(k0)):
         return STATUS_NONFINITE, -1, t, y, acc, tr_t[:0], tr_y[:0], 0
     mon(y, p, mode, kp, g0, a)
-    for i in range(n_acc):
-        acc[i] = max(acc[i], a[i])
-    for k in range(n_ev):
-        if mask[k] == 2 and g0[k] < 0.0:
-            g0[k] = 0.0
+    start_events(g0, a, acc, mask)
     if record:
         tr_t[0] = t
         tr_y[0] = y
@@ -135,7 +147,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         d0 = 0.0
         d1 = 0.0
         for i in range(n):
-            sc = atol + rtol * abs(y[i])
+            sc = (atol + rtol * abs(y[i])) * err_weight[i]
             d0 += (y[i] / sc) ** 2
             d1 += (k0[i] / sc) ** 2
         d0 = np.sqrt(d0 / n)
@@ -164,7 +176,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             if not _finite(ynew):
                 h *= 0.25
                 continue
-            err = _err_norm(y, ynew, K, h, rtol, atol)
+            err = _err_norm(y, ynew, K, h, rtol, atol, err_weight)
             if not np.isfinite(err):
                 h *= 0.25
                 continue

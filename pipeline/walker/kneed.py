@@ -77,7 +77,11 @@ Conventions (all SI; every one is ours where the thesis is silent)
   ``stiff_bdf`` that phase uses the numba BDF (:mod:`pipeline.walker.bdf`), about 3×
   faster there, but its step map is smooth only to ~1e-8 (Newton/order decisions), so
   finite-difference multipliers at relative step 1e-6 come out wrong by tens of percent:
-  it is off by default and for forward simulation only (benchmarks/bench_bdf.py).
+  it is off by default and for forward simulation only (benchmarks/bench_bdf.py). In that
+  phase DOPRI5's error control weighs the swing knee's rate θ̇wK, the stop's strongly
+  damped component whose local errors die out within a millisecond, with
+  ``stop_rate_tol_factor`` (30) × the tolerances: h then nears the stability limit
+  (5e-4 s), a third fewer RK steps per stride, end-of-phase error ~1e-10.
 * Metrics: ``step_length`` x_contact(new) − x_contact(old) at heel strike [m];
   ``min_clearance`` height of the swing arc's lowest point at the instant the swing
   foot circle centre passes the stance foot's (x_C2 = x_C1, located as an event) [m]
@@ -146,6 +150,7 @@ class KneedOptions:
     atol: float = 1e-11
     h_fixed: float = 0.0
     stiff_bdf: bool = False
+    stop_rate_tol_factor: float = 30.0
     ref_rtol: float = 1e-11
     ref_atol: float = 1e-13
     max_phases: int = 40
@@ -235,11 +240,17 @@ def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, r
 
 def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
                     stiff=False):
-    integ = E.integrate_stiff if stiff and opts.stiff_bdf and opts.h_fixed <= 0 else \
-        E.integrate_fast
+    args = (y0, t0, t_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed, record)
     try:
-        st, ev, t, y, acc, tt, ty, _ = integ(
-            y0, t0, t_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed, record)
+        if stiff and opts.stiff_bdf and opts.h_fixed <= 0:
+            out = E.integrate_stiff(*args)
+        elif stiff and opts.stop_rate_tol_factor != 1.0:
+            w = np.ones(E.NY)
+            w[11] = opts.stop_rate_tol_factor    # θ̇wK, the stop's damped rate
+            out = E.integrate_fast(*args, w)
+        else:
+            out = E.integrate_fast(*args)
+        st, ev, t, y, acc, tt, ty, _ = out
     except Exception as exc:  # singular KKT system etc.
         return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None
     if st not in (STATUS_EVENT, STATUS_TEND):

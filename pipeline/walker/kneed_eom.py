@@ -310,10 +310,14 @@ _INTEGRATE = _integ.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
 _INTEGRATE_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
 
 
-def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record):
-    """Run the numba integrator (:mod:`pipeline.walker.integrate`) on the kneed RHS."""
+def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
+                   err_weight=None):
+    """Run the numba integrator (:mod:`pipeline.walker.integrate`) on the kneed RHS;
+    ``err_weight`` (NY,): its per-component tolerance factors (default ones)."""
+    if err_weight is None:
+        err_weight = np.ones(NY)
     return _INTEGRATE(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-                      N_EV, N_ACC)
+                      N_EV, N_ACC, err_weight)
 
 
 def integrate_stiff(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record):
