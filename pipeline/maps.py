@@ -56,8 +56,8 @@ import numpy as np
 from pipeline.atomic import dumps_json, write_text
 from pipeline.cache import digest, file_digest, jsonable
 from pipeline.model import LEG_NAMES, SPECS, PlanarWalker
-from pipeline.walker.gait import (Gait, GaitOutcome, continuation, find_gait, gait_at,
-                                  newton_fixed_point, walks)
+from pipeline.walker.gait import (NOISE_STALL_FACTOR, Gait, GaitOutcome, continuation,
+                                  find_gait, gait_at, newton_fixed_point, walks)
 from pipeline.walker.outcomes import Outcome, StepResult
 
 MAPS_VERSION = 2  # bump when the classification below changes meaning
@@ -71,7 +71,6 @@ JAC_REL_STEP = 1e-5
 # hardly above the noise, and accepts a stall there (newton_fixed_point's stall_tol).
 # The fixed point is then within about 1e-8 (1e-9 noise), 1e-3 of the multipliers' step.
 NEWTON_TOL = 1e-10
-NEWTON_NOISE_FACTOR = 10.0
 NEWTON = dict(max_iter=15, max_halvings=4)
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
@@ -464,8 +463,8 @@ def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None =
     try:
         noise = float(getattr(model, "map_noise", 0.0))
         nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0,
-                                tol=max(NEWTON_TOL, NEWTON_NOISE_FACTOR * noise),
-                                stall_tol=NEWTON_NOISE_FACTOR * noise, **NEWTON)
+                                tol=max(NEWTON_TOL, NOISE_STALL_FACTOR * noise),
+                                stall_tol=NOISE_STALL_FACTOR * noise, **NEWTON)
     except ArithmeticError as e:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names,
                     reason=f"gait search failed: {type(e).__name__}: {e}")

@@ -27,9 +27,12 @@ Conventions
   otherwise), ``fall_off_foot_front`` / ``fall_off_foot_back`` (a ground contact beyond the
   printed arc of a foot, ±``Foot.arc_half_rad``), ``fall_backwards`` (the hip moved back 5 cm from its
   furthest point), ``stall`` (no heel strike for ``STALL_S``), ``nonfinite``, ``timeout``.
-* Settling after an incline change: the first step k on the plateau after which every
-  step j on it has |L_j − L_{j−2}| ≤ ``SETTLE_TOL_M`` (same-leg strides, since the two
-  planar legs differ); ``None`` if it never settles there.
+* Settling after an incline change: the first step k on the plateau from which
+  ``SETTLE_RUN`` consecutive |L_j − L_{j−2}| are ≤ ``SETTLE_TOL_M`` (same-leg strides,
+  since the two planar legs differ): the end of the transient. "Stays within" is not
+  used: the contacts' steady 0.2–3 mm jitter crosses a 2 mm band now and then, which
+  made the count jump by 10+ steps with 1e-9 changes of the start state. ``None`` if
+  the transient never ends on the plateau.
 """
 
 from __future__ import annotations
@@ -47,6 +50,7 @@ MONITOR_EVERY = 4
 MIN_AIR_S = 0.05
 STALL_S = 2.5
 SETTLE_TOL_M = 0.002
+SETTLE_RUN = 3
 RUN_IN_M = 1.0
 RUN_OUT_M = 2.0
 START_S_M = 0.3
@@ -422,14 +426,15 @@ def simulate(spec: WalkerSpec, params, surf: Surface, start: Start, *, max_steps
 
 
 # -- per plateau ----------------------------------------------------------------------------
-def settle_steps(lengths: list[float], tol: float = SETTLE_TOL_M) -> int | None:
-    """Steps (from the plateau's first) until |L_j − L_{j−2}| ≤ tol for every later j."""
-    n = len(lengths)
-    if n < 3:
-        return None
-    ok = [abs(lengths[j] - lengths[j - 2]) <= tol for j in range(2, n)]
-    for k in range(len(ok)):
-        if all(ok[k:]):
+def settle_steps(lengths: list[float], tol: float = SETTLE_TOL_M,
+                 run: int = SETTLE_RUN) -> int | None:
+    """Steps (from the plateau's first) until ``run`` consecutive |L_j − L_{j−2}| are all
+    ≤ tol, i.e. the transient of the incline change is over. (Whether it stays: the 3D
+    contacts leave a steady jitter of 0.2–3 mm, so a later single stride past a 2 mm
+    band is not the transient; the plateau's walked/fell status says the rest.)"""
+    d = [abs(lengths[j] - lengths[j - 2]) for j in range(2, len(lengths))]
+    for k in range(len(d) - run + 1):
+        if all(x <= tol for x in d[k:k + run]):
             return k + 2
     return None
 

@@ -250,6 +250,24 @@ def test_newton_stops_at_the_noise_floor_with_stall_tol():
     assert nr.iterations < strict.iterations
 
 
+def test_newton_and_find_gait_stall_at_a_declared_map_noise():
+    """A model that declares ``map_noise`` gets stall_tol = 10 × it by default: Newton and
+    find_gait converge at its noise floor instead of failing the line search there."""
+    class Declared(Noisy):
+        map_noise = 1e-10
+
+    A = np.array([[0.5, 0.1], [0.0, -0.3]])
+    x0 = Noisy(A).xstar(0.0) + 0.01
+    assert not newton_fixed_point(Noisy(A), x0, 0.0, tol=1e-13).converged
+    nr = newton_fixed_point(Declared(A), x0, 0.0, tol=1e-13)
+    assert nr.converged and nr.residual <= 1e-9
+    assert find_gait(Noisy(A), 0.0, x0, tol=1e-13, settle_steps=0).outcome is \
+        GaitOutcome.NO_FIXED_POINT
+    g = find_gait(Declared(A), 0.0, x0, tol=1e-13, settle_steps=0)
+    assert g.outcome is GaitOutcome.CONVERGED
+    assert np.max(np.abs(g.state - Noisy(A).xstar(0.0))) < 1e-9
+
+
 def test_forward_difference_multipliers_match_central():
     from pipeline.walker.gait import floquet
     A = np.array([[0.4, 0.2], [-0.1, 0.3]])

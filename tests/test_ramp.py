@@ -49,6 +49,17 @@ def test_settle_steps():
     # |L_j − L_{j−2}|: j=2..4 > 2 mm (0.04, 0.05, 0.005), j ≥ 5 ≤ 2 mm
     assert ramps.settle_steps(L, tol=0.002) == 5
     assert ramps.settle_steps([0.3, 0.1, 0.3, 0.1, 0.25], tol=0.002) is None
+    # a later stride past the band (contact jitter) does not move the end of the transient
+    jitter = L + [0.2525, 0.2551, 0.2526]          # j = 9: |0.2525 − 0.2509| ok, j = 10 ok,
+    jitter[10] = 0.2580                             # then one 3 mm excursion
+    assert ramps.settle_steps(jitter, tol=0.002) == 5
+    # three quiet strides in a row are needed: two between jumps are not settled
+    d = [0.01, 0.0, 0.0] * 4
+    lengths = [0.30, 0.20]
+    for x in d:
+        lengths.append(lengths[-2] + x)
+    assert ramps.settle_steps(lengths, tol=0.002) is None
+    assert ramps.settle_steps(lengths + [lengths[-2]], tol=0.002) == len(d)
 
 
 def test_planar_state_maps_to_double_support(built, spec, start):

@@ -161,11 +161,14 @@ class NewtonResult:
         return self.stop is NewtonStop.CONVERGED
 
 
+NOISE_STALL_FACTOR = 10.0   # default stall_tol: this × the model's map_noise
+
+
 def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_strides: int = 1,
                        tol: float = 1e-10, max_iter: int = 40, rel_step: float = 1e-7,
                        max_halvings: int = 10, max_step: float = 0.5,
                        broyden: bool = True, J0: np.ndarray | None = None,
-                       stall_tol: float = 0.0) -> NewtonResult:
+                       stall_tol: float | None = None) -> NewtonResult:
     """Damped Newton on F(x) = Pⁿ(x) − x from ``x0`` (n,).
 
     Each iteration solves DF·dx = −F, limits ‖dx‖∞ to ``max_step``, and halves dx (up to
@@ -178,11 +181,14 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
     finite differences; it is replaced by them as soon as it misleads.
     The returned ``jacobian`` is the last estimate of ∂Pⁿ/∂x (Broyden-updated).
     ``stall_tol``: the map's noise floor (an integrated map is smooth only to about its
-    integration tolerance): once ‖F‖∞ ≤ ``stall_tol``, the line search halves at most twice
+    integration tolerance; default: 10 × the model's ``map_noise``, 0 if it declares
+    none): once ‖F‖∞ ≤ ``stall_tol``, the line search halves at most twice
     and, if ‖F‖∞ still does not decrease, Newton stops CONVERGED there.
     Stops: CONVERGED when ‖F‖∞ ≤ ``tol``; STEP_FAILED if the map fails at ``x0``;
     SINGULAR; LINE_SEARCH; MAX_ITERATIONS.
     """
+    if stall_tol is None:
+        stall_tol = NOISE_STALL_FACTOR * float(getattr(model, "map_noise", 0.0))
     x = np.asarray(x0, dtype=float).copy()
     r = stride_map(model, x, slope, n_strides=n_strides)
     if r.x is None:
