@@ -37,15 +37,13 @@ def test_options_reject_bad_values():
 def test_ramp_3_like_the_thesis(result):
     """Ramp 3 (-2 ... -5 deg by -0.5, 10 m plateaus) in 3D: the thesis's Adams model walked
     to -4.7 deg and settled within 3-4 steps of each change; ours walks every plateau from
-    -2 deg to at least -4 deg, settles within 8 steps on the plateaus -2.5 ... -3.5 deg,
-    and ends with a named outcome. (Nearer its 3D limit, -4 ... -4.5 deg, the settling count
-    is ill-conditioned: a 1e-9 relative change of the start state moves it between 4 and 18
-    steps or past the plateau's end, so it is not asserted there.)"""
+    -2 deg to at least -4 deg, the transient of every change up to -4 deg ends within 8
+    steps, and it ends with a named outcome."""
     (r,) = result[0]["ramps"]
     assert r["ramp"] == 3 and r["walked_deg"][0] == -2.0
     assert r["walked_deg"][1] <= -4.0
-    middle = [p["settle_steps"] for p in r["plateaus"] if -3.5 <= p["slope_deg"] <= -2.5]
-    assert len(middle) == 3 and all(k is not None and k <= 8 for k in middle)
+    changes = [p["settle_steps"] for p in r["plateaus"] if -4.0 <= p["slope_deg"] <= -2.5]
+    assert len(changes) == 4 and all(k is not None and k <= 8 for k in changes)
     assert r["outcome"] in ("walked",) or r["outcome"].startswith("fall")
     if r["fell_at_deg"] is not None:
         assert r["fell_at_deg"] < r["walked_deg"][1]
