@@ -67,7 +67,7 @@ def main(argv=None) -> int:
            dopri.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_dopri_{tag}"))
     ones = np.ones(E.NY)
     weighted = ones.copy()
-    weighted[11] = KneedOptions().stop_rate_tol_factor
+    weighted[E.Y_QD2K] = KneedOptions().stop_rate_tol_factor
     # name: (integrator, its rhs-counting twin, extra trailing arguments)
     engines = {
         "dopri5": dop + ((ones,),),

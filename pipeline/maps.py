@@ -54,13 +54,16 @@ from typing import Any, Callable, Iterable, Mapping, Sequence
 import numpy as np
 
 from pipeline.atomic import dumps_json, write_text
-from pipeline.cache import digest, file_digest, jsonable
+from pipeline.cache import digest, jsonable
 from pipeline.model import LEG_NAMES, SPECS, PlanarWalker
 from pipeline.walker.gait import (NOISE_STALL_FACTOR, Gait, GaitOutcome, continuation,
                                   find_gait, gait_at, newton_fixed_point, walks)
 from pipeline.walker.outcomes import Outcome, StepResult
 
-MAPS_VERSION = 2  # bump when the classification below changes meaning
+# Behaviour version of the classification: this module and the Newton, continuation and
+# walks of pipeline.walker.gait. Bump it when a cell's result changes (guarded by
+# tests/test_engine_version.py).
+MAPS_VERSION = 3
 # relative step of the multipliers' forward differences: against the reference engine's
 # central differences, max |lambda| of the design at -2, -3, -4.5 deg is off by up to
 # 1.4e-3 at 1e-6 (the map's 1e-9 noise over the step) and 1.8e-4 at 1e-5
@@ -212,20 +215,12 @@ class KneedSpec:
         return {"kind": self.kind, "walker": self.walker.to_flat(), "engine": self.engine,
                 "options": jsonable(self.options)}
 
-    def version(self) -> dict[str, str]:
-        import pipeline.walker.bdf as b
-        import pipeline.walker.gait as g
-        import pipeline.walker.integrate as i
-        import pipeline.walker.kneed as k
-        import pipeline.walker.kneed_eom as e
-        import pipeline.walker.outcomes as o
+    def version(self) -> dict[str, int]:
+        """Behaviour versions the maps depend on (not source digests: an edit that keeps
+        behaviour keeps the cache; tests/test_engine_version.py guards the versions)."""
+        from pipeline.walker.kneed import ENGINE_VERSION
 
-        files = [k.__file__, e.__file__, i.__file__, b.__file__, o.__file__, g.__file__,
-                 __file__]
-        gen = Path(k.__file__).with_name("_kneed_generated.py")
-        if gen.exists():
-            files.append(str(gen))
-        return {Path(f).name: file_digest(str(Path(f).resolve())) for f in files}
+        return {"kneed_engine": ENGINE_VERSION}
 
 
 class _OffsetSimplest:
@@ -291,12 +286,10 @@ class SimplestSpec:
     def cache_key(self) -> Any:
         return {"kind": self.kind}
 
-    def version(self) -> dict[str, str]:
-        import pipeline.walker.gait as g
-        import pipeline.walker.simplest as s
+    def version(self) -> dict[str, int]:
+        from pipeline.walker.simplest import ENGINE_VERSION
 
-        return {Path(f).name: file_digest(str(Path(f).resolve()))
-                for f in (s.__file__, g.__file__, __file__)}
+        return {"simplest_engine": ENGINE_VERSION}
 
 
 # ======================================================================= axes

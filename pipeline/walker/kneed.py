@@ -106,6 +106,12 @@ from pipeline.walker import kneed_eom as E
 from pipeline.walker.integrate import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND
 from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
 
+# Behaviour version of a step (both engines, their integrators and outcomes). Bump it when a
+# step's result or outcome changes; tests/test_engine_version.py fails when behaviour
+# changes without a bump. It keys the maps' cache (pipeline.maps.map_key): an edit that
+# keeps behaviour (a docstring, a refactor) keeps the committed maps.
+ENGINE_VERSION = 1
+
 STATE_NAMES = ("theta_sU", "theta_sK", "theta_wU", "theta_wK",
                "dtheta_sU", "dtheta_sK", "dtheta_wU", "dtheta_wK")
 Q_NAMES = ("xH", "yH", "theta_1U", "theta_1K", "theta_2U", "theta_2K")
@@ -215,9 +221,10 @@ def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, r
         sol = solve_ivp(f, (t0, t_end), y0, method="DOP853", rtol=opts.ref_rtol,
                         atol=opts.ref_atol, events=events)
     except (np.linalg.LinAlgError, ValueError, FloatingPointError):
-        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None
+        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
     acc = np.full(E.N_ACC, -np.inf)
     ts, ys = sol.t, sol.y.T
+    n_steps = len(sol.t) - 1
     ev_k, t_ev, y_ev = -1, None, None
     for i, k in enumerate(ids):
         if sol.t_events[i].size:
@@ -229,13 +236,13 @@ def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, r
         ys = np.vstack([ys[keep], y_ev])
     for y in ys:
         if not np.all(np.isfinite(y)):
-            return STATUS_NONFINITE, -1, ts[-1], y, acc, None, None
+            return STATUS_NONFINITE, -1, ts[-1], y, acc, None, None, n_steps
         ns.monitor(y, p, mode, kp, g, a)
         acc = np.maximum(acc, a)
     if t_ev is not None:
-        return STATUS_EVENT, ev_k, t_ev, y_ev, acc, ts, ys
+        return STATUS_EVENT, ev_k, t_ev, y_ev, acc, ts, ys, n_steps
     status = STATUS_TEND if sol.status == 0 else STATUS_NONFINITE
-    return status, -1, ts[-1], ys[-1], acc, ts, ys
+    return status, -1, ts[-1], ys[-1], acc, ts, ys, n_steps
 
 
 def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
@@ -244,18 +251,18 @@ def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record
     try:
         if stiff and opts.stiff_bdf and opts.h_fixed <= 0:
             out = E.integrate_stiff(*args)
-        elif stiff and opts.stop_rate_tol_factor != 1.0:
+        elif stiff:
             w = np.ones(E.NY)
-            w[11] = opts.stop_rate_tol_factor    # θ̇wK, the stop's damped rate
+            w[E.Y_QD2K] = opts.stop_rate_tol_factor    # the stop's damped rate
             out = E.integrate_fast(*args, w)
         else:
             out = E.integrate_fast(*args)
-        st, ev, t, y, acc, tt, ty, _ = out
+        st, ev, t, y, acc, tt, ty, n_steps = out
     except Exception as exc:  # singular KKT system etc.
-        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None
+        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
     if st not in (STATUS_EVENT, STATUS_TEND):
         st = STATUS_NONFINITE
-    return st, ev, t, y, acc, tt, ty
+    return st, ev, t, y, acc, tt, ty, int(n_steps)
 
 
 # -- the model ------------------------------------------------------------------------------
@@ -274,6 +281,7 @@ class _Run:
     detail: str = ""
     y_end: np.ndarray | None = None
     n_phases: int = 0
+    integrator_steps: int = 0
 
 
 class KneedWalker:
@@ -477,8 +485,9 @@ class KneedWalker:
     # -- the step ---------------------------------------------------------------------
     def phase_calls(self, x0, slope: float, *, stance: str = "outer") -> list[list]:
         """Arguments (copies) of each DOPRI5 phase integration of one fast-engine step from
-        ``x0``, ``(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record)``: for
-        tests and benchmarks of the integrators on the walker's own phases."""
+        ``x0``, ``(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record)``, and for
+        the engaged-stop phase a 12th, its error weights (NY,): for tests and benchmarks of
+        the integrators on the walker's own phases."""
         if self.engine is not Engine.FAST:
             raise ValueError("phase_calls needs the fast engine")
         calls = []
@@ -519,6 +528,7 @@ class KneedWalker:
         metrics["min_clearance_sampled"] = float(mc) if np.isfinite(mc) else None
         metrics["slip_impulse"] = float(run.y_end[E.Y_ISLIP]) if run.y_end is not None else 0.0
         metrics["knee_strike_time"] = run.knee_strike_time
+        metrics["integrator_steps"] = run.integrator_steps
         metrics["detail"] = run.detail
         traj = None
         if record and run.ts:
@@ -620,8 +630,9 @@ class KneedWalker:
                 if mask[k] and gv[k] < 0:
                     run.t = t
                     return self._fail(k, run, at_start=True)
-            st, ev, t1, y1, acc, tt, ty = self._integ(y.copy(), t, o.t_max, p, mode, kp, mask,
-                                                      o, record, stiff=engaged)
+            st, ev, t1, y1, acc, tt, ty, n_rk = self._integ(y.copy(), t, o.t_max, p, mode, kp,
+                                                            mask, o, record, stiff=engaged)
+            run.integrator_steps += n_rk
             run.acc = np.maximum(run.acc, acc)
             if record and tt is not None:
                 run.ts.append(np.asarray(tt))

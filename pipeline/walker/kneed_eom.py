@@ -43,6 +43,7 @@ M_C1, M_C2, M_K1, M_K2, M_SPRING = range(5)
  KP_TOLF, KP_TOLK, KP_NMIN) = range(13)
 KP_N = 13
 # extra integrated states: contact-violation impulses
+Y_QD2K = 11    # θ̇2K, the swing knee's rate (y = [q (6), q̇ (6), impulses (3)])
 Y_IFLIGHT, Y_ISLIP, Y_IKNEE = 12, 13, 14
 NY = 15
 # lam (6,) layout

@@ -33,6 +33,9 @@ from scipy.integrate import solve_ivp
 from pipeline.walker._ivp import sample_dense, two_angle_trajectory
 from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
 
+# Behaviour version of a step (as pipeline.walker.kneed.ENGINE_VERSION)
+ENGINE_VERSION = 1
+
 STATE_NAMES = ("theta", "theta_dot")
 
 # Garcia et al. 1998 at γ = 0.009 (long-period stable gait; short-period unstable gait).
