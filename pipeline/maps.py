@@ -63,16 +63,13 @@ from pipeline.walker.outcomes import Outcome, StepResult
 # Behaviour version of the classification: this module and the Newton, continuation and
 # walks of pipeline.walker.gait. Bump it when a cell's result changes (guarded by
 # tests/test_engine_version.py).
-MAPS_VERSION = 3
-# relative step of the multipliers' forward differences: against the reference engine's
-# central differences, max |lambda| of the design at -2, -3, -4.5 deg is off by up to
-# 1.4e-3 at 1e-6 (the map's 1e-9 noise over the step) and 1.8e-4 at 1e-5
-JAC_REL_STEP = 1e-5
+MAPS_VERSION = 4
 # Newton in the maps. A model may declare ``map_noise``: the level to which its stride
 # map is smooth (an integrated map: about its integration tolerance, through step-size
 # decisions); Newton converges at max(NEWTON_TOL, 10 × map_noise), where the residual is
 # hardly above the noise, and accepts a stall there (newton_fixed_point's stall_tol).
-# The fixed point is then within about 1e-8 (1e-9 noise), 1e-3 of the multipliers' step.
+# The fixed point is then within about 1e-8 (1e-9 noise): 1e-3 of the multipliers' relative
+# finite-difference step (gait.fd_rel_step: 1e-5), so their base point is exact enough.
 NEWTON_TOL = 1e-10
 NEWTON = dict(max_iter=15, max_halvings=4)
 
@@ -420,7 +417,8 @@ def _confirm(model, g: Gait, options: MapOptions) -> CellResult:
 def _solve(model, slope: float, guess: np.ndarray) -> Gait:
     """Period-one gait near ``guess``: Newton, then (converged) the multipliers and
     metrics, as ``find_gait(..., settle_steps=0, try_period_two=False, central=False)``
-    (without its repeated identical Newton from the same guess when the first fails)."""
+    (without its repeated identical Newton from the same guess when the first fails; both
+    use the noise-aware finite-difference step ``gait.fd_rel_step``)."""
     g = _fixed_point(model, slope, guess)
     if g.outcome is not GaitOutcome.CONVERGED:
         return g
@@ -432,7 +430,7 @@ def _with_multipliers(model, g: Gait) -> Gait:
     differences from the converged map value: n map evaluations, not 2n) and metrics."""
     try:
         return gait_at(model, g.state, g.slope, 1, GaitOutcome.CONVERGED, g.newton,
-                       JAC_REL_STEP, central=False)
+                       central=False)
     except ArithmeticError as e:  # e.g. a degenerate zero-time "gait" (standing still)
         return Gait(GaitOutcome.NO_FIXED_POINT, g.slope, tuple(model.state_names),
                     reason=f"gait search failed: {type(e).__name__}: {e}")
@@ -445,6 +443,20 @@ def _jacobian_of(g: Gait | None) -> np.ndarray | None:
     if g.jacobian is not None:
         return g.jacobian
     return None if g.newton is None else g.newton.jacobian
+
+
+def predict_jacobian(cells: Sequence[tuple[float, np.ndarray]], s: float,
+                     fallback: np.ndarray | None) -> np.ndarray | None:
+    """∂P/∂x at slope ``s`` for Newton's start: linear in the slope through the last two
+    cells' multiplier Jacobians ``cells`` [(slope, J (n, n))] (the neighbour's own is
+    off by O(Δs) and makes Newton converge only linearly, about 30-fold per
+    iteration on the kneed maps); ``fallback`` with fewer than two."""
+    if len(cells) < 2:
+        return fallback
+    (s0, J0), (s1, J1) = cells[-2], cells[-1]
+    if s1 == s0:
+        return J1
+    return J1 + (J1 - J0) * ((s - s1) / (s1 - s0))
 
 
 def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None = None) -> Gait:
@@ -556,11 +568,12 @@ def classify_slopes(model, slopes: Sequence[float], seeds: Sequence[tuple[int, n
             vals = [slopes[i]] + [slopes[j] for j in idx]
             cell_of = {v: j for v, j in zip(vals[1:], idx)}
             last_J = [_jacobian_of(g)]   # Newton starts from the latest neighbour's ∂P/∂x
+            cell_J = [] if g.jacobian is None else [(slopes[i], g.jacobian)]
 
-            def solve(s, x, _i=i, _g=g):
+            def solve(s, x, _i=i, _g=g, _last=last_J, _cell=cell_J):
                 if s == slopes[_i]:
                     return _g
-                gg = _fixed_point(model, s, x, last_J[0])
+                gg = _fixed_point(model, s, x, predict_jacobian(_cell, s, _last[0]))
                 if gg.outcome is GaitOutcome.CONVERGED:
                     j = cell_of.get(s)
                     if j is not None:
@@ -569,7 +582,9 @@ def classify_slopes(model, slopes: Sequence[float], seeds: Sequence[tuple[int, n
                         if gm.outcome is GaitOutcome.CONVERGED:
                             gaits[j] = gm
                             gg = gm
-                    last_J[0] = _jacobian_of(gg)
+                            _cell.append((s, gm.jacobian))
+                            del _cell[:-2]
+                    _last[0] = _jacobian_of(gg)
                 return gg
             continuation(solve, vals, g.state)
 

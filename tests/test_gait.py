@@ -331,22 +331,53 @@ def test_kneed_walker_ignores_the_inputs_it_declares(built):
     assert not np.array_equal(a, m.step(x + e, s).x_next)
 
 
-def test_continuation_predictor_is_exact_on_a_quadratic_branch():
-    """The predictor extrapolates the quadratic through the last three points: on a branch
-    x(v) = (v², −v) the guesses from the fourth value on are exact."""
+def test_continuation_predictor_is_exact_on_a_cubic_branch():
+    """The predictor extrapolates the cubic through the last four points: on a branch
+    x(v) = (v³, −v) the guesses from the fifth value on are exact."""
     from pipeline.walker.gait import Gait, continuation
 
     guesses = []
 
     def solve(v, guess):
         guesses.append((v, np.array(guess, dtype=float)))
-        return Gait(GaitOutcome.CONVERGED, v, ("a", "b"), state=np.array([v * v, -v]))
+        return Gait(GaitOutcome.CONVERGED, v, ("a", "b"), state=np.array([v ** 3, -v]))
 
-    vals = [0.0, 0.3, 0.5, 0.9, 1.4]
+    vals = [0.0, 0.3, 0.5, 0.9, 1.4, 1.6]
     c = continuation(solve, vals, np.array([0.0, 0.0]))
     assert all(g.outcome is GaitOutcome.CONVERGED for g in c.gaits)
-    for v, g in guesses[3:]:
-        assert g == pytest.approx([v * v, -v], abs=1e-12)
-    # the third guess is the secant through two points (exact in b, not in a)
-    v, g = guesses[2]
-    assert g[1] == pytest.approx(-v) and abs(g[0] - v * v) > 1e-3
+    for v, g in guesses[4:]:
+        assert g == pytest.approx([v ** 3, -v], abs=1e-12)
+    # the fourth guess is the quadratic through three points (exact in b, not in a)
+    v, g = guesses[3]
+    assert g[1] == pytest.approx(-v) and abs(g[0] - v ** 3) > 1e-3
+
+
+@pytest.mark.parametrize("noise, step", [(None, 3e-7), (1e-11, 1e-6), (1e-9, 1e-5),
+                                         (3e-9, 3e-5), (1e-7, 1e-4)])
+def test_fd_rel_step_follows_the_declared_map_noise(noise, step):
+    from pipeline.walker.gait import fd_rel_step
+
+    m = Linear(A)
+    if noise is not None:
+        m.map_noise = noise
+    assert fd_rel_step(m, default=3e-7) == pytest.approx(step)
+
+
+def test_default_jacobian_step_is_the_noise_aware_one():
+    """map_jacobian's default step is fd_rel_step: on a map with a kink-free quadratic
+    term the forward-difference error is the step times the curvature, so the default
+    shows in the result."""
+    from pipeline.walker.gait import map_jacobian
+
+    class Quad(Linear):
+        map_noise = 1e-8           # -> step 1e-4
+
+        def step(self, x0, slope, *, stance="outer", record=False):
+            r = super().step(x0, slope)
+            return StepResult(r.outcome, r.x_next + np.array([x0[0] ** 2, 0.0]), r.t_step)
+
+    m = Quad(A)
+    x = np.array([0.5, 0.2])
+    J = map_jacobian(m, x, 0.0, central=False)
+    # d/dx (x0²) forward difference: 2 x0 + h, h = 1e-4 · max(1, |x0|)
+    assert J[0, 0] - A[0, 0] - 2 * x[0] == pytest.approx(1e-4, rel=1e-6)

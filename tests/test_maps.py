@@ -162,3 +162,17 @@ def test_kneed_axis_centred_on_design_and_shifted_at_zero():
 def test_cell_roundtrip():
     c = CellResult(Label.WALKS, 0.5, 0.3, 0.4, 30, "")
     assert CellResult.from_dict(c.to_dict()) == c
+
+
+def test_newton_start_jacobian_is_linear_in_the_slope():
+    """predict_jacobian extrapolates the last two cells' Jacobians linearly in the slope
+    (exact on J(s) = J0 + s J1) and falls back to the neighbour's with fewer than two."""
+    from pipeline.maps import predict_jacobian
+
+    J0 = np.array([[0.3, 0.1], [-0.2, 0.5]])
+    J1 = np.array([[1.0, -2.0], [0.5, 3.0]])
+    cells = [(-0.02, J0 - 0.02 * J1), (-0.03, J0 - 0.03 * J1)]
+    assert np.allclose(predict_jacobian(cells, -0.045, None), J0 - 0.045 * J1, atol=1e-14)
+    fb = np.eye(2)
+    assert predict_jacobian(cells[:1], -0.045, fb) is fb
+    assert predict_jacobian([], -0.045, None) is None

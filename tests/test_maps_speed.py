@@ -15,7 +15,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.maps import (JAC_REL_STEP, MapOptions, MapRequest, ParameterAxis, SimplestSpec,
+from pipeline.maps import (MapOptions, MapRequest, ParameterAxis, SimplestSpec,
                            _solve, compute_maps, dumps_maps_json, maps_document, round_floats)
 from pipeline.walker.gait import find_gait, walks
 from pipeline.walker.simplest import SimplestWalker
@@ -65,8 +65,7 @@ def test_solve_equals_find_gait(gait):
     m, g = gait
     guess = g.state * (1 + 2e-2)
     a = _solve(m, GAMMA, guess)
-    b = find_gait(m, GAMMA, guess, settle_steps=0, try_period_two=False, central=False,
-                  jac_rel_step=JAC_REL_STEP)
+    b = find_gait(m, GAMMA, guess, settle_steps=0, try_period_two=False, central=False)
     assert a.outcome is b.outcome
     assert np.array_equal(a.state, b.state)
     assert np.array_equal(a.eigenvalues, b.eigenvalues)

@@ -99,15 +99,29 @@ def stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int 
     return MapResult(Outcome.STEP, xc, steps)
 
 
+def fd_rel_step(model: StepModel, default: float = 1e-6) -> float:
+    """Relative finite-difference step for ``model``'s stride map: 1e4 × its declared
+    ``map_noise`` (the level to which the map is smooth), within [1e-6, 1e-4]; ``default``
+    for a model that declares none. The noise then costs a forward difference about 1e-4:
+    smaller steps lose to it, larger ones to truncation (the kneed walker's max |λ|
+    against the reference engine's central differences: off by 1.4e-3 at 1e-6, 1.8e-4 at
+    1e-5, 1.5e-3 at 1e-4)."""
+    noise = float(getattr(model, "map_noise", 0.0))
+    if noise <= 0.0:
+        return default
+    return min(1e-4, max(1e-6, 1e4 * noise))
+
+
 def _fd_scale(x: np.ndarray, rel: float) -> np.ndarray:
     return rel * np.maximum(1.0, np.abs(x))
 
 
 def map_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
-                 rel_step: float = 1e-6, central: bool = True,
+                 rel_step: float | None = None, central: bool = True,
                  px: np.ndarray | None = None) -> np.ndarray | None:
     """Finite-difference Jacobian ∂P/∂x, (n, n); None if the map fails at a perturbed state.
 
+    ``rel_step``: relative step (default :func:`fd_rel_step`).
     ``central`` uses 2n evaluations (error O(h²)); otherwise n forward differences from
     ``px`` = P(x) (computed if not given). Columns of the components a model declares in
     ``ignored_inputs`` (section-state indices its step overrides) are 0 without
@@ -115,7 +129,7 @@ def map_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: in
     """
     x = np.asarray(x, dtype=float)
     n = x.size
-    h = _fd_scale(x, rel_step)
+    h = _fd_scale(x, fd_rel_step(model) if rel_step is None else rel_step)
     J = np.empty((n, n))
     ignored = set(getattr(model, "ignored_inputs", ()))
     if not central and px is None:
@@ -165,7 +179,7 @@ NOISE_STALL_FACTOR = 10.0   # default stall_tol: this × the model's map_noise
 
 
 def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_strides: int = 1,
-                       tol: float = 1e-10, max_iter: int = 40, rel_step: float = 1e-7,
+                       tol: float = 1e-10, max_iter: int = 40, rel_step: float | None = None,
                        max_halvings: int = 10, max_step: float = 0.5,
                        broyden: bool = True, J0: np.ndarray | None = None,
                        stall_tol: float | None = None) -> NewtonResult:
@@ -173,7 +187,8 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
 
     Each iteration solves DF·dx = −F, limits ‖dx‖∞ to ``max_step``, and halves dx (up to
     ``max_halvings`` times) until the map succeeds and ‖F‖∞ decreases. DF = J − I with a
-    forward-difference J; with ``broyden`` (default) J is computed once and then updated by
+    forward-difference J (relative step ``rel_step``, default :func:`fd_rel_step`, 1e-7
+    without a declared noise); with ``broyden`` (default) J is computed once and then updated by
     Broyden's rank-one formula (one map evaluation per iteration instead of n + 1); it is
     recomputed by finite differences when two iterations in a row fail to halve ‖F‖∞ or
     the line search fails with it. ``J0`` (n, n): an estimate of ∂Pⁿ/∂x to start from
@@ -189,6 +204,8 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
     """
     if stall_tol is None:
         stall_tol = NOISE_STALL_FACTOR * float(getattr(model, "map_noise", 0.0))
+    if rel_step is None:
+        rel_step = fd_rel_step(model, default=1e-7)
     x = np.asarray(x0, dtype=float).copy()
     r = stride_map(model, x, slope, n_strides=n_strides)
     if r.x is None:
@@ -340,7 +357,7 @@ class Gait:
 
 
 def floquet(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
-            rel_step: float = 1e-6, central: bool = True,
+            rel_step: float | None = None, central: bool = True,
             px: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray] | None:
     """(nontrivial, trivial) eigenvalues of ∂Pⁿ/∂x at ``x``; None if the Jacobian fails.
 
@@ -355,7 +372,8 @@ def floquet(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1
 
 
 def floquet_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
-                     rel_step: float = 1e-6, central: bool = True, px: np.ndarray | None = None
+                     rel_step: float | None = None, central: bool = True,
+                     px: np.ndarray | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """:func:`floquet` and the Jacobian ∂Pⁿ/∂x (n, n) it came from."""
     J = map_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step, central=central,
@@ -395,11 +413,12 @@ def summarize_steps(steps: Sequence[StepResult]) -> dict:
 
 
 def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
-            outcome: GaitOutcome, newton: NewtonResult, rel_step: float,
+            outcome: GaitOutcome, newton: NewtonResult, rel_step: float | None = None,
             central: bool = True) -> Gait:
     """The :class:`Gait` at a converged fixed point ``x`` of the ``n_strides`` stride map:
     multipliers (central, or with ``central`` False forward, differences of relative step
-    ``rel_step``; their Jacobian is kept as ``Gait.jacobian``), step metrics."""
+    ``rel_step``, default :func:`fd_rel_step`; their Jacobian is kept as
+    ``Gait.jacobian``), step metrics."""
     names = tuple(model.state_names)
     r = stride_map(model, x, slope, n_strides=n_strides)
     if r.x is None:   # cannot happen for a converged point, but never trust it silently
@@ -435,8 +454,8 @@ def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
 
 
 def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
-              tol: float = 1e-10, max_iter: int = 40, rel_step: float = 1e-7,
-              jac_rel_step: float = 1e-6, settle_steps: int = 30,
+              tol: float = 1e-10, max_iter: int = 40, rel_step: float | None = None,
+              jac_rel_step: float | None = None, settle_steps: int = 30,
               try_period_two: bool = True, central: bool = True) -> Gait:
     """Period-one gait near ``x0`` (default ``model.default_guess(slope)``).
 
@@ -446,7 +465,9 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
     look for a period-two gait (a fixed point of P² whose two states differ).
     The returned outcome is CONVERGED, PERIOD_TWO, the step failure of the walk from
     ``x0``, or NO_FIXED_POINT (``reason`` says why). ``central``: multipliers from central
-    (default) or forward differences (:func:`gait_at`).
+    (default) or forward differences (:func:`gait_at`). ``rel_step`` (Newton's
+    finite-difference Jacobian) and ``jac_rel_step`` (the multipliers'): default
+    :func:`fd_rel_step`.
     """
     names = tuple(model.state_names)
     if x0 is None:
@@ -485,7 +506,8 @@ def find_gait(model: StepModel, slope: float, x0: np.ndarray | None = None, *,
 
 
 def find_period_two(model: StepModel, slope: float, x0: np.ndarray, *, tol: float = 1e-10,
-                    max_iter: int = 40, rel_step: float = 1e-7, jac_rel_step: float = 1e-6,
+                    max_iter: int = 40, rel_step: float | None = None,
+                    jac_rel_step: float | None = None,
                     min_separation: float = 1e-6) -> Gait:
     """Period-two gait: a fixed point of the twice-applied stride map near ``x0`` whose two
     section states differ by more than ``min_separation`` (∞-norm). Outcome PERIOD_TWO, or
@@ -527,8 +549,10 @@ def continuation(solve: Callable[[float, np.ndarray], Gait], values: Sequence[fl
                  desc: str = "continuation") -> Continuation:
     """Natural-parameter continuation: ``solve(value, guess)`` at each value in order.
 
-    The guess is extrapolated from the last converged states: the quadratic through the
-    last three (linear through two; after the first, the state itself). On failure the interval from the last converged value is bisected,
+    The guess is extrapolated from the last converged states: the cubic through the last
+    four (lower orders through fewer; after the first, the state itself; on a column of
+    the kneed maps a cubic starts Newton 10× closer than a quadratic, a quartic further
+    away). On failure the interval from the last converged value is bisected,
     recursively up to ``max_halvings`` levels (intermediate solutions are not reported);
     if it still fails, the branch has ended: that value gets the failed Gait and the
     remaining ones None. Only period-one gaits (CONVERGED) continue a branch; the first
@@ -540,15 +564,16 @@ def continuation(solve: Callable[[float, np.ndarray], Gait], values: Sequence[fl
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=len(vals), desc=desc, unit="pt", leave=False)
-    last_v: float | None = None
-    last_x = np.asarray(x0, dtype=float)
-    hist: list[tuple[float, np.ndarray]] = []   # the last three converged (value, state)
+    x_start = np.asarray(x0, dtype=float)
+    hist: list[tuple[float, np.ndarray]] = []   # the last four converged (value, state)
 
     def predict(v: float) -> np.ndarray:
-        """Lagrange extrapolation through the last (up to) three converged states."""
-        if len(hist) < 2:
-            return last_x
-        out = np.zeros_like(last_x)
+        """Lagrange extrapolation through the last (up to) four converged states."""
+        if not hist:
+            return x_start
+        if len(hist) == 1:
+            return hist[0][1]
+        out = np.zeros_like(x_start)
         for i, (vi, xi) in enumerate(hist):
             w = 1.0
             for j, (vj, _) in enumerate(hist):
@@ -558,19 +583,17 @@ def continuation(solve: Callable[[float, np.ndarray], Gait], values: Sequence[fl
         return out
 
     def accept(v: float, g: Gait) -> None:
-        nonlocal last_v, last_x
-        last_v, last_x = v, g.state
         hist.append((v, np.asarray(g.state, dtype=float)))
-        del hist[:-3]
+        del hist[:-4]
 
     def reach(target: float, depth: int) -> Gait:
         g = solve(target, predict(target))
         if g.outcome is GaitOutcome.CONVERGED:
             accept(target, g)
             return g
-        if depth >= max_halvings or last_v is None:
+        if depth >= max_halvings or not hist:
             return g
-        gm = reach(0.5 * (last_v + target), depth + 1)
+        gm = reach(0.5 * (hist[-1][0] + target), depth + 1)
         if gm.outcome is not GaitOutcome.CONVERGED:
             return g
         return reach(target, depth + 1)
