@@ -43,8 +43,9 @@ PLANAR_WALK_STEPS = 20
 HIP_TRACE_STEPS = 4
 VERSION = 1
 _OTHER = {"outer": "inner", "inner": "outer"}
-_SOURCES = ("compare3d.py", "ramps.py", "mjcf.py", "walker/kneed.py", "walker/kneed_eom.py",
-            "walker/gait.py", "walker/integrate.py", "walker/bdf.py")
+# the 3D side's sources (the planar engine and gait search count by their behaviour
+# versions, as in the maps' cache: kneed.ENGINE_VERSION, maps.MAPS_VERSION)
+_SOURCES = ("compare3d.py", "ramps.py", "mjcf.py")
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,8 @@ def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
     import mujoco
 
     from pipeline.cache import digest, file_digest
+    from pipeline.maps import MAPS_VERSION
+    from pipeline.walker.kneed import ENGINE_VERSION
 
     root = Path(__file__).resolve().parent
     return digest({"version": VERSION, "walker": walker.to_flat(), "bom": bom_sha256,
@@ -82,6 +85,7 @@ def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
                    "steps": options.steps, "trace": options.trace_slope_deg,
                    "ramps": list(options.ramps),
                    "mujoco": mujoco.__version__,
+                   "planar": {"kneed_engine": ENGINE_VERSION, "maps": MAPS_VERSION},
                    "sources": {s: file_digest(str(root / s)) for s in _SOURCES}})
 
 
@@ -232,12 +236,12 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
     rows = [by_index[i] for i in range(len(slopes))]
     walk_deg = [r["slope_deg"] for r in rows if r["planar_unilateral"]["walks"]]
     if options.trace_slope_deg is not None:
-        tdeg = min(runs, key=lambda d: abs(d - options.trace_slope_deg))
+        target = options.trace_slope_deg
     elif walk_deg:
-        tdeg = sorted(walk_deg)[len(walk_deg) // 2]
+        target = sorted(walk_deg)[len(walk_deg) // 2]
     else:
-        tdeg = rows[len(rows) // 2]["slope_deg"]
-    tdeg = min(runs, key=lambda d: abs(d - tdeg))
+        target = rows[len(rows) // 2]["slope_deg"]
+    tdeg = min(runs, key=lambda d: abs(d - target))
     planar_trace = None
     g = gaits[tdeg]
     if g is not None and g.state is not None:

@@ -342,7 +342,7 @@ class StoredMaps:
     """Read-only lookup by cache key of the maps in ``maps.json`` (``pdw maps`` writes it
     into ``generated/maps/``, committed with the design): a fresh clone's ``pdw check``
     takes the margins of an unchanged design from there instead of bisecting. A map whose
-    key differs (another design, grid, options or engine source) is never used."""
+    key differs (another design, grid, options or engine version) is never used."""
 
     def __init__(self, path: Path | str):
         import json

@@ -282,7 +282,7 @@ def params_section(params: Mapping) -> dict:
 # ============================================================================ maps
 def maps_section(walker, targets, maps_dir: Path, cache_dir: Path | None) -> dict:
     """Cached maps with their freshness (never computed here), margins from them."""
-    from pipeline.envelope import margin_from_map
+    from pipeline.envelope import StoredMaps, margin_from_map
     from pipeline.maps import (KneedSpec, MapCache, MapOptions, MapResult, map_key,
                                requests_from_targets)
 
@@ -294,6 +294,7 @@ def maps_section(walker, targets, maps_dir: Path, cache_dir: Path | None) -> dic
     except ValueError as e:
         return {"status": na(str(e)), "items": [], "margins": []}
     cache = MapCache(cache_dir)
+    committed = StoredMaps(maps_dir / "maps.json")
     interval = tuple(sorted(targets.walk_incline_rad))
     items, margins = [], []
     stored = (doc or {}).get("maps", {}) if isinstance(doc, Mapping) else {}
@@ -301,8 +302,8 @@ def maps_section(walker, targets, maps_dir: Path, cache_dir: Path | None) -> dic
         name = req.axis.name
         key = map_key(spec, req, opts)
         hit, fresh, where = cache.get(key), True, "map cache"
-        if hit is None and name in stored and stored[name].get("cache_key") == key:
-            hit, where = stored[name], "generated/maps/maps.json"
+        if hit is None:
+            hit, where = committed.get(key), "generated/maps/maps.json"
         if hit is None and name in stored:
             hit, fresh, where = stored[name], False, "generated/maps/maps.json (stale)"
         if hit is None:

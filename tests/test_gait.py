@@ -381,3 +381,15 @@ def test_default_jacobian_step_is_the_noise_aware_one():
     J = map_jacobian(m, x, 0.0, central=False)
     # d/dx (x0²) forward difference: 2 x0 + h, h = 1e-4 · max(1, |x0|)
     assert J[0, 0] - A[0, 0] - 2 * x[0] == pytest.approx(1e-4, rel=1e-6)
+
+
+def test_gait_outcomes_and_map_labels_cover_every_step_failure():
+    """GaitOutcome and maps.Label mirror the step failures of Outcome (their from_step /
+    from_outcome convert by value): a new Outcome must be added to both."""
+    from pipeline.maps import Label
+
+    for o in Outcome:
+        if o is Outcome.STEP:
+            continue
+        assert GaitOutcome.from_step(o).value == o.value
+        assert Label.from_outcome(o).value == o.value
