@@ -451,7 +451,7 @@ def predict_jacobian(cells: Sequence[tuple[float, np.ndarray]], s: float,
     cells' multiplier Jacobians ``cells`` [(slope, J (n, n))] (the neighbour's own is
     off by O(Δs) and makes Newton converge only linearly, about 30-fold per
     iteration on the kneed maps); ``fallback`` with fewer than two."""
-    if len(cells) < 2:
+    if len(cells) < 2 or cells[-1][1] is None or cells[-2][1] is None:
         return fallback
     (s0, J0), (s1, J1) = cells[-2], cells[-1]
     if s1 == s0:
@@ -582,8 +582,9 @@ def classify_slopes(model, slopes: Sequence[float], seeds: Sequence[tuple[int, n
                         if gm.outcome is GaitOutcome.CONVERGED:
                             gaits[j] = gm
                             gg = gm
-                            _cell.append((s, gm.jacobian))
-                            del _cell[:-2]
+                            if gm.jacobian is not None:
+                                _cell.append((s, gm.jacobian))
+                                del _cell[:-2]
                     _last[0] = _jacobian_of(gg)
                 return gg
             continuation(solve, vals, g.state)

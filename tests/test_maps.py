@@ -176,3 +176,5 @@ def test_newton_start_jacobian_is_linear_in_the_slope():
     fb = np.eye(2)
     assert predict_jacobian(cells[:1], -0.045, fb) is fb
     assert predict_jacobian([], -0.045, None) is None
+    # a cell whose multipliers failed carries no Jacobian
+    assert predict_jacobian([(-0.02, None), cells[1]], -0.045, fb) is fb
