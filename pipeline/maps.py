@@ -1167,5 +1167,5 @@ __all__ = ["CellResult", "Centre", "ColumnJob", "DaskExecutor", "Executor", "Inl
            "KneedSpec", "Label", "Legs", "LocalExecutor", "MAP_PARAMETERS", "MapCache",
            "MapOptions", "MapRequest", "MapResult", "Method", "ParameterAxis", "SimplestSpec",
            "axis_values", "classify_slopes", "compute_maps", "default_cache_dir",
-           "dumps_maps_json", "incline_slopes", "make_executor", "map_key", "maps_document", "parameter_axis",
-           "requests_from_targets", "round_floats", "run_column", "seed_order"]
+           "dumps_maps_json", "incline_slopes", "make_executor", "map_key", "maps_document",
+           "parameter_axis", "predict_jacobian", "requests_from_targets", "round_floats", "run_column", "seed_order"]

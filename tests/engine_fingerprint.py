@@ -5,8 +5,8 @@ compares it with ``tests/data/engine_fingerprint.json``.
 
     .venv/bin/python tests/engine_fingerprint.py --write   # after bumping a version
 
-Inputs are fixed (the thesis nominal walker with the printed ±0.5 rad foot arc, not bom/, so that a design change does not
-look like an engine change) and stored with the outputs.
+Inputs are fixed (the thesis nominal walker with the printed ±0.5 rad foot arc, not bom/,
+so that a design change does not look like an engine change) and stored with the outputs.
 """
 
 from __future__ import annotations

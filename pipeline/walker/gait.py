@@ -797,6 +797,6 @@ walk = walks
 
 __all__ = ["Continuation", "Gait", "GaitOutcome", "MapResult", "NewtonResult", "NewtonStop",
            "SlopeRange", "Walk", "continuation", "continue_in_parameter", "continue_in_slope",
-           "find_gait", "find_period_two", "find_slope_range", "floquet", "floquet_jacobian",
-           "map_jacobian", "newton_fixed_point",
+           "fd_rel_step", "find_gait", "find_period_two", "find_slope_range", "floquet",
+           "floquet_jacobian", "map_jacobian", "newton_fixed_point",
            "stances", "stride_map", "summarize_steps", "walk", "walks"]
