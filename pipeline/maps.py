@@ -1168,4 +1168,5 @@ __all__ = ["CellResult", "Centre", "ColumnJob", "DaskExecutor", "Executor", "Inl
            "MapOptions", "MapRequest", "MapResult", "Method", "ParameterAxis", "SimplestSpec",
            "axis_values", "classify_slopes", "compute_maps", "default_cache_dir",
            "dumps_maps_json", "incline_slopes", "make_executor", "map_key", "maps_document",
-           "parameter_axis", "predict_jacobian", "requests_from_targets", "round_floats", "run_column", "seed_order"]
+           "parameter_axis", "predict_jacobian", "requests_from_targets", "round_floats",
+           "run_column", "seed_order"]
