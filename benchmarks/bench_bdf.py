@@ -46,10 +46,11 @@ def knee_phase():
     from pipeline.build import compute
     from pipeline.maps import KneedSpec
     from pipeline.walker.gait import find_gait
+    from pipeline.walker.kneed import KneedWalker
 
     r = compute(BOM, progress=False)
     spec = KneedSpec(r.derivation.walker)
-    m = spec.model()
+    m = KneedWalker(r.derivation.walker)     # the engine's defaults: DOPRI5 throughout
     s = math.radians(-3.0)
     g = find_gait(m, s, spec.guess(s))
     caps = m.phase_calls(g.state, s, stance="outer")
@@ -63,17 +64,18 @@ def main(argv=None) -> int:
     a = knee_phase()
     y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record = a
     tag = E.SOURCE_DIGEST
-    dop = (dopri.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{tag}"),
-           dopri.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_dopri_{tag}"))
+    dop = (dopri.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{tag}")[0],
+           dopri.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_dopri_{tag}")[0])
     ones = np.ones(E.NY)
     weighted = ones.copy()
     weighted[E.Y_QD2K] = KneedOptions().stop_rate_tol_factor
     # name: (integrator, its rhs-counting twin, extra trailing arguments)
     engines = {
-        "dopri5": dop + ((ones,),),
-        "dopri5 w": dop + ((weighted,),),
-        "bdf": (bdf.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{tag}"),
-                bdf.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_bdf_{tag}"), ()),
+        "dopri5": dop + ((ones, *dopri.no_tape()),),
+        "dopri5 w": dop + ((weighted, *dopri.no_tape()),),
+        "bdf": (bdf.bind(E.FAST.rhs, E.FAST.monitor, f"kneed_{tag}")[0],
+                bdf.bind(_counting_rhs, E.FAST.monitor, f"kneed_count_bdf_{tag}")[0],
+                bdf.no_tape(E.NY)),
     }
     res = {}
     print(f"stiff phase: t0={t0:.6f}  mode={mode.tolist()}  rtol={rtol:g} atol={atol:g}")

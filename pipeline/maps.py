@@ -63,7 +63,7 @@ from pipeline.walker.outcomes import Outcome, StepResult
 # Behaviour version of the classification: this module and the Newton, continuation and
 # walks of pipeline.walker.gait. Bump it when a cell's result changes (guarded by
 # tests/test_engine_version.py).
-MAPS_VERSION = 4
+MAPS_VERSION = 5
 # Newton in the maps. A model may declare ``map_noise``: the level to which its stride
 # map is smooth (an integrated map: about its integration tolerance, through step-size
 # decisions); Newton converges at max(NEWTON_TOL, 10 × map_noise), where the residual is
@@ -71,7 +71,18 @@ MAPS_VERSION = 4
 # The fixed point is then within about 1e-8 (1e-9 noise): 1e-3 of the multipliers' relative
 # finite-difference step (gait.fd_rel_step: 1e-5), so their base point is exact enough.
 NEWTON_TOL = 1e-10
+# On replayed maps (no noise floor): ‖P(x) − x‖∞ ≤ 1e-8 puts x within ~1e-8 of the fixed
+# point, which moves max |λ| by ~1e-5 (|∂²P| ~ 1e3); from the continuation's predictor
+# (residual ~1e-6, Jacobian extrapolated) that is one Newton iteration.
+NEWTON_TOL_REPLAY = 1e-8
 NEWTON = dict(max_iter=15, max_halvings=4)
+
+# The kneed walker's options in the maps (``KneedSpec``; given options override them): the
+# stiff engaged-stop phase on the BDF, at rtol 1e-7. The multipliers come from replayed
+# steps (gait.local_stride_map), whose finite differences are exact for that
+# discretisation, so the tolerance need not be tight for them: at 1e-7 the fixed points
+# are within ~3e-7 of rtol 1e-9 DOPRI5's, and a stride costs about a third.
+MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "rtol": 1e-7, "atol": 1e-9}
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
@@ -161,7 +172,7 @@ class KneedSpec:
                  options: Mapping[str, Any] | None = None):
         self.walker = walker
         self.engine = str(getattr(engine, "value", engine))
-        self.options = dict(sorted((options or {}).items()))
+        self.options = dict(sorted({**MAP_ENGINE_OPTIONS, **(options or {})}.items()))
 
     def __getstate__(self):
         return {"walker": self.walker, "engine": self.engine, "options": self.options}
@@ -466,10 +477,14 @@ def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None =
     :func:`newton_fixed_point`)."""
     names = tuple(model.state_names)
     try:
-        noise = float(getattr(model, "map_noise", 0.0))
+        if getattr(model, "replayer", None) is not None:   # Newton on replays: smooth
+            kw = dict(tol=NEWTON_TOL_REPLAY)
+        else:
+            noise = float(getattr(model, "map_noise", 0.0))
+            kw = dict(tol=max(NEWTON_TOL, NOISE_STALL_FACTOR * noise),
+                      stall_tol=NOISE_STALL_FACTOR * noise)
         nr = newton_fixed_point(model, np.asarray(guess, dtype=float), slope, J0=J0,
-                                tol=max(NEWTON_TOL, NOISE_STALL_FACTOR * noise),
-                                stall_tol=NOISE_STALL_FACTOR * noise, **NEWTON)
+                                **kw, **NEWTON)
     except ArithmeticError as e:
         return Gait(GaitOutcome.NO_FIXED_POINT, slope, names,
                     reason=f"gait search failed: {type(e).__name__}: {e}")

@@ -67,7 +67,8 @@ def _mon(y, p, mode, kp, g, a):
         a[0] = y[0]
 
 
-_INTEG = bdf.bind(_rhs, _mon, "test_bdf_synthetic")
+_INTEG, _REPLAY = bdf.bind(_rhs, _mon, "test_bdf_synthetic")
+_NO_TAPE = bdf.no_tape(1)
 _I0 = np.zeros(1, dtype=np.int64)
 _MODE_LIN = np.array([0], dtype=np.int64)
 _MODE_EV = np.array([1], dtype=np.int64)
@@ -76,7 +77,7 @@ _MODE_BLOW = np.array([2], dtype=np.int64)
 
 def _lin(t_end, rtol, atol, record=True, max_steps=200000):
     return _INTEG(_Y0, 0.0, t_end, _A.ravel().copy(), _MODE_LIN, np.zeros(1), _I0, rtol,
-                  atol, 0.0, record, 1, 1, max_steps)
+                  atol, 0.0, record, 1, 1, *_NO_TAPE, max_steps)
 
 
 def _rel_err_vs_expm(tt, yy):
@@ -128,7 +129,7 @@ def _ev(mask, c0, c1, y2_0=1.0, nan_below=-1.0, t_end=5.0):
     y0 = np.array([2.0, 0.0, y2_0, 0.0, 1.0])
     p = np.array([_AEV, _W, c0, c1, nan_below])
     return _INTEG(y0, 0.0, t_end, p, _MODE_EV, np.zeros(1), np.asarray(mask, dtype=np.int64),
-                  1e-9, 1e-11, 0.0, True, 3, 3)
+                  1e-9, 1e-11, 0.0, True, 3, 3, *bdf.no_tape(5))
 
 
 def _t_cross(c):
@@ -195,7 +196,8 @@ def test_t_end_and_nonfinite():
 def test_blowup_terminates():
     """y' = y^2, y(0) = 1 blows up at t = 1: must stop (no hang) before it."""
     st, ev, t, y, acc, tt, ty, n = _INTEG(np.array([1.0]), 0.0, 2.0, np.zeros(1), _MODE_BLOW,
-                                          np.zeros(1), _I0, 1e-9, 1e-11, 0.0, False, 1, 1)
+                                          np.zeros(1), _I0, 1e-9, 1e-11, 0.0, False, 1, 1,
+                                          *_NO_TAPE)
     assert st in (STATUS_NONFINITE, STATUS_HMIN, STATUS_MAXSTEPS)
     assert t < 1.0
 
@@ -210,9 +212,10 @@ def knee_phase(built):
     from pipeline.maps import KneedSpec
     from pipeline.walker import kneed_eom as E
     from pipeline.walker.gait import find_gait
+    from pipeline.walker.kneed import KneedWalker
 
     spec = KneedSpec(built.derivation.walker)
-    m = spec.model()
+    m = KneedWalker(built.derivation.walker)      # the engine's defaults: DOPRI5 throughout
     s = math.radians(-3.0)
     g = find_gait(m, s, spec.guess(s))
     caps = m.phase_calls(g.state, s, stance="outer")

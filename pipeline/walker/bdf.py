@@ -207,6 +207,51 @@ def _pow_neg(e, q):
     return e ** (-1.0 / q)
 
 
+# tape: the decisions of an integration, to replay it from a nearby start (``replay``)
+OP_INIT, OP_CHANGE, OP_ORDER, OP_STEP = 0, 1, 2, 3
+TAPE_OPS, TAPE_LUS, TAPE_OVERFLOW = 0, 1, 2     # tape_n slots
+
+
+@njit(cache=True)
+def _tape_op(ops, tape_n, code, a, b, c):
+    k = tape_n[TAPE_OPS]
+    if k < ops.shape[0]:
+        ops[k, 0] = code
+        ops[k, 1] = a
+        ops[k, 2] = b
+        ops[k, 3] = c
+        tape_n[TAPE_OPS] = k + 1
+    else:
+        tape_n[TAPE_OVERFLOW] = 1
+
+
+@njit(cache=True)
+def _tape_lu(tape_lu, tape_piv, tape_n, LU, piv):
+    k = tape_n[TAPE_LUS]
+    if k < tape_lu.shape[0]:
+        tape_lu[k] = LU
+        tape_piv[k] = piv
+        tape_n[TAPE_LUS] = k + 1
+        return k
+    tape_n[TAPE_OVERFLOW] = 1
+    return -1
+
+
+def no_tape(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Empty tape arguments ``(tape_ops, tape_lu, tape_piv, tape_n)``: record nothing."""
+    return (np.empty((0, 4)), np.empty((0, n, n)), np.empty((0, n), dtype=np.int64),
+            np.zeros(3, dtype=np.int64))
+
+
+def new_tape(n: int, capacity: int = 8192, lu_capacity: int = 1024):
+    """Tape buffers ``(tape_ops, tape_lu, tape_piv, tape_n)`` for ``integrate`` to record
+    its decisions into: the operations on its difference array (initial step, rescalings,
+    order changes, accepted steps with their Newton iteration count and LU) and the LU
+    factorisations; ``tape_n`` = [operations, LUs, overflow flag]."""
+    return (np.empty((capacity, 4)), np.empty((lu_capacity, n, n)),
+            np.empty((lu_capacity, n), dtype=np.int64), np.zeros(3, dtype=np.int64))
+
+
 # ---------------------------------------------------------------------------------------
 # functions calling rhs (re-bound per (rhs, mon) pair by ``bind``)
 
@@ -317,7 +362,7 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
 
 
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-              n_ev, n_acc, max_steps=200000):
+              n_ev, n_acc, tape_ops, tape_lu, tape_piv, tape_n, max_steps=200000):
     """Integrate y' = rhs from ``t0`` until the first event, ``t_end`` or a failure.
 
     Template: only the versions compiled by :func:`bind` (with ``rhs``/``mon`` bound)
@@ -415,6 +460,10 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             h1 = (0.01 / max(d1, d2)) ** 0.5
         h_abs = min(100.0 * h0, h1, t_end - t)
     h_abs = min(h_abs, 1e-3)
+    taping = tape_ops.shape[0] > 0
+    lu_id = -1
+    if taping:
+        _tape_op(tape_ops, tape_n, OP_INIT, h_abs, 0.0, 0.0)
 
     newton_tol = max(10.0 * EPS / rtol, min(0.03, rtol ** 0.5))
     jac_factor = np.full(n, EPS ** 0.5)
@@ -447,6 +496,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:
             _change_D(D, order, min_step / h_abs)
+            if taping:
+                _tape_op(tape_ops, tape_n, OP_CHANGE, min_step / h_abs, 0.0, 0.0)
             h_abs = min_step
             n_equal_steps = 0
         current_jac = False
@@ -470,6 +521,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                 if t_new > t_end:
                     t_new = t_end
                     _change_D(D, order, (t_new - t) / h_abs)
+                    if taping:
+                        _tape_op(tape_ops, tape_n, OP_CHANGE, (t_new - t) / h_abs, 0.0, 0.0)
                     n_equal_steps = 0
                     lu_ok = False
             h = t_new - t
@@ -498,6 +551,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                         LU[i, i] += 1.0
                     lu_singular = not _lu_factor(LU, piv)
                     lu_ok = True
+                    if taping:
+                        lu_id = _tape_lu(tape_lu, tape_piv, tape_n, LU, piv)
                 if lu_singular:
                     nonfinite = nonfinite or not _finite(J.ravel())
                 else:
@@ -516,6 +571,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             if not converged:
                 h_abs *= 0.5
                 _change_D(D, order, 0.5)
+                if taping:
+                    _tape_op(tape_ops, tape_n, OP_CHANGE, 0.5, 0.0, 0.0)
                 n_equal_steps = 0
                 lu_ok = False
                 continue
@@ -530,6 +587,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                 nonfinite = True
                 h_abs *= 0.25
                 _change_D(D, order, 0.25)
+                if taping:
+                    _tape_op(tape_ops, tape_n, OP_CHANGE, 0.25, 0.0, 0.0)
                 n_equal_steps = 0
                 lu_ok = False
                 continue
@@ -537,6 +596,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                 factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1)))
                 h_abs *= factor
                 _change_D(D, order, factor)
+                if taping:
+                    _tape_op(tape_ops, tape_n, OP_CHANGE, factor, 0.0, 0.0)
                 n_equal_steps = 0
                 # as scipy: Newton converged, so the LU (of the old c) is kept
             else:
@@ -544,6 +605,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
 
         steps += 1
         n_equal_steps += 1
+        if taping:
+            _tape_op(tape_ops, tape_n, OP_STEP, t_new, float(n_iter), float(lu_id))
         # update differences (scipy)
         for i in range(n):
             D[order + 2, i] = d[i] - D[order + 1, i]
@@ -582,7 +645,10 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                         if side == 1:
                             ghi *= 0.5
                         side = 1
-                    if hi - lo <= 1e-13 * max(1.0, abs(t)) or gv == 0.0:
+                    if gv == 0.0:   # on the root: the event is here
+                        hi = tau
+                        break
+                    if hi - lo <= 1e-13 * max(1.0, abs(t)):
                         break
                 tau = hi
                 if tau < best_tau or best == -1:
@@ -645,8 +711,111 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         factor = min(MAX_FACTOR, safety * fmax)
         h_abs *= factor
         _change_D(D, order, factor)
+        if taping:
+            _tape_op(tape_ops, tape_n, OP_ORDER, float(order), 0.0, 0.0)
+            _tape_op(tape_ops, tape_n, OP_CHANGE, factor, 0.0, 0.0)
         n_equal_steps = 0
         lu_ok = False
+
+
+def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n_acc):
+    """Re-run a recorded integration (its tape ``ops[:n_ops]``, ``tape_lu``, ``tape_piv``)
+    from a nearby ``y0``: the same step sizes, orders and rescalings, and in each step the
+    same number of simplified-Newton corrections with the same LU; then the event
+    ``ev``'s root on the last step's dense output (secant from the recorded offset
+    ``tau0`` from that step's start).
+
+    The result is a smooth function of ``y0`` (no decisions are taken), so its finite
+    differences are those of one fixed discretisation. Returns ``(ok, t, y)``; ``ok``
+    False when the root is not found or a value is not finite.
+    """
+    n = y0.shape[0]
+    t = t0
+    f = np.empty(n)
+    rhs(t, y0, p, mode, kp, f)
+    D = np.zeros((MAX_ORDER + 3, n))
+    D[0] = y0
+    order = 1
+    y_predict = np.empty(n)
+    psi = np.empty(n)
+    y = np.empty(n)
+    d = np.empty(n)
+    dy = np.empty(n)
+    t_prev = t
+    h = 0.0
+    for k in range(n_ops):
+        code = int(ops[k, 0])
+        if code == OP_INIT:
+            for i in range(n):
+                D[1, i] = f[i] * ops[k, 1]
+        elif code == OP_CHANGE:
+            _change_D(D, order, ops[k, 1])
+        elif code == OP_ORDER:
+            order = int(ops[k, 1])
+        else:
+            t_new = ops[k, 1]
+            n_iter = int(ops[k, 2])
+            lu = int(ops[k, 3])
+            h = t_new - t
+            for i in range(n):
+                s = 0.0
+                for j in range(order + 1):
+                    s += D[j, i]
+                y_predict[i] = s
+                q = 0.0
+                for j in range(1, order + 1):
+                    q += D[j, i] * _GAMMA[j]
+                psi[i] = q / _ALPHA[order]
+            c = h / _ALPHA[order]
+            for i in range(n):
+                y[i] = y_predict[i]
+                d[i] = 0.0
+            for _ in range(n_iter):
+                rhs(t_new, y, p, mode, kp, f)
+                for i in range(n):
+                    dy[i] = c * f[i] - psi[i] - d[i]
+                _lu_solve(tape_lu[lu], tape_piv[lu], dy)
+                for i in range(n):
+                    y[i] += dy[i]
+                    d[i] += dy[i]
+            for i in range(n):
+                D[order + 2, i] = d[i] - D[order + 1, i]
+                D[order + 1, i] = d[i]
+            for j in range(order, -1, -1):
+                for i in range(n):
+                    D[j, i] += D[j + 1, i]
+            t_prev = t
+            t = t_new
+    if not _finite(D[0]):
+        return False, t, D[0].copy()
+    g = np.empty(n_ev)
+    a = np.empty(n_acc)
+    yt = np.empty(n)
+    ta = tau0
+    _dense(t_prev + ta, t, h, order, D, yt)
+    mon(yt, p, mode, kp, g, a)
+    ga = g[ev]
+    tb = tau0 + 1e-7 * max(abs(tau0), 1e-6)
+    ok = False
+    for _ in range(60):
+        _dense(t_prev + tb, t, h, order, D, yt)
+        mon(yt, p, mode, kp, g, a)
+        gb = g[ev]
+        if not np.isfinite(gb):
+            return False, t, yt
+        if gb == 0.0 or gb == ga:
+            ok = gb == 0.0 or abs(tb - ta) <= 4e-16 * max(1.0, abs(t))
+            break
+        tn = tb - gb * (tb - ta) / (gb - ga)
+        ta, ga = tb, gb
+        tb = tn
+        if abs(tb - ta) <= 4e-16 * max(1.0, abs(t)):
+            ok = True
+            break
+    if not ok:
+        return False, t, yt
+    _dense(t_prev + tb, t, h, order, D, yt)
+    return _finite(yt), t_prev + tb, yt
 
 
 def bind(rhs, mon, tag: str):
@@ -679,6 +848,9 @@ def bind(rhs, mon, tag: str):
         nf = types.FunctionType(fn.__code__, g, fn.__name__)
         nf.__qualname__ = f"{fn.__name__}_{tag}"
         g[fn.__name__] = njit(cache=True)(nf)
-    integ = types.FunctionType(integrate.__code__, g, "integrate", integrate.__defaults__)
-    integ.__qualname__ = f"integrate_bdf_{tag}"
-    return njit(cache=True)(integ)
+    out = []
+    for fn in (integrate, replay):
+        nf = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
+        nf.__qualname__ = f"{fn.__name__}_bdf_{tag}"
+        out.append(njit(cache=True)(nf))
+    return tuple(out)

@@ -99,6 +99,59 @@ def stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int 
     return MapResult(Outcome.STEP, xc, steps)
 
 
+LocalMap = Callable[[np.ndarray], "MapResult | None"]
+
+# Relative finite-difference steps on a replayed (smooth) stride map: forward differences
+# balance truncation (|∂²P| up to ~1e3 on the kneed walker) against ~1e-14 rounding at
+# ~1e-8 (error ~1e-5); central ones at ~1e-6 (error ~1e-7).
+REPLAY_REL_STEP = 1e-8
+REPLAY_REL_STEP_CENTRAL = 1e-6
+# A replay stands in for the map within this distance (‖x − x_recorded‖∞) of the state
+# it was recorded at; Newton records afresh beyond it. Its residual floor (~1e-14 on the
+# kneed walker) is the stall tolerance of Newton on replays.
+REPLAY_RADIUS = 1e-4
+REPLAY_STALL_TOL = 1e-12
+
+
+def local_stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1
+                     ) -> tuple[MapResult, LocalMap | None]:
+    """The stride map at ``x`` (n,) and a smooth stand-in for it near ``x``: the
+    composition of the model's step replays (``model.replayer``, e.g.
+    :meth:`pipeline.walker.kneed.KneedWalker.replayer`), which re-run each step with the
+    decisions (step sizes, orders, …) the step from ``x`` took. None when the model
+    cannot replay its steps or the map fails."""
+    replayer = getattr(model, "replayer", None)
+    if replayer is None:
+        return stride_map(model, x, slope, n_strides=n_strides), None
+    steps: list[StepResult] = []
+    fns: list = []
+    xc = np.asarray(x, dtype=float)
+    for stance in stances(model, n_strides):
+        r, f = replayer(xc, slope, stance=stance)
+        steps.append(r)
+        if r.outcome is not Outcome.STEP:
+            return MapResult(r.outcome, None, steps), None
+        if r.x_next is None or not np.all(np.isfinite(r.x_next)):
+            return MapResult(Outcome.NONFINITE, None, steps), None
+        fns.append(f)
+        xc = np.asarray(r.x_next, dtype=float)
+    res = MapResult(Outcome.STEP, xc, steps)
+    if any(f is None for f in fns):
+        return res, None
+
+    def local(xp: np.ndarray) -> MapResult | None:
+        out = []
+        for f in fns:
+            r = f(xp)
+            if r is None or r.x_next is None or not np.all(np.isfinite(r.x_next)):
+                return None
+            out.append(r)
+            xp = r.x_next
+        return MapResult(Outcome.STEP, np.asarray(xp, dtype=float), out)
+
+    return res, local
+
+
 def fd_rel_step(model: StepModel, default: float = 1e-6) -> float:
     """Relative finite-difference step for ``model``'s stride map: 1e4 × its declared
     ``map_noise`` (the level to which the map is smooth), within [1e-6, 1e-4]; ``default``
@@ -118,41 +171,71 @@ def _fd_scale(x: np.ndarray, rel: float) -> np.ndarray:
 
 def map_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
                  rel_step: float | None = None, central: bool = True,
-                 px: np.ndarray | None = None) -> np.ndarray | None:
+                 px: np.ndarray | None = None, replay: bool = True,
+                 local: LocalMap | None = None) -> np.ndarray | None:
     """Finite-difference Jacobian ∂P/∂x, (n, n); None if the map fails at a perturbed state.
 
-    ``rel_step``: relative step (default :func:`fd_rel_step`).
-    ``central`` uses 2n evaluations (error O(h²)); otherwise n forward differences from
-    ``px`` = P(x) (computed if not given). Columns of the components a model declares in
-    ``ignored_inputs`` (section-state indices its step overrides) are 0 without
-    evaluations.
+    With ``replay`` (default) and a model that can replay its steps, the differences are
+    taken on the smooth replayed map (:func:`local_stride_map`; ``local``: one already
+    made at ``x``, with ``px`` its value there), default relative step
+    :data:`REPLAY_REL_STEP` (forward) or :data:`REPLAY_REL_STEP_CENTRAL`; otherwise on
+    the map itself, default :func:`fd_rel_step` (a replay that fails near ``x`` falls
+    back to that). ``central`` uses 2n evaluations (error O(h²)); otherwise n forward
+    differences from ``px`` = P(x) (computed if not given). Columns of the components a
+    model declares in ``ignored_inputs`` (section-state indices its step overrides) are
+    0 without evaluations.
     """
     x = np.asarray(x, dtype=float)
-    n = x.size
-    h = _fd_scale(x, fd_rel_step(model) if rel_step is None else rel_step)
-    J = np.empty((n, n))
-    ignored = set(getattr(model, "ignored_inputs", ()))
-    if not central and px is None:
-        r = stride_map(model, x, slope, n_strides=n_strides)
+    if replay and local is None and getattr(model, "replayer", None) is not None:
+        r, local = local_stride_map(model, x, slope, n_strides=n_strides)
         if r.x is None:
             return None
         px = r.x
+    if local is not None:
+        rel = rel_step or (REPLAY_REL_STEP_CENTRAL if central else REPLAY_REL_STEP)
+
+        def L(xp):
+            r = local(xp)
+            return None if r is None else r.x
+
+        J = _fd_jacobian(L, x, rel, central, px, model)
+        if J is not None:
+            return J
+        px = None if central else px
+
+    def P(xp):
+        return stride_map(model, xp, slope, n_strides=n_strides).x
+
+    return _fd_jacobian(P, x, fd_rel_step(model) if rel_step is None else rel_step, central,
+                        px, model)
+
+
+def _fd_jacobian(P: LocalMap, x: np.ndarray, rel: float, central: bool,
+                 px: np.ndarray | None, model: StepModel) -> np.ndarray | None:
+    n = x.size
+    h = _fd_scale(x, rel)
+    J = np.empty((n, n))
+    ignored = set(getattr(model, "ignored_inputs", ()))
+    if not central and px is None:
+        px = P(x)
+        if px is None:
+            return None
     for j in range(n):
         if j in ignored:
             J[:, j] = 0.0
             continue
         e = np.zeros(n)
         e[j] = h[j]
-        rp = stride_map(model, x + e, slope, n_strides=n_strides)
-        if rp.x is None:
+        xp = P(x + e)
+        if xp is None:
             return None
         if central:
-            rm = stride_map(model, x - e, slope, n_strides=n_strides)
-            if rm.x is None:
+            xm = P(x - e)
+            if xm is None:
                 return None
-            J[:, j] = (rp.x - rm.x) / (2.0 * h[j])
+            J[:, j] = (xp - xm) / (2.0 * h[j])
         else:
-            J[:, j] = (rp.x - px) / h[j]
+            J[:, j] = (xp - px) / h[j]
     return J
 
 
@@ -169,6 +252,17 @@ class NewtonResult:
     step_outcome: Outcome | None = None    # the map's failure when stop is STEP_FAILED
     history: list[float] = field(default_factory=list)
     jacobian: np.ndarray | None = None     # last estimate of ∂Pⁿ/∂x (n, n), Broyden-updated
+    local_map: LocalMap | None = field(default=None, repr=False, compare=False)
+    local_origin: np.ndarray | None = field(default=None, repr=False, compare=False)
+    value: MapResult | None = field(default=None, repr=False, compare=False)  # P at x
+
+    def local_at(self, x: np.ndarray) -> LocalMap | None:
+        """The replayed map Newton ended on, if it stands in for the map at ``x``."""
+        if self.local_map is None or self.local_origin is None:
+            return None
+        if float(np.max(np.abs(np.asarray(x) - self.local_origin))) > REPLAY_RADIUS:
+            return None
+        return self.local_map
 
     @property
     def converged(self) -> bool:
@@ -182,32 +276,55 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
                        tol: float = 1e-10, max_iter: int = 40, rel_step: float | None = None,
                        max_halvings: int = 10, max_step: float = 0.5,
                        broyden: bool = True, J0: np.ndarray | None = None,
-                       stall_tol: float | None = None) -> NewtonResult:
+                       stall_tol: float | None = None, replay: bool = True) -> NewtonResult:
     """Damped Newton on F(x) = Pⁿ(x) − x from ``x0`` (n,).
 
     Each iteration solves DF·dx = −F, limits ‖dx‖∞ to ``max_step``, and halves dx (up to
     ``max_halvings`` times) until the map succeeds and ‖F‖∞ decreases. DF = J − I with a
-    forward-difference J (relative step ``rel_step``, default :func:`fd_rel_step`, 1e-7
-    without a declared noise); with ``broyden`` (default) J is computed once and then updated by
+    forward-difference J (:func:`map_jacobian`; relative step ``rel_step``, default its
+    own); with ``broyden`` (default) J is computed once and then updated by
     Broyden's rank-one formula (one map evaluation per iteration instead of n + 1); it is
     recomputed by finite differences when two iterations in a row fail to halve ‖F‖∞ or
     the line search fails with it. ``J0`` (n, n): an estimate of ∂Pⁿ/∂x to start from
     (e.g. a neighbouring fixed point's multiplier Jacobian in a continuation) instead of
     finite differences; it is replaced by them as soon as it misleads.
     The returned ``jacobian`` is the last estimate of ∂Pⁿ/∂x (Broyden-updated).
-    ``stall_tol``: the map's noise floor (an integrated map is smooth only to about its
-    integration tolerance; default: 10 × the model's ``map_noise``, 0 if it declares
-    none): once ‖F‖∞ ≤ ``stall_tol``, the line search halves at most twice
+
+    With ``replay`` (default) and a model that can replay its steps, P is evaluated by
+    the replayed map (:func:`local_stride_map`) recorded at the latest state farther than
+    :data:`REPLAY_RADIUS` from the previous recording (or where a replay fails): smooth,
+    so Newton converges to ``tol`` without a noise floor (``stall_tol`` defaults to
+    :data:`REPLAY_STALL_TOL`), and cheaper than the map. The result carries that map
+    (``local_map``, recorded at ``local_origin``) for the multipliers.
+    Without: ``stall_tol`` is the map's noise floor (an integrated map is smooth only to
+    about its integration tolerance; default: 10 × the model's ``map_noise``, 0 if it
+    declares none): once ‖F‖∞ ≤ ``stall_tol``, the line search halves at most twice
     and, if ‖F‖∞ still does not decrease, Newton stops CONVERGED there.
     Stops: CONVERGED when ‖F‖∞ ≤ ``tol``; STEP_FAILED if the map fails at ``x0``;
     SINGULAR; LINE_SEARCH; MAX_ITERATIONS.
     """
+    replay = replay and getattr(model, "replayer", None) is not None
     if stall_tol is None:
-        stall_tol = NOISE_STALL_FACTOR * float(getattr(model, "map_noise", 0.0))
-    if rel_step is None:
+        stall_tol = REPLAY_STALL_TOL if replay else \
+            NOISE_STALL_FACTOR * float(getattr(model, "map_noise", 0.0))
+    if rel_step is None and not replay:
         rel_step = fd_rel_step(model, default=1e-7)
+    local: list = [None, None]      # the replayed map and the state it was recorded at
+
+    def evaluate(xt: np.ndarray) -> MapResult:
+        if local[0] is not None and float(np.max(np.abs(xt - local[1]))) <= REPLAY_RADIUS:
+            rr = local[0](xt)
+            if rr is not None:
+                return rr
+        if not replay:
+            return stride_map(model, xt, slope, n_strides=n_strides)
+        rr, loc = local_stride_map(model, xt, slope, n_strides=n_strides)
+        if loc is not None:
+            local[:] = [loc, xt.copy()]
+        return rr
+
     x = np.asarray(x0, dtype=float).copy()
-    r = stride_map(model, x, slope, n_strides=n_strides)
+    r = evaluate(x)
     if r.x is None:
         return NewtonResult(x, NewtonStop.STEP_FAILED, 0, math.inf, r.outcome)
     F = r.x - x
@@ -220,18 +337,22 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
 
     def done(stop, it):
         jac = None if DF is None else DF + eye
-        return NewtonResult(x, stop, it, res, history=hist, jacobian=jac)
+        return NewtonResult(x, stop, it, res, history=hist, jacobian=jac,
+                            local_map=local[0], local_origin=local[1], value=r)
 
     for it in range(1, max_iter + 1):
         if res <= tol:
             return done(NewtonStop.CONVERGED, it - 1)
         fresh = DF is None
         if fresh:
-            J = map_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step,
-                             central=False, px=r.x)
+            near = local[0] is not None and \
+                float(np.max(np.abs(x - local[1]))) <= REPLAY_RADIUS
+            kw = dict(n_strides=n_strides, central=False, px=r.x, replay=replay,
+                      local=local[0] if near else None)
+            J = map_jacobian(model, x, slope, rel_step=rel_step, **kw)
             if J is None:
-                J = map_jacobian(model, x, slope, n_strides=n_strides,
-                                 rel_step=rel_step * 1e-2, central=False, px=r.x)
+                J = map_jacobian(model, x, slope,
+                                 rel_step=(rel_step or REPLAY_REL_STEP) * 1e-2, **kw)
             if J is None:
                 return NewtonResult(x, NewtonStop.STEP_FAILED, it, res, None, hist)
             DF = J - eye
@@ -251,7 +372,7 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
         noisy = res <= stall_tol
         for _ in range((min(max_halvings, 2) if noisy else max_halvings) + 1):
             xt = x + dx
-            rt = stride_map(model, xt, slope, n_strides=n_strides)
+            rt = evaluate(xt)
             if rt.x is not None:
                 Ft = rt.x - xt
                 rest = float(np.max(np.abs(Ft)))
@@ -373,11 +494,12 @@ def floquet(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1
 
 def floquet_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
                      rel_step: float | None = None, central: bool = True,
-                     px: np.ndarray | None = None
+                     px: np.ndarray | None = None, local: LocalMap | None = None
                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """:func:`floquet` and the Jacobian ∂Pⁿ/∂x (n, n) it came from."""
+    """:func:`floquet` and the Jacobian ∂Pⁿ/∂x (n, n) it came from (``local``: see
+    :func:`map_jacobian`)."""
     J = map_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step, central=central,
-                     px=px)
+                     px=px, local=local)
     if J is None:
         return None
     lam = np.linalg.eigvals(J)
@@ -420,7 +542,13 @@ def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
     ``rel_step``, default :func:`fd_rel_step`; their Jacobian is kept as
     ``Gait.jacobian``), step metrics."""
     names = tuple(model.state_names)
-    r = stride_map(model, x, slope, n_strides=n_strides)
+    local = None if newton is None else newton.local_at(x)
+    r = None
+    if local is not None:
+        same = newton.value is not None and np.array_equal(newton.x, x)
+        r = newton.value if same else local(x)
+    if r is None or r.x is None:
+        r, local = local_stride_map(model, x, slope, n_strides=n_strides)
     if r.x is None:   # cannot happen for a converged point, but never trust it silently
         return Gait(GaitOutcome.from_step(r.outcome), slope, names, state=x, newton=newton,
                     reason="the map failed at the converged point")
@@ -434,7 +562,7 @@ def gait_at(model: StepModel, x: np.ndarray, slope: float, n_strides: int,
                     reason=f"degenerate fixed point (step length below {min_len:g} "
                            f"{getattr(model, 'length_unit', 'm')} or zero step time)")
     fl = floquet_jacobian(model, x, slope, n_strides=n_strides, rel_step=rel_step,
-                          central=central, px=r.x)
+                          central=central, px=r.x, local=local)
     g = Gait(outcome, slope, names, state=x.copy(), newton=newton, steps=r.steps)
     g.step_period = r.time / len(r.steps)
     g.stride_period = r.time / n_strides

@@ -112,7 +112,7 @@ def _finite(y):
 
 
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-              n_ev, n_acc, err_weight, max_steps=200000):
+              n_ev, n_acc, err_weight, tape_h, tape_n, max_steps=200000):
     n = y0.shape[0]
     y = y0.copy()
     t = t0
@@ -215,7 +215,10 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                         if side == 1:
                             ghi *= 0.5
                         side = 1
-                    if hi - lo <= 1e-13 * max(1.0, abs(t)) or gv == 0.0:
+                    if gv == 0.0:   # on the root: the event is here
+                        hi = tau
+                        break
+                    if hi - lo <= 1e-13 * max(1.0, abs(t)):
                         break
                 tau = hi
                 if tau < best_tau or best == -1:
@@ -237,6 +240,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         t = t + h
         y[:] = ynew
         k0[:] = K[6]
+        if tape_h.shape[0] > 0:
+            _tape_step(tape_h, tape_n, h)
         for k in range(n_ev):
             g0[k] = g1[k]
         if record:
@@ -248,8 +253,82 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             h *= min(5.0, max(0.2, 0.9 * max(err, 1e-10) ** -0.2))
 
 
+@njit(cache=True)
+def _tape_step(tape_h, tape_n, h):
+    if tape_n[0] < tape_h.shape[0]:
+        tape_h[tape_n[0]] = h
+        tape_n[0] += 1
+    else:
+        tape_n[1] = 1
+
+
+def no_tape() -> tuple[np.ndarray, np.ndarray]:
+    """Empty ``(tape_h, tape_n)`` arguments: record nothing."""
+    return np.empty(0), np.zeros(2, dtype=np.int64)
+
+
+def new_tape(capacity: int = 4096) -> tuple[np.ndarray, np.ndarray]:
+    """``(tape_h, tape_n)`` buffers for ``integrate`` to record its accepted full steps'
+    sizes into (``tape_n`` = [count, overflow flag])."""
+    return np.empty(capacity), np.zeros(2, dtype=np.int64)
+
+
+def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
+    """Re-run a recorded integration from a nearby ``y0`` with the recorded decisions: the
+    step sizes ``hs`` (m,) of its full steps, then one RK step of length τ from the last
+    of them with τ the root of event ``ev`` (secant from the recorded ``tau0``).
+
+    The result is a smooth function of ``y0`` (no step-size control, no event search
+    over steps): its finite differences are those of one fixed discretisation, not
+    noise. Returns ``(ok, t, y)``; ``ok`` False when the root is not found or a value is
+    not finite.
+    """
+    n = y0.shape[0]
+    y = y0.copy()
+    t = t0
+    K = np.empty((7, n))
+    k0 = np.empty(n)
+    ynew = np.empty(n)
+    rhs(t, y, p, mode, kp, k0)
+    for i in range(hs.shape[0]):
+        _rk_step(t, y, hs[i], k0, p, mode, kp, K, ynew)
+        t = t + hs[i]
+        y[:] = ynew
+        k0[:] = K[6]
+    if not (_finite(y) and _finite(k0)):
+        return False, t, y
+    g = np.empty(n_ev)
+    a = np.empty(n_acc)
+    ta = tau0
+    _rk_step(t, y, ta, k0, p, mode, kp, K, ynew)
+    mon(ynew, p, mode, kp, g, a)
+    ga = g[ev]
+    tb = tau0 + 1e-7 * max(abs(tau0), 1e-6)
+    ok = False
+    for _ in range(60):
+        _rk_step(t, y, tb, k0, p, mode, kp, K, ynew)
+        mon(ynew, p, mode, kp, g, a)
+        gb = g[ev]
+        if not np.isfinite(gb):
+            return False, t, y
+        if gb == 0.0 or gb == ga:
+            ok = gb == 0.0 or abs(tb - ta) <= 4e-16 * max(1.0, abs(t))
+            break
+        tn = tb - gb * (tb - ta) / (gb - ga)
+        ta, ga = tb, gb
+        tb = tn
+        if abs(tb - ta) <= 4e-16 * max(1.0, abs(t)):
+            ok = True
+            break
+    if not ok:
+        return False, t, y
+    _rk_step(t, y, tb, k0, p, mode, kp, K, ynew)
+    return _finite(ynew), t + tb, ynew
+
+
 def bind(rhs, mon, tag: str):
-    """Compiled ``integrate`` for the given numba functions (see the module docstring)."""
+    """Compiled ``(integrate, replay)`` for the given numba functions (see the module
+    docstring and :func:`replay`)."""
     import types
 
     g = dict(globals())
@@ -259,6 +338,9 @@ def bind(rhs, mon, tag: str):
     step = types.FunctionType(_rk_step.__code__, g, "_rk_step")
     step.__qualname__ = f"_rk_step_{tag}"
     g["_rk_step"] = njit(cache=True)(step)
-    integ = types.FunctionType(integrate.__code__, g, "integrate", integrate.__defaults__)
-    integ.__qualname__ = f"integrate_{tag}"
-    return njit(cache=True)(integ)
+    out = []
+    for fn in (integrate, replay):
+        nf = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
+        nf.__qualname__ = f"{fn.__name__}_{tag}"
+        out.append(njit(cache=True)(nf))
+    return tuple(out)

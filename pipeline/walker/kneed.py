@@ -98,10 +98,13 @@ from __future__ import annotations
 import enum
 import math
 from dataclasses import dataclass, field
+from typing import Callable
 
 import numpy as np
 
 from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker, TABLE_3_1
+from pipeline.walker import bdf as _bdf
+from pipeline.walker import integrate as _dopri
 from pipeline.walker import kneed_eom as E
 from pipeline.walker.integrate import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND
 from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
@@ -110,7 +113,7 @@ from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
 # step's result or outcome changes; tests/test_engine_version.py fails when behaviour
 # changes without a bump. It keys the maps' cache (pipeline.maps.map_key): an edit that
 # keeps behaviour (a docstring, a refactor) keeps the committed maps.
-ENGINE_VERSION = 1
+ENGINE_VERSION = 2
 
 STATE_NAMES = ("theta_sU", "theta_sK", "theta_wU", "theta_wK",
                "dtheta_sU", "dtheta_sK", "dtheta_wU", "dtheta_wK")
@@ -194,8 +197,11 @@ def table_3_1_state() -> np.ndarray:
 # -- engines: integrate one phase -----------------------------------------------------------
 
 def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
-                         stiff=False):
+                         stiff=False, tape=None):
     from scipy.integrate import solve_ivp
+
+    if tape is not None:
+        raise ValueError("recording and replaying steps needs the fast engine")
 
     ns = E.PY
     g = np.empty(E.N_EV)
@@ -245,19 +251,95 @@ def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, r
     return status, -1, ts[-1], ys[-1], acc, ts, ys, n_steps
 
 
+@dataclass
+class _PhaseTape:
+    """The decisions of one phase integration (see :class:`StepTape`)."""
+
+    bdf: bool
+    mode: np.ndarray
+    event: int
+    tau0: float           # event time − start of the last step [s]
+    acc: np.ndarray
+    steps: tuple          # DOPRI5: (hs,); BDF: (ops, lus, pivs)
+
+
+@dataclass
+class StepTape:
+    """What a fast-engine step decided (per phase: step sizes, BDF orders, Newton counts
+    and LUs, the event that ended it), to replay the step from nearby section states
+    (:meth:`KneedWalker.replayer`). ``replaying`` False records, True replays."""
+
+    phases: list = field(default_factory=list)
+    replaying: bool = False
+    cursor: int = 0
+    complete: bool = True       # False: a buffer overflowed, or a phase ended otherwise
+
+
+def _phase_tape(stiff_bdf, mode, out, t0, buffers) -> _PhaseTape | None:
+    st, ev, t, y, acc = out[:5]
+    if st != STATUS_EVENT:
+        return None
+    if stiff_bdf:
+        ops, lus, pivs, n = buffers
+        if n[2]:
+            return None
+        ops = ops[:n[0]].copy()
+        starts = [t0] + [r[1] for r in ops if r[0] == _bdf.OP_STEP]
+        t_last = starts[-2] if len(starts) > 1 else t0
+        return _PhaseTape(True, mode.copy(), int(ev), float(t - t_last), acc.copy(),
+                          (ops, lus[:n[1]].copy(), pivs[:n[1]].copy()))
+    hs, n = buffers
+    if n[1]:
+        return None
+    hs = hs[:n[0]].copy()
+    t_last = t0
+    for h in hs:
+        t_last = t_last + h
+    return _PhaseTape(False, mode.copy(), int(ev), float(t - t_last), acc.copy(), (hs,))
+
+
+def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
+    bad = (STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0)
+    if tape.cursor >= len(tape.phases):
+        return bad
+    ph = tape.phases[tape.cursor]
+    tape.cursor += 1
+    if not np.array_equal(ph.mode, mode):
+        return bad
+    if ph.bdf:
+        ok, t, y = E.replay_stiff(y0, t0, *ph.steps, ph.event, ph.tau0, p, mode, kp)
+    else:
+        ok, t, y = E.replay_fast(y0, t0, ph.steps[0], ph.event, ph.tau0, p, mode, kp)
+    if not ok:
+        return bad
+    return STATUS_EVENT, ph.event, t, y, ph.acc.copy(), None, None, 0
+
+
 def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
-                    stiff=False):
+                    stiff=False, tape: StepTape | None = None):
     args = (y0, t0, t_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed, record)
+    bdf = stiff and opts.stiff_bdf and opts.h_fixed <= 0
     try:
-        if stiff and opts.stiff_bdf and opts.h_fixed <= 0:
-            out = E.integrate_stiff(*args)
+        if tape is not None and tape.replaying:
+            return _replay_phase(y0, t0, p, mode, kp, tape)
+        buffers = None
+        if tape is not None:
+            buffers = _bdf.new_tape(E.NY) if bdf else _dopri.new_tape()
+        if bdf:
+            out = E.integrate_stiff(*args, tape=buffers)
         elif stiff:
             w = np.ones(E.NY)
             w[E.Y_QD2K] = opts.stop_rate_tol_factor    # the stop's damped rate
-            out = E.integrate_fast(*args, w)
+            out = E.integrate_fast(*args, w, tape=buffers)
         else:
-            out = E.integrate_fast(*args)
+            out = E.integrate_fast(*args, tape=buffers)
         st, ev, t, y, acc, tt, ty, n_steps = out
+        if tape is not None:
+            ph = _phase_tape(bdf, mode, out, t0, buffers)
+            if ph is None:
+                tape.complete = False
+            else:
+                tape.phases.append(ph)
     except Exception as exc:  # singular KKT system etc.
         return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
     if st not in (STATUS_EVENT, STATUS_TEND):
@@ -282,6 +364,7 @@ class _Run:
     y_end: np.ndarray | None = None
     n_phases: int = 0
     integrator_steps: int = 0
+    tape: StepTape | None = None
 
 
 class KneedWalker:
@@ -493,10 +576,10 @@ class KneedWalker:
         calls = []
         orig = E.integrate_fast
 
-        def capture(*a):
+        def capture(*a, **k):
             calls.append([np.array(v, copy=True) if isinstance(v, np.ndarray) else v
                           for v in a])
-            return orig(*a)
+            return orig(*a, **k)
 
         E.integrate_fast = capture
         try:
@@ -505,7 +588,41 @@ class KneedWalker:
             E.integrate_fast = orig
         return calls
 
-    def step(self, x0, slope: float, *, stance: str = "outer", record: bool = False) -> StepResult:
+    def replayer(self, x0, slope: float, *, stance: str = "outer"
+                 ) -> tuple[StepResult, Callable[[np.ndarray], StepResult | None] | None]:
+        """The step from ``x0`` and a smooth stand-in for it near ``x0``.
+
+        Returns ``(result, replay)``: ``replay(x)`` (8,) → the step's
+        :class:`StepResult` re-runs the step from a nearby section state ``x`` with the
+        decisions the step from ``x0``
+        took (:class:`StepTape`): the same phases, step sizes, BDF orders, Newton
+        iteration counts and LUs, each phase ending on its own event's root. It is a
+        smooth function of ``x`` (one fixed discretisation), so finite differences of it
+        are accurate at any step size where the step's are noise; it equals the step at
+        ``x0`` to ~1e-15; its metrics are the replayed step's, except the maxima over the
+        integrator's samples (``friction_ratio``, ``peak_knee_torque``, clearances),
+        which are the recorded step's. ``replay`` returns None where the phases or their
+        events differ from the recorded ones; it is None when the step failed or the
+        fast engine is not in use.
+        """
+        if self.engine is not Engine.FAST:
+            return self.step(x0, slope, stance=stance), None
+        tape = StepTape()
+        res = self.step(x0, slope, stance=stance, tape=tape)
+        if res.outcome is not Outcome.STEP or not tape.complete:
+            return res, None
+
+        def replay(x: np.ndarray) -> StepResult | None:
+            tape.replaying, tape.cursor = True, 0
+            r = self.step(x, slope, stance=stance, tape=tape)
+            if r.outcome is not Outcome.STEP or tape.cursor != len(tape.phases):
+                return None
+            return r
+
+        return res, replay
+
+    def step(self, x0, slope: float, *, stance: str = "outer", record: bool = False,
+             tape: StepTape | None = None) -> StepResult:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (8,):
             raise ValueError(f"x0 must have shape (8,) ({', '.join(STATE_NAMES)}), got {x0.shape}")
@@ -517,7 +634,7 @@ class KneedWalker:
             return StepResult(Outcome.NONFINITE, None, 0.0, {"detail": "x0 not finite"})
         p, kp = self.setup(slope, stance)
         o = self.options
-        run = _Run()
+        run = _Run(tape=tape)
         res = self._run_step(x0, p, kp, run, record)
         outcome, x_next, metrics = res
         metrics.setdefault("double_stance_time", run.double_stance_time)
@@ -579,7 +696,7 @@ class KneedWalker:
                 ds = foot_on
                 k2_locked = k2_locked or k_lock
             else:
-                mode = np.array([1, 1, 1, int(k2_locked), int(o.knee is KneeModel.COMPLIANT)])
+                mode = np.array([1, 1, 1, int(k2_locked), int(engaged)])
                 lam = self._forces(y, p, mode, kp)
                 if abs(vn) <= 1e-9 and lam[E.L_N2] > 0:
                     ds = True
@@ -592,8 +709,7 @@ class KneedWalker:
         ground_armed = not ds and not o.ignore_early_scuff
         t = 0.0
         for _phase in range(o.max_phases):
-            mode = np.array([1, int(ds), 1, int(k2_locked),
-                             int(o.knee is KneeModel.COMPLIANT)], dtype=np.int64)
+            mode = np.array([1, int(ds), 1, int(k2_locked), int(engaged)], dtype=np.int64)
             mask = np.zeros(E.N_EV, dtype=np.int64)
             for k in (E.E_FLIGHT1, E.E_SLIP1, E.E_HIP, E.E_ARC1B, E.E_ARC1F):
                 mask[k] = 1
@@ -631,7 +747,8 @@ class KneedWalker:
                     run.t = t
                     return self._fail(k, run, at_start=True)
             st, ev, t1, y1, acc, tt, ty, n_rk = self._integ(y.copy(), t, o.t_max, p, mode, kp,
-                                                            mask, o, record, stiff=engaged)
+                                                            mask, o, record, stiff=engaged,
+                                                            tape=run.tape)
             run.integrator_steps += n_rk
             run.acc = np.maximum(run.acc, acc)
             if record and tt is not None:

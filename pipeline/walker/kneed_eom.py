@@ -9,7 +9,9 @@ solved as one linear (KKT) system. Γ stacks the active constraints in this orde
 rolling (rows x, y), foot 2 rolling (x, y), knee 1 lock, knee 2 lock. λ for a foot is the
 ground force on the foot (tangential Fx, normal N) [N]; for a knee it is the torque on
 the shank about the knee in the +θK (hyperextension) direction [N m] — a stop can only
-give λ ≤ 0. Q holds the one-sided knee-2 stop torque when ``mode[M_SPRING]``.
+give λ ≤ 0. Q holds the one-sided knee-2 stop torque when ``mode[M_SPRING]`` (the stop is
+engaged: set and cleared by the phase logic at the stop, so the torque is smooth across
+θ2K = stop within a phase).
 
 Every function exists twice, with the same code: numba-compiled (``FAST``) and plain
 Python/numpy (``PY``, used by the scipy reference engine).
@@ -76,13 +78,13 @@ def kkt(y, p, mode, kp, qdd, lam):
     for i in range(6):
         lam[i] = 0.0
     if mode[M_SPRING] == 1 and mode[M_K2] == 0:
+        # engaged (the phase logic switches it at the stop): smooth across delta = 0
         delta = q[5] - kp[KP_STOP2]
-        if delta > 0.0:
-            tau = -kp[KP_K] * delta - kp[KP_D] * qd[5]
-            if tau > 0.0:
-                tau = 0.0
-            Q[5] = tau
-            lam[L_T2] = tau
+        tau = -kp[KP_K] * delta - kp[KP_D] * qd[5]
+        if tau > 0.0:
+            tau = 0.0
+        Q[5] = tau
+        lam[L_T2] = tau
     G = np.zeros((6, 6))
     gam = np.zeros(6)
     J = np.empty((2, 6))
@@ -307,23 +309,40 @@ PY = _build_py()
 FAST = _build_fast()
 
 
-_INTEGRATE = _integ.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
-_INTEGRATE_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
+_INTEGRATE, _REPLAY = _integ.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
+_INTEGRATE_STIFF, _REPLAY_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
+_NO_TAPE = _integ.no_tape()
+_NO_TAPE_STIFF = _bdf.no_tape(NY)
 
 
 def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-                   err_weight=None):
+                   err_weight=None, tape=None):
     """Run the numba integrator (:mod:`pipeline.walker.integrate`) on the kneed RHS;
-    ``err_weight`` (NY,): its per-component tolerance factors (default ones)."""
+    ``err_weight`` (NY,): its per-component tolerance factors (default ones); ``tape``:
+    buffers from :func:`pipeline.walker.integrate.new_tape` to record the step sizes
+    into (for :func:`replay_fast`)."""
     if err_weight is None:
         err_weight = np.ones(NY)
     return _INTEGRATE(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-                      N_EV, N_ACC, err_weight)
+                      N_EV, N_ACC, err_weight, *(_NO_TAPE if tape is None else tape))
 
 
-def integrate_stiff(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record):
+def integrate_stiff(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
+                    tape=None):
     """:func:`integrate_fast` with the numba BDF (:mod:`pipeline.walker.bdf`): for the
     stiff engaged-knee-stop phase (a knee-damping mode of ≈ −d/I ≈ −6000 1/s limits
-    DOPRI5 to h ≈ 3e-4 s there). ``h_fixed`` is ignored."""
+    DOPRI5 to h ≈ 3e-4 s there). ``h_fixed`` is ignored; ``tape``: buffers from
+    :func:`pipeline.walker.bdf.new_tape` (for :func:`replay_stiff`)."""
     return _INTEGRATE_STIFF(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-                            N_EV, N_ACC)
+                            N_EV, N_ACC, *(_NO_TAPE_STIFF if tape is None else tape))
+
+
+def replay_fast(y0, t0, hs, ev, tau0, p, mode, kp):
+    """:func:`pipeline.walker.integrate.replay` on the kneed RHS: ``(ok, t, y)``."""
+    return _REPLAY(y0, t0, hs, ev, tau0, p, mode, kp, N_EV, N_ACC)
+
+
+def replay_stiff(y0, t0, ops, lus, pivs, ev, tau0, p, mode, kp):
+    """:func:`pipeline.walker.bdf.replay` on the kneed RHS: ``(ok, t, y)``."""
+    return _REPLAY_STIFF(y0, t0, ops, ops.shape[0], lus, pivs, ev, tau0, p, mode, kp,
+                         N_EV, N_ACC)
