@@ -56,8 +56,8 @@ import numpy as np
 from pipeline.atomic import dumps_json, write_text
 from pipeline.cache import digest, jsonable
 from pipeline.model import LEG_NAMES, SPECS, PlanarWalker
-from pipeline.walker.gait import (NOISE_STALL_FACTOR, Gait, GaitOutcome, continuation,
-                                  find_gait, gait_at, newton_fixed_point, walks)
+from pipeline.walker.gait import (NOISE_STALL_FACTOR, Gait, GaitOutcome, can_replay,
+                                  continuation, find_gait, gait_at, newton_fixed_point, walks)
 from pipeline.walker.outcomes import Outcome, StepResult
 
 # Behaviour version of the classification: this module and the Newton, continuation and
@@ -78,11 +78,17 @@ NEWTON_TOL_REPLAY = 1e-8
 NEWTON = dict(max_iter=15, max_halvings=4)
 
 # The kneed walker's options in the maps (``KneedSpec``; given options override them): the
-# stiff engaged-stop phase on the BDF, at rtol 1e-7. The multipliers come from replayed
-# steps (gait.local_stride_map), whose finite differences are exact for that
-# discretisation, so the tolerance need not be tight for them: at 1e-7 the fixed points
-# are within ~3e-7 of rtol 1e-9 DOPRI5's, and a stride costs about a third.
-MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "rtol": 1e-7, "atol": 1e-9}
+# stiff engaged-stop phase on the BDF after its first 10 decay times of the stop's fast
+# mode on DOPRI5 (the knee's deceleration, which the BDF resolves only in ~190 small
+# steps), at rtol 1e-6. The multipliers come from replayed steps
+# (gait.local_stride_map), whose finite differences are exact for that discretisation,
+# so the tolerance need not be tight for them: the fixed points are within ~5e-6 of
+# DOPRI5's at rtol 1e-9 and max |λ| within ~2e-5 (docs/kneed_model.md), and a stride
+# costs about a fifth. The decays stay below ln(1/rtol) ≈ 14: beyond, DOPRI5's last
+# steps reach its stability limit, where its Jacobian no longer damps the fast mode
+# (12 decays: max |λ| off by 1.6e-4 at -2°; 20 at rtol 1e-7: 5.5e-4 at -3°).
+MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "stiff_start_decays": 10.0, "rtol": 1e-6,
+                      "atol": 1e-8}
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
@@ -477,7 +483,7 @@ def _fixed_point(model, slope: float, guess: np.ndarray, J0: np.ndarray | None =
     :func:`newton_fixed_point`)."""
     names = tuple(model.state_names)
     try:
-        if getattr(model, "replayer", None) is not None:   # Newton on replays: smooth
+        if can_replay(model):   # Newton on replays: smooth
             kw = dict(tol=NEWTON_TOL_REPLAY)
         else:
             noise = float(getattr(model, "map_noise", 0.0))

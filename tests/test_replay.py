@@ -191,11 +191,12 @@ def test_kneed_replay_reproduces_the_step_and_is_smooth(design_gait, options):
         v = np.array([0.3, 0.0, -0.2, 0.4, 0.5, 0.0, -0.6, 0.2])
         d = [(replay(g.state + h * v).x_next - replay(g.state - h * v).x_next) / (2 * h)
              for h in (1e-5, 1e-6, 1e-7)]
-        # no noise: the estimates agree to 1e-7 of the derivative's size (measured 3e-8;
-        # a map smooth only to rtol would scatter by rtol / h, up to 1 at rtol 1e-7)
+        # no noise: the estimates agree to 5e-7 of the derivative's size (measured up to
+        # 1.5e-7: the replay's ~1e-13 rounding over h = 1e-7; a map smooth only to rtol
+        # would scatter by rtol / h, up to 10 at rtol 1e-6)
         scale = max(1.0, float(np.max(np.abs(d[0]))))
         for a, b in zip(d, d[1:]):
-            assert np.max(np.abs(a - b)) < 1e-7 * scale
+            assert np.max(np.abs(a - b)) < 5e-7 * scale
 
 
 def test_kneed_replay_refuses_a_step_that_decides_differently(design_gait):
@@ -233,22 +234,31 @@ def test_kneed_phase_ends_lie_on_their_events_root(design_gait):
     finally:
         E.integrate_fast, E.integrate_stiff = orig
     gv, av = np.empty(E.N_EV), np.empty(E.N_ACC)
-    assert len(ends) >= 6
-    for (st, ev, t, y, *_), p, mode, kp in ends:
-        assert st == STATUS_EVENT
+    events = [e for e in ends if e[0][0] == STATUS_EVENT]
+    # (the maps' stiff phase starts with a DOPRI5 segment that ends at a fixed time)
+    assert len(events) >= 8 and len(ends) - len(events) == 2
+    for (st, ev, t, y, *_), p, mode, kp in events:
         E.FAST.monitor(y, p, mode, kp, gv, av)
         assert abs(gv[ev]) < 1e-10, E.EVENT_NAMES[ev]
 
 
-def test_replayed_multipliers_match_the_strict_engine(design_gait):
-    """The maps' multipliers (BDF at rtol 1e-7, forward differences of the replay) equal
-    those of DOPRI5 at rtol 1e-9 with central differences of its replay."""
+@pytest.mark.parametrize("deg", [-3.0, -3.5])
+def test_replayed_multipliers_match_the_strict_engine(built, deg):
+    """The maps' multipliers (pipeline.maps.MAP_ENGINE_OPTIONS: BDF at rtol 1e-6, forward
+    differences of the replay) equal those of DOPRI5 at rtol 1e-9 with central
+    differences of its replay (which match the reference engine's: 0.157687 at -3.5°,
+    docs/kneed_model.md), also at -3.5° where two multipliers are about to collide and
+    max |λ| is ill-conditioned (forward differences of the DOPRI5 map gave 0.190)."""
     from pipeline.maps import KneedSpec
     from pipeline.walker.gait import find_gait
 
-    spec, s, g = design_gait
+    spec = KneedSpec(built.derivation.walker)
+    s = math.radians(deg)
+    g = find_gait(spec.model(), s, spec.guess(s), central=False)
     strict = KneedSpec(spec.walker, options={"stiff_bdf": False, "rtol": 1e-9,
                                             "atol": 1e-11}).model()
     gs = find_gait(strict, s, g.state, central=True)
     assert abs(gs.max_abs_eigenvalue - g.max_abs_eigenvalue) < 1e-4
-    assert np.max(np.abs(gs.state - g.state)) < 2e-6
+    assert np.max(np.abs(gs.state - g.state)) < 1e-5
+    if deg == -3.5:
+        assert abs(gs.max_abs_eigenvalue - 0.157687) < 2e-5

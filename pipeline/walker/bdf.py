@@ -1,11 +1,19 @@
 """Numba variable-order (1–5) variable-step NDF/BDF integrator with event location.
 
 A drop-in alternative to :mod:`pipeline.walker.integrate` (Dormand–Prince 5(4)) for stiff
-phases: ``bind(rhs, mon, tag)`` returns a compiled ``integrate(y0, t0, t_end, p, mode, kp,
-mask, rtol, atol, h_fixed, record, n_ev, n_acc, max_steps=200000)`` with the same
-arguments, the same event/accumulator/trajectory semantics and the same return value
+phases: ``bind(rhs, mon, tag)`` returns compiled ``(integrate, replay)``;
+``integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record, n_ev, n_acc,
+tape_ops, tape_lu, tape_piv, tape_n, max_steps=200000)`` has the same arguments (but
+the tape's), the same event/accumulator/trajectory semantics and the same return value
 ``(status, event, t, y, acc, traj_t, traj_y, n_steps)`` (statuses
 :data:`~pipeline.walker.integrate.STATUS_EVENT` … ``STATUS_HMIN``).
+
+Tape: with buffers from :func:`new_tape` (:func:`no_tape`: none) ``integrate`` records
+its decisions (the initial step, every rescaling of ``D``, the orders, and per accepted
+step its end time, its number of Newton corrections and the LU they used);
+:func:`replay` repeats exactly those operations from a nearby start and ends on the
+recorded event's root on the last step's dense output: a smooth function of the start
+(the adaptive BDF's own map jumps with its Newton and order decisions).
 
 What is scipy's
 ---------------

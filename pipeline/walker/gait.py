@@ -113,6 +113,12 @@ REPLAY_RADIUS = 1e-4
 REPLAY_STALL_TOL = 1e-12
 
 
+def can_replay(model: StepModel) -> bool:
+    """Whether ``model`` can replay its steps (``model.can_replay`` and a ``replayer``,
+    e.g. the kneed walker's fast engine)."""
+    return bool(getattr(model, "can_replay", False)) and callable(getattr(model, "replayer", None))
+
+
 def local_stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1
                      ) -> tuple[MapResult, LocalMap | None]:
     """The stride map at ``x`` (n,) and a smooth stand-in for it near ``x``: the
@@ -120,9 +126,9 @@ def local_stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides
     :meth:`pipeline.walker.kneed.KneedWalker.replayer`), which re-run each step with the
     decisions (step sizes, orders, …) the step from ``x`` took. None when the model
     cannot replay its steps or the map fails."""
-    replayer = getattr(model, "replayer", None)
-    if replayer is None:
+    if not can_replay(model):
         return stride_map(model, x, slope, n_strides=n_strides), None
+    replayer = model.replayer
     steps: list[StepResult] = []
     fns: list = []
     xc = np.asarray(x, dtype=float)
@@ -186,7 +192,7 @@ def map_jacobian(model: StepModel, x: np.ndarray, slope: float, *, n_strides: in
     0 without evaluations.
     """
     x = np.asarray(x, dtype=float)
-    if replay and local is None and getattr(model, "replayer", None) is not None:
+    if replay and local is None and can_replay(model):
         r, local = local_stride_map(model, x, slope, n_strides=n_strides)
         if r.x is None:
             return None
@@ -303,7 +309,7 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
     Stops: CONVERGED when ‖F‖∞ ≤ ``tol``; STEP_FAILED if the map fails at ``x0``;
     SINGULAR; LINE_SEARCH; MAX_ITERATIONS.
     """
-    replay = replay and getattr(model, "replayer", None) is not None
+    replay = replay and can_replay(model)
     if stall_tol is None:
         stall_tol = REPLAY_STALL_TOL if replay else \
             NOISE_STALL_FACTOR * float(getattr(model, "map_noise", 0.0))
@@ -923,8 +929,10 @@ def walks(model: StepModel, x0: np.ndarray, slope: float, n: int, *, record: boo
 
 walk = walks
 
-__all__ = ["Continuation", "Gait", "GaitOutcome", "MapResult", "NewtonResult", "NewtonStop",
-           "SlopeRange", "Walk", "continuation", "continue_in_parameter", "continue_in_slope",
-           "fd_rel_step", "find_gait", "find_period_two", "find_slope_range", "floquet",
-           "floquet_jacobian", "map_jacobian", "newton_fixed_point",
-           "stances", "stride_map", "summarize_steps", "walk", "walks"]
+__all__ = ["Continuation", "Gait", "GaitOutcome", "LocalMap", "MapResult", "NewtonResult",
+           "NewtonStop", "REPLAY_RADIUS", "REPLAY_REL_STEP", "REPLAY_REL_STEP_CENTRAL",
+           "REPLAY_STALL_TOL", "SlopeRange", "Walk", "can_replay", "continuation",
+           "continue_in_parameter", "continue_in_slope", "fd_rel_step", "find_gait",
+           "find_period_two", "find_slope_range", "floquet", "floquet_jacobian",
+           "local_stride_map", "map_jacobian", "newton_fixed_point", "stances",
+           "stride_map", "summarize_steps", "walk", "walks"]

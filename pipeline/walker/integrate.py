@@ -1,11 +1,17 @@
 """Numba Dormand–Prince 5(4) integrator with event location (adaptive or fixed step).
 
-``bind(rhs, mon, tag)`` returns a compiled ``integrate(y0, t0, t_end, p, mode, kp, mask,
-rtol, atol, h_fixed, record, n_ev, n_acc, err_weight)`` for the numba-compiled ``rhs(t, y, p, mode, kp,
-out)`` and ``mon``; it integrates y' = rhs from ``t0`` until the first event, ``t_end``, a
-non-finite value or a step-count limit. (The functions are bound as globals rather than
-passed as arguments so that numba can cache the compiled code on disk; ``tag`` must be
-unique per (rhs, mon) pair.)
+``bind(rhs, mon, tag)`` returns compiled ``(integrate, replay)`` for the numba-compiled
+``rhs(t, y, p, mode, kp, out)`` and ``mon``: ``integrate(y0, t0, t_end, p, mode, kp, mask,
+rtol, atol, h_fixed, record, n_ev, n_acc, err_weight, tape_h, tape_n)`` integrates y' = rhs
+from ``t0`` until the first event, ``t_end``, a non-finite value or a step-count limit.
+(The functions are bound as globals rather than passed as arguments so that numba can
+cache the compiled code on disk; ``tag`` must be unique per (rhs, mon) pair.)
+
+Tape: with buffers from :func:`new_tape` (:func:`no_tape`: none) ``integrate`` records
+the sizes of its accepted full steps; :func:`replay` re-runs them from a nearby start and
+ends on the recorded event's root, a smooth function of the start (for finite-difference
+sensitivities of an event map: the adaptive integration's own map jumps with its
+step-size decisions).
 
 Error control: the RMS over components of the embedded error estimate, component i
 scaled by ``(atol + rtol·|y_i|)·err_weight[i]`` (``err_weight`` (n,): per-component
@@ -276,7 +282,8 @@ def new_tape(capacity: int = 4096) -> tuple[np.ndarray, np.ndarray]:
 def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
     """Re-run a recorded integration from a nearby ``y0`` with the recorded decisions: the
     step sizes ``hs`` (m,) of its full steps, then one RK step of length τ from the last
-    of them with τ the root of event ``ev`` (secant from the recorded ``tau0``).
+    of them with τ the root of event ``ev`` (secant from the recorded ``tau0``; none
+    with ``ev`` < 0, for a recording that ended at ``t_end``).
 
     The result is a smooth function of ``y0`` (no step-size control, no event search
     over steps): its finite differences are those of one fixed discretisation, not
@@ -297,6 +304,8 @@ def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
         k0[:] = K[6]
     if not (_finite(y) and _finite(k0)):
         return False, t, y
+    if ev < 0:          # the recording ended at a fixed time: no root to find
+        return True, t, y
     g = np.empty(n_ev)
     a = np.empty(n_acc)
     ta = tau0

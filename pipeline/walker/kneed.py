@@ -75,13 +75,20 @@ Conventions (all SI; every one is ours where the thesis is silent)
   ``rtol``/``atol``. The engaged compliant-stop phase is stiff (a knee-damping mode near
   −d/I ≈ −6000 1/s holds DOPRI5 to h ≈ 3e-4 s, ~90 % of a step's RK steps); with
   ``stiff_bdf`` that phase uses the numba BDF (:mod:`pipeline.walker.bdf`), about 3×
-  faster there, but its step map is smooth only to ~1e-8 (Newton/order decisions), so
-  finite-difference multipliers at relative step 1e-6 come out wrong by tens of percent:
-  it is off by default and for forward simulation only (benchmarks/bench_bdf.py). In that
-  phase DOPRI5's error control weighs the swing knee's rate θ̇wK, the stop's strongly
-  damped component whose local errors die out within a millisecond, with
+  faster there. Its step map is smooth only to about its tolerance (Newton/order
+  decisions), so finite differences of it are noise; those of a *replayed* step
+  (:meth:`KneedWalker.replayer`, :class:`StepTape`: the recorded step sizes, orders,
+  Newton counts and LUs re-run from a nearby state) are exact for that discretisation,
+  which is how the maps use the BDF (pipeline.maps.MAP_ENGINE_OPTIONS). It is off by
+  default. In that phase DOPRI5's error control weighs the swing knee's rate θ̇wK, the
+  stop's strongly damped component whose local errors die out within a millisecond, with
   ``stop_rate_tol_factor`` (30) × the tolerances: h then nears the stability limit
-  (5e-4 s), a third fewer RK steps per stride, end-of-phase error ~1e-10.
+  (5e-4 s), a third fewer RK steps per stride, end-of-phase error ~1e-10. With
+  ``stiff_bdf`` and ``stiff_start_decays`` n > 0 the phase's first n / rate seconds
+  (``rate`` = :func:`stop_rate`, the stop's damping rate d/I_eff at the knee strike:
+  the knee's deceleration) run on DOPRI5 and the rest on the BDF. The stop's
+  torque is on only while the phase logic has it engaged (from the knee strike to the
+  knee leaving the stop), so the RHS is smooth within every phase.
 * Metrics: ``step_length`` x_contact(new) − x_contact(old) at heel strike [m];
   ``min_clearance`` height of the swing arc's lowest point at the instant the swing
   foot circle centre passes the stance foot's (x_C2 = x_C1, located as an event) [m]
@@ -159,6 +166,7 @@ class KneedOptions:
     atol: float = 1e-11
     h_fixed: float = 0.0
     stiff_bdf: bool = False
+    stiff_start_decays: float = 0.0
     stop_rate_tol_factor: float = 30.0
     ref_rtol: float = 1e-11
     ref_atol: float = 1e-13
@@ -252,15 +260,20 @@ def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, r
 
 
 @dataclass
-class _PhaseTape:
-    """The decisions of one phase integration (see :class:`StepTape`)."""
+class _Segment:
+    """The decisions of one integrator call within a phase (see :class:`StepTape`)."""
 
     bdf: bool
-    mode: np.ndarray
-    event: int
+    event: int            # the event that ended it; -1: it ended at a fixed time
     tau0: float           # event time − start of the last step [s]
-    acc: np.ndarray
     steps: tuple          # DOPRI5: (hs,); BDF: (ops, lus, pivs)
+
+
+@dataclass
+class _PhaseTape:
+    mode: np.ndarray
+    acc: np.ndarray
+    segments: list
 
 
 @dataclass
@@ -275,19 +288,20 @@ class StepTape:
     complete: bool = True       # False: a buffer overflowed, or a phase ended otherwise
 
 
-def _phase_tape(stiff_bdf, mode, out, t0, buffers) -> _PhaseTape | None:
-    st, ev, t, y, acc = out[:5]
-    if st != STATUS_EVENT:
+def _segment(bdf: bool, out, t0: float, buffers) -> _Segment | None:
+    st, ev, t = out[:3]
+    if st not in (STATUS_EVENT, STATUS_TEND):
         return None
-    if stiff_bdf:
+    event = int(ev) if st == STATUS_EVENT else -1
+    if bdf:
         ops, lus, pivs, n = buffers
         if n[2]:
             return None
         ops = ops[:n[0]].copy()
         starts = [t0] + [r[1] for r in ops if r[0] == _bdf.OP_STEP]
         t_last = starts[-2] if len(starts) > 1 else t0
-        return _PhaseTape(True, mode.copy(), int(ev), float(t - t_last), acc.copy(),
-                          (ops, lus[:n[1]].copy(), pivs[:n[1]].copy()))
+        return _Segment(True, event, float(t - t_last),
+                        (ops, lus[:n[1]].copy(), pivs[:n[1]].copy()))
     hs, n = buffers
     if n[1]:
         return None
@@ -295,7 +309,7 @@ def _phase_tape(stiff_bdf, mode, out, t0, buffers) -> _PhaseTape | None:
     t_last = t0
     for h in hs:
         t_last = t_last + h
-    return _PhaseTape(False, mode.copy(), int(ev), float(t - t_last), acc.copy(), (hs,))
+    return _Segment(False, event, float(t - t_last), (hs,))
 
 
 def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
@@ -306,42 +320,78 @@ def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
     tape.cursor += 1
     if not np.array_equal(ph.mode, mode):
         return bad
-    if ph.bdf:
-        ok, t, y = E.replay_stiff(y0, t0, *ph.steps, ph.event, ph.tau0, p, mode, kp)
-    else:
-        ok, t, y = E.replay_fast(y0, t0, ph.steps[0], ph.event, ph.tau0, p, mode, kp)
-    if not ok:
-        return bad
-    return STATUS_EVENT, ph.event, t, y, ph.acc.copy(), None, None, 0
+    t, y = t0, y0
+    for sg in ph.segments:
+        if sg.bdf:
+            ok, t, y = E.replay_stiff(y, t, *sg.steps, sg.event, sg.tau0, p, mode, kp)
+        else:
+            ok, t, y = E.replay_fast(y, t, sg.steps[0], sg.event, sg.tau0, p, mode, kp)
+        if not ok:
+            return bad
+    return STATUS_EVENT, ph.segments[-1].event, t, y, ph.acc.copy(), None, None, 0
+
+
+def stop_rate(y, p, mode, kp) -> float:
+    """−∂θ̈wK/∂θ̇wK [1/s] at state ``y``: the engaged stop's damping rate d/I_eff (the
+    stiff mode of that phase)."""
+    f0, f1 = np.empty(E.NY), np.empty(E.NY)
+    E.FAST.rhs(0.0, y, p, mode, kp, f0)
+    y1 = np.array(y, dtype=float)
+    eps = 1e-6 * max(1.0, abs(y1[E.Y_QD2K]))
+    y1[E.Y_QD2K] += eps
+    E.FAST.rhs(0.0, y1, p, mode, kp, f1)
+    return float(-(f1[E.Y_QD2K] - f0[E.Y_QD2K]) / eps)
 
 
 def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
                     stiff=False, tape: StepTape | None = None):
-    args = (y0, t0, t_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed, record)
     bdf = stiff and opts.stiff_bdf and opts.h_fixed <= 0
+    fail = (STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0)
     try:
         if tape is not None and tape.replaying:
             return _replay_phase(y0, t0, p, mode, kp, tape)
-        buffers = None
-        if tape is not None:
-            buffers = _bdf.new_tape(E.NY) if bdf else _dopri.new_tape()
-        if bdf:
-            out = E.integrate_stiff(*args, tape=buffers)
-        elif stiff:
-            w = np.ones(E.NY)
+        w = np.ones(E.NY)
+        if stiff:
             w[E.Y_QD2K] = opts.stop_rate_tol_factor    # the stop's damped rate
-            out = E.integrate_fast(*args, w, tape=buffers)
-        else:
-            out = E.integrate_fast(*args, tape=buffers)
-        st, ev, t, y, acc, tt, ty, n_steps = out
+        # (integrator is BDF, end time) of each segment: with stiff_start_decays the
+        # stop's fast transient (e^{-rate t}) on DOPRI5 first
+        plan = [(bdf, t_end)]
+        if bdf and opts.stiff_start_decays > 0:
+            rate = stop_rate(y0, p, mode, kp)
+            if rate > 0:
+                plan = [(False, min(t_end, t0 + opts.stiff_start_decays / rate)), plan[0]]
+        segments, outs = [], []
+        y, t = y0, t0
+        for seg_bdf, seg_end in plan:
+            args = (y, t, seg_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed,
+                    record)
+            buffers = None
+            if tape is not None:
+                buffers = _bdf.new_tape(E.NY) if seg_bdf else _dopri.new_tape()
+            if seg_bdf:
+                out = E.integrate_stiff(*args, tape=buffers)
+            else:
+                out = E.integrate_fast(*args, w, tape=buffers)
+            outs.append(out)
+            if tape is not None:
+                segments.append(_segment(seg_bdf, out, t, buffers))
+            if out[0] != STATUS_TEND or out[2] >= t_end:
+                break
+            y, t = out[3], out[2]
+        st, ev, t, y, acc, tt, ty = outs[-1][:7]
+        n_steps = sum(int(o[7]) for o in outs)
+        if len(outs) > 1:
+            acc = np.maximum(outs[0][4], acc)
+            if record:
+                tt = np.concatenate([outs[0][5], tt[1:]])
+                ty = np.vstack([outs[0][6], ty[1:]])
         if tape is not None:
-            ph = _phase_tape(bdf, mode, out, t0, buffers)
-            if ph is None:
+            if st != STATUS_EVENT or any(sg is None for sg in segments):
                 tape.complete = False
             else:
-                tape.phases.append(ph)
+                tape.phases.append(_PhaseTape(np.array(mode, copy=True), acc.copy(), segments))
     except Exception as exc:  # singular KKT system etc.
-        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
+        return fail
     if st not in (STATUS_EVENT, STATUS_TEND):
         st = STATUS_NONFINITE
     return st, ev, t, y, acc, tt, ty, int(n_steps)
@@ -397,6 +447,11 @@ class KneedWalker:
         in the maps converges there (pipeline.maps.NEWTON)."""
         o = self.options
         return o.rtol if self.engine is Engine.FAST else o.ref_rtol
+
+    @property
+    def can_replay(self) -> bool:
+        """Steps can be recorded and replayed (:meth:`replayer`): the fast engine."""
+        return self.engine is Engine.FAST
 
     @property
     def ignored_inputs(self) -> tuple[int, ...]:
