@@ -78,17 +78,19 @@ NEWTON_TOL_REPLAY = 1e-8
 NEWTON = dict(max_iter=15, max_halvings=4)
 
 # The kneed walker's options in the maps (``KneedSpec``; given options override them): the
-# stiff engaged-stop phase on the BDF after its first 10 decay times of the stop's fast
+# stiff engaged-stop phase on the BDF after its first 12 decay times of the stop's fast
 # mode on DOPRI5 (the knee's deceleration, which the BDF resolves only in ~190 small
-# steps), at rtol 1e-6. The multipliers come from replayed steps
+# steps), at rtol 1e-7. The multipliers come from replayed steps
 # (gait.local_stride_map), whose finite differences are exact for that discretisation,
-# so the tolerance need not be tight for them: the fixed points are within ~5e-6 of
+# so the tolerance need not be tight for them: the fixed points are within ~3e-7 of
 # DOPRI5's at rtol 1e-9 and max |λ| within ~2e-5 (docs/kneed_model.md), and a stride
-# costs about a fifth. The decays stay below ln(1/rtol) ≈ 14: beyond, DOPRI5's last
+# costs about a quarter. The decays stay below ln(1/rtol) ≈ 16: beyond, DOPRI5's last
 # steps reach its stability limit, where its Jacobian no longer damps the fast mode
-# (12 decays: max |λ| off by 1.6e-4 at -2°; 20 at rtol 1e-7: 5.5e-4 at -3°).
-MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "stiff_start_decays": 10.0, "rtol": 1e-6,
-                      "atol": 1e-8}
+# (20 decays: max |λ| off by 5.5e-4 at -3°). rtol 1e-6 would be 20 % faster, but it
+# moves 23 cells of the shallow knee-buckle edge, where the swing knee's second strike
+# races the touchdown, by one cell (against 9 at 1e-7).
+MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "stiff_start_decays": 12.0, "rtol": 1e-7,
+                      "atol": 1e-9}
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
