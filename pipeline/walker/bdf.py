@@ -73,7 +73,7 @@ from numba import njit
 
 from pipeline.walker.integrate import (  # noqa: F401  (STATUS_* re-exported)
     STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS, STATUS_NONFINITE, STATUS_TEND, _finite,
-    _record, start_events)
+    _record, secant_update, start_events)
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
@@ -190,6 +190,18 @@ def _lu_solve(LU, piv, b):
         for j in range(i + 1, n):
             s -= LU[i, j] * b[j]
         b[i] = s / LU[i, i]
+
+
+@njit(cache=True)
+def _update_D(D, d, order):
+    """scipy's update of the differences after an accepted step with correction d."""
+    n = D.shape[1]
+    for i in range(n):
+        D[order + 2, i] = d[i] - D[order + 1, i]
+        D[order + 1, i] = d[i]
+    for j in range(order, -1, -1):
+        for i in range(n):
+            D[j, i] += D[j + 1, i]
 
 
 @njit(cache=True)
@@ -615,13 +627,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         n_equal_steps += 1
         if taping:
             _tape_op(tape_ops, tape_n, OP_STEP, t_new, float(n_iter), float(lu_id))
-        # update differences (scipy)
-        for i in range(n):
-            D[order + 2, i] = d[i] - D[order + 1, i]
-            D[order + 1, i] = d[i]
-        for j in range(order, -1, -1):
-            for i in range(n):
-                D[j, i] += D[j + 1, i]
+        _update_D(D, d, order)
 
         # events on the accepted step, located on its dense output
         mon(y_new, p, mode, kp, g1, a)
@@ -786,12 +792,7 @@ def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n
                 for i in range(n):
                     y[i] += dy[i]
                     d[i] += dy[i]
-            for i in range(n):
-                D[order + 2, i] = d[i] - D[order + 1, i]
-                D[order + 1, i] = d[i]
-            for j in range(order, -1, -1):
-                for i in range(n):
-                    D[j, i] += D[j + 1, i]
+            _update_D(D, d, order)
             t_prev = t
             t = t_new
     if not _finite(D[0]):
@@ -799,28 +800,18 @@ def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n
     g = np.empty(n_ev)
     a = np.empty(n_acc)
     yt = np.empty(n)
-    ta = tau0
+    ta, tb = tau0, tau0 + 1e-7 * max(abs(tau0), 1e-6)
     _dense(t_prev + ta, t, h, order, D, yt)
     mon(yt, p, mode, kp, g, a)
     ga = g[ev]
-    tb = tau0 + 1e-7 * max(abs(tau0), 1e-6)
-    ok = False
+    status = 0
     for _ in range(60):
         _dense(t_prev + tb, t, h, order, D, yt)
         mon(yt, p, mode, kp, g, a)
-        gb = g[ev]
-        if not np.isfinite(gb):
-            return False, t, yt
-        if gb == 0.0 or gb == ga:
-            ok = gb == 0.0 or abs(tb - ta) <= 4e-16 * max(1.0, abs(t))
+        ta, ga, tb, status = secant_update(ta, ga, tb, g[ev], max(1.0, abs(t)))
+        if status != 0:
             break
-        tn = tb - gb * (tb - ta) / (gb - ga)
-        ta, ga = tb, gb
-        tb = tn
-        if abs(tb - ta) <= 4e-16 * max(1.0, abs(t)):
-            ok = True
-            break
-    if not ok:
+    if status != 1:
         return False, t, yt
     _dense(t_prev + tb, t, h, order, D, yt)
     return _finite(yt), t_prev + tb, yt

@@ -260,6 +260,22 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
 
 
 @njit(cache=True)
+def secant_update(ta, ga, tb, gb, scale):
+    """One secant iteration on g(τ) = 0 from the points (ta, ga), (tb, gb): returns the new
+    (ta, ga, tb, status); status 0 go on, 1 converged (the root is tb, to 4e-16 ×
+    ``scale``), -1 failed (a non-finite g or a flat secant away from the root)."""
+    if not np.isfinite(gb):
+        return ta, ga, tb, -1
+    tol = 4e-16 * scale
+    if gb == 0.0:
+        return ta, ga, tb, 1
+    if gb == ga:
+        return ta, ga, tb, 1 if abs(tb - ta) <= tol else -1
+    tn = tb - gb * (tb - ta) / (gb - ga)
+    return tb, gb, tn, 1 if abs(tn - tb) <= tol else 0
+
+
+@njit(cache=True)
 def _tape_step(tape_h, tape_n, h):
     if tape_n[0] < tape_h.shape[0]:
         tape_h[tape_n[0]] = h
@@ -290,12 +306,9 @@ def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
     noise. Returns ``(ok, t, y)``; ``ok`` False when the root is not found or a value is
     not finite.
     """
-    n = y0.shape[0]
-    y = y0.copy()
-    t = t0
-    K = np.empty((7, n))
-    k0 = np.empty(n)
-    ynew = np.empty(n)
+    y, t = y0.copy(), t0
+    K = np.empty((7, y.shape[0]))
+    k0, ynew = np.empty_like(y), np.empty_like(y)
     rhs(t, y, p, mode, kp, k0)
     for i in range(hs.shape[0]):
         _rk_step(t, y, hs[i], k0, p, mode, kp, K, ynew)
@@ -308,28 +321,18 @@ def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
         return True, t, y
     g = np.empty(n_ev)
     a = np.empty(n_acc)
-    ta = tau0
+    ta, tb = tau0, tau0 + 1e-7 * max(abs(tau0), 1e-6)
     _rk_step(t, y, ta, k0, p, mode, kp, K, ynew)
     mon(ynew, p, mode, kp, g, a)
     ga = g[ev]
-    tb = tau0 + 1e-7 * max(abs(tau0), 1e-6)
-    ok = False
+    status = 0
     for _ in range(60):
         _rk_step(t, y, tb, k0, p, mode, kp, K, ynew)
         mon(ynew, p, mode, kp, g, a)
-        gb = g[ev]
-        if not np.isfinite(gb):
-            return False, t, y
-        if gb == 0.0 or gb == ga:
-            ok = gb == 0.0 or abs(tb - ta) <= 4e-16 * max(1.0, abs(t))
+        ta, ga, tb, status = secant_update(ta, ga, tb, g[ev], max(1.0, abs(t)))
+        if status != 0:
             break
-        tn = tb - gb * (tb - ta) / (gb - ga)
-        ta, ga = tb, gb
-        tb = tn
-        if abs(tb - ta) <= 4e-16 * max(1.0, abs(t)):
-            ok = True
-            break
-    if not ok:
+    if status != 1:
         return False, t, y
     _rk_step(t, y, tb, k0, p, mode, kp, K, ynew)
     return _finite(ynew), t + tb, ynew
