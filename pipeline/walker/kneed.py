@@ -656,9 +656,12 @@ class KneedWalker:
         are accurate at any step size where the step's are noise; it equals the step at
         ``x0`` to ~1e-15; its metrics are the replayed step's, except the maxima over the
         integrator's samples (``friction_ratio``, ``peak_knee_torque``, clearances),
-        which are the recorded step's. ``replay`` returns None where the phases or their
-        events differ from the recorded ones; it is None when the step failed or the
-        fast engine is not in use.
+        which are the recorded step's. ``replay`` returns None where the step's phase
+        logic takes another path (another mode, a failure at a phase start, more or
+        fewer phases) or an event root is not found; within a phase the recorded event
+        ends it, so it is meant for states within ~1e-4 of ``x0``
+        (:data:`pipeline.walker.gait.REPLAY_RADIUS`). ``replay`` is None when the step
+        failed or the fast engine is not in use.
         """
         if self.engine is not Engine.FAST:
             return self.step(x0, slope, stance=stance), None
