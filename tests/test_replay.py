@@ -262,3 +262,41 @@ def test_replayed_multipliers_match_the_strict_engine(built, deg):
     assert np.max(np.abs(gs.state - g.state)) < 1e-5
     if deg == -3.5:
         assert abs(gs.max_abs_eigenvalue - 0.157687) < 2e-5
+
+
+def test_stop_rate_is_the_damping_over_the_constrained_knee_inertia(design_gait):
+    """``kneed.stop_rate`` (the decay rate that times the maps' DOPRI5 start of the stiff
+    phase) equals d / I_eff with I_eff from the constrained mass matrix:
+    1 / I_eff = e5ᵀ (M⁻¹ − M⁻¹Gᵀ (G M⁻¹ Gᵀ)⁻¹ G M⁻¹) e5 (stance foot rolling, stance knee
+    held), at the state where the swing knee strikes its stop, up to the velocity
+    terms' share."""
+    from pipeline.walker import kneed_eom as E
+    from pipeline.walker.kneed import stop_rate
+
+    spec, s, g = design_gait
+    m = spec.model()
+    starts = []
+    orig = E.integrate_fast
+
+    def capture(*a, **k):
+        if a[4][E.M_SPRING] == 1 and not starts:
+            starts.append([np.array(v, copy=True) for v in a[:6]])
+        return orig(*a, **k)
+
+    E.integrate_fast = capture
+    try:
+        m.step(g.state, s)
+    finally:
+        E.integrate_fast = orig
+    y, _, _, p, mode, kp = starts[0]
+    M = np.empty((6, 6))
+    E.FAST.mass_matrix(y[:6], p, M)
+    J, c = np.empty((2, 6)), np.empty(2)
+    E.FAST.contact1(y[:6], y[6:12], p, J, c)
+    G = np.vstack([J, np.eye(6)[3]])
+    Mi = np.linalg.inv(M)
+    P = Mi - Mi @ G.T @ np.linalg.solve(G @ Mi @ G.T, G @ Mi)
+    rate = kp[E.KP_D] * P[5, 5]
+    # (stop_rate also sees the velocity terms' ∂/∂θ̇wK: 4e-4 of it at 10.5 rad/s)
+    assert stop_rate(y, p, mode, kp) == pytest.approx(rate, rel=1e-3)
+    assert 4000 < rate < 9000      # the −6100 1/s mode of docs/kneed_model.md

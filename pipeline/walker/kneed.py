@@ -333,7 +333,8 @@ def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
 
 def stop_rate(y, p, mode, kp) -> float:
     """−∂θ̈wK/∂θ̇wK [1/s] at state ``y``: the engaged stop's damping rate d/I_eff (the
-    stiff mode of that phase)."""
+    stiff mode of that phase; I_eff the knee's inertia under the active constraints),
+    plus the velocity terms' small share."""
     f0, f1 = np.empty(E.NY), np.empty(E.NY)
     E.FAST.rhs(0.0, y, p, mode, kp, f0)
     y1 = np.array(y, dtype=float)
