@@ -72,8 +72,8 @@ import numpy as np
 from numba import njit
 
 from pipeline.walker.integrate import (  # noqa: F401  (STATUS_* re-exported)
-    STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS, STATUS_NONFINITE, STATUS_TEND, _finite,
-    _record, secant_update, start_events)
+    GRAZE_BELOW, MASK_GRAZE, STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS, STATUS_NONFINITE,
+    STATUS_TEND, _finite, _record, secant_update, start_events)
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
@@ -438,6 +438,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     g1 = np.empty(n_ev)
     gt = np.empty(n_ev)
     a = np.empty(n_acc)
+    ai = np.empty(n_acc)     # samples of interior (graze) checks: not accumulated
     acc = np.full(n_acc, -np.inf)
     tr_t = np.empty(64 if record else 1)
     tr_y = np.empty((tr_t.shape[0], n))
@@ -634,9 +635,19 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         best = -1
         best_tau = h
         for k in range(n_ev):
-            if mask[k] != 0 and g0[k] >= 0.0 and g1[k] < 0.0:
-                lo, hi = 0.0, h
-                glo, ghi = g0[k], g1[k]
+            hk, gk = h, g1[k]
+            if mask[k] == MASK_GRAZE and g0[k] >= 0.0 and gk >= 0.0 and \
+                    min(g0[k], gk) < GRAZE_BELOW:
+                # a dip below 0 between two non-negative ends: look inside the step
+                for q in range(1, 4):
+                    _dense(t + 0.25 * q * h, t_new, h, order, D, ytau)
+                    mon(ytau, p, mode, kp, gt, ai)
+                    if gt[k] < 0.0:
+                        hk, gk = 0.25 * q * h, gt[k]
+                        break
+            if mask[k] != 0 and g0[k] >= 0.0 and gk < 0.0:
+                lo, hi = 0.0, hk
+                glo, ghi = g0[k], gk
                 side = 0
                 tau = h
                 for _ in range(80):

@@ -21,7 +21,9 @@ at once).
 Events: ``mon(y, p, mode, kp, g, a)`` fills event values ``g`` (n_ev,) and accumulator
 samples ``a`` (n_acc,). Event k (``mask[k] != 0``) fires when ``g[k]`` goes from ``>= 0`` to
 ``< 0`` within a step (``mask[k] == 2``: a start value below 0 counts as 0, i.e. a
-function starting at 0 that goes negative fires at once). Its time is located by
+function starting at 0 that goes negative fires at once; ``mask[k] == MASK_GRAZE`` (3):
+also when it dips below 0 and back within a step whose ends are both below
+``GRAZE_BELOW``, found at 1/4, 1/2, 3/4 of the step). Its time is located by
 regula falsi (Illinois) on the length ``tau`` of a fresh RK step from the step start, so
 the event state is the integrator's own solution (same order as the steps). The earliest
 of all firing events wins. Accumulators keep the maximum of ``a`` over accepted steps
@@ -67,6 +69,25 @@ def _rk_step(t, y, h, k0, p, mode, kp, K, ynew):
     # stage 7 is at the 5th-order solution (FSAL)
     for i in range(n):
         ynew[i] = tmp[i]
+
+
+# mask value of an event that can graze (dip below 0 and back within one step, e.g. a
+# foot's clearance): a step whose end values are both >= 0 and one below GRAZE_BELOW is
+# also checked at 1/4, 1/2 and 3/4 of it (cubic Hermite interpolant of the states,
+# confirmed by a fresh step), so a dip that wide is not stepped over.
+MASK_GRAZE = 3
+GRAZE_BELOW = 1e-3
+
+
+@njit(cache=True)
+def _hermite(y0, f0, y1, f1, h, th, out):
+    """Cubic Hermite interpolant at fraction ``th`` of a step of size h."""
+    h00 = (1.0 + 2.0 * th) * (1.0 - th) ** 2
+    h10 = th * (1.0 - th) ** 2
+    h01 = th * th * (3.0 - 2.0 * th)
+    h11 = th * th * (th - 1.0)
+    for i in range(y0.shape[0]):
+        out[i] = h00 * y0[i] + h10 * h * f0[i] + h01 * y1[i] + h11 * h * f1[i]
 
 
 @njit(cache=True)
@@ -131,6 +152,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     g1 = np.empty(n_ev)
     gt = np.empty(n_ev)
     a = np.empty(n_acc)
+    ai = np.empty(n_acc)     # samples of interior (graze) checks: not accumulated
     acc = np.full(n_acc, -np.inf)
     tr_t = np.empty(64 if record else 1)
     tr_y = np.empty((tr_t.shape[0], n))
@@ -195,10 +217,24 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         best = -1
         best_tau = h
         for k in range(n_ev):
-            if mask[k] != 0 and g0[k] >= 0.0 and g1[k] < 0.0:
-                # Illinois regula falsi on tau in (0, h]
-                lo, hi = 0.0, h
-                glo, ghi = g0[k], g1[k]
+            hk, gk = h, g1[k]
+            if mask[k] == MASK_GRAZE and g0[k] >= 0.0 and gk >= 0.0 and \
+                    min(g0[k], gk) < GRAZE_BELOW:
+                # a dip below 0 between two non-negative ends: look inside the step
+                for q in range(1, 4):
+                    th = 0.25 * q
+                    _hermite(y, k0, ynew, K[6], h, th, ytau)
+                    mon(ytau, p, mode, kp, gt, ai)
+                    if gt[k] < 0.0:
+                        _rk_step(t, y, th * h, k0, p, mode, kp, Ktau, ytau)
+                        mon(ytau, p, mode, kp, gt, ai)
+                        if gt[k] < 0.0:
+                            hk, gk = th * h, gt[k]
+                        break
+            if mask[k] != 0 and g0[k] >= 0.0 and gk < 0.0:
+                # Illinois regula falsi on tau in (0, hk]
+                lo, hi = 0.0, hk
+                glo, ghi = g0[k], gk
                 side = 0
                 tau = h
                 for _ in range(80):

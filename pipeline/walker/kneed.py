@@ -120,7 +120,7 @@ from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
 # step's result or outcome changes; tests/test_engine_version.py fails when behaviour
 # changes without a bump. It keys the maps' cache (pipeline.maps.map_key): an edit that
 # keeps behaviour (a docstring, a refactor) keeps the committed maps.
-ENGINE_VERSION = 2
+ENGINE_VERSION = 3
 
 STATE_NAMES = ("theta_sU", "theta_sK", "theta_wU", "theta_wK",
                "dtheta_sU", "dtheta_sK", "dtheta_wU", "dtheta_wK")
@@ -778,7 +778,8 @@ class KneedWalker:
                 for k in (E.E_LIFTOFF2, E.E_SLIP2, E.E_ARC2B, E.E_ARC2F):
                     mask[k] = 1
             else:
-                mask[E.E_GROUND2] = int(ground_armed and not ground_up)
+                # the swing foot's clearance can graze: look inside steps for it
+                mask[E.E_GROUND2] = _dopri.MASK_GRAZE if ground_armed and not ground_up else 0
                 mask[E.E_GROUND2UP] = int(ground_armed and ground_up)
                 mask[E.E_PASS] = int(not passed)
             if plastic:
