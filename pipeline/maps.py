@@ -87,9 +87,9 @@ NEWTON = dict(max_iter=15, max_halvings=4)
 # costs about a quarter. The decays stay below ln(1/rtol) ≈ 16: beyond, DOPRI5's last
 # steps reach its stability limit, where its Jacobian no longer damps the fast mode
 # (20 decays: max |λ| off by 5.5e-4 at -3°). rtol 1e-6 would be 20 % faster, but it
-# moves 23 cells of the shallow knee-buckle edge by one cell against rtol 1e-9 (10 at
-# 1e-7): there the swing foot grazes the ground early, and larger steps miss the contact
-# (docs/kneed_model.md, "Open points").
+# moved 23 cells of the shallow knee-buckle edge by one cell against rtol 1e-9 (10 at
+# 1e-7) before the graze check: there the swing foot skims the ground early, which its
+# larger steps stepped over (docs/kneed_model.md, "Resolved: grazing touchdowns").
 MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "stiff_start_decays": 12.0, "rtol": 1e-7,
                       "atol": 1e-9}
 
