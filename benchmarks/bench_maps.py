@@ -55,7 +55,7 @@ def main() -> int:
     ap.add_argument("--no-reference", action="store_true", help="skip the scipy engine")
     ap.add_argument("--map", action="store_true", help="also time one whole map of PARAM")
     ap.add_argument("--all", action="store_true",
-                    help="also time the full map set (no cache: about 8 min on 2 cores)")
+                    help="also time the full map set (no cache: about 10 min on 2 cores)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     a = ap.parse_args()
     from pipeline.build import compute

@@ -193,6 +193,22 @@ def _lu_solve(LU, piv, b):
 
 
 @njit(cache=True)
+def _predict(D, order, y_predict, psi):
+    """scipy's predictor ``y_predict`` = Σ_{j≤k} D_j and ``psi`` = Σ_{1≤j≤k} γ_j D_j / α_k
+    of a step of order k from the differences D."""
+    n = D.shape[1]
+    for i in range(n):
+        s = 0.0
+        for j in range(order + 1):
+            s += D[j, i]
+        y_predict[i] = s
+        q = 0.0
+        for j in range(1, order + 1):
+            q += D[j, i] * _GAMMA[j]
+        psi[i] = q / _ALPHA[order]
+
+
+@njit(cache=True)
 def _update_D(D, d, order):
     """scipy's update of the differences after an accepted step with correction d."""
     n = D.shape[1]
@@ -551,16 +567,9 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             if not (h > 0.0):
                 return STATUS_HMIN, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
 
+            _predict(D, order, y_predict, psi)
             for i in range(n):
-                s = 0.0
-                for j in range(order + 1):
-                    s += D[j, i]
-                y_predict[i] = s
-                scale[i] = atol + rtol * abs(s)
-                q = 0.0
-                for j in range(1, order + 1):
-                    q += D[j, i] * _GAMMA[j]
-                psi[i] = q / _ALPHA[order]
+                scale[i] = atol + rtol * abs(y_predict[i])
 
             converged = False
             c = h / _ALPHA[order]
@@ -782,15 +791,7 @@ def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n
             n_iter = int(ops[k, 2])
             lu = int(ops[k, 3])
             h = t_new - t
-            for i in range(n):
-                s = 0.0
-                for j in range(order + 1):
-                    s += D[j, i]
-                y_predict[i] = s
-                q = 0.0
-                for j in range(1, order + 1):
-                    q += D[j, i] * _GAMMA[j]
-                psi[i] = q / _ALPHA[order]
+            _predict(D, order, y_predict, psi)
             c = h / _ALPHA[order]
             for i in range(n):
                 y[i] = y_predict[i]

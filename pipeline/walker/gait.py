@@ -83,20 +83,35 @@ def stances(model: StepModel, n_strides: int = 1) -> list[str]:
     return per * n_strides
 
 
+def _chain(step: Callable, x: np.ndarray, legs: Sequence) -> tuple[MapResult, list]:
+    """Steps ``step(x, leg) -> (StepResult, extra)`` one after another along ``legs`` from
+    ``x`` (n,), each from the last one's ``x_next``, up to the first failure (a None
+    result, a step it refuses, counts as NONFINITE): the :class:`MapResult` and the extras
+    of the steps taken."""
+    steps: list[StepResult] = []
+    extras: list = []
+    xc = np.asarray(x, dtype=float)
+    for leg in legs:
+        r, extra = step(xc, leg)
+        if r is None:
+            return MapResult(Outcome.NONFINITE, None, steps), extras
+        steps.append(r)
+        extras.append(extra)
+        if r.outcome is not Outcome.STEP:
+            return MapResult(r.outcome, None, steps), extras
+        if r.x_next is None or not np.all(np.isfinite(r.x_next)):
+            return MapResult(Outcome.NONFINITE, None, steps), extras
+        xc = np.asarray(r.x_next, dtype=float)
+    return MapResult(Outcome.STEP, xc, steps), extras
+
+
 def stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides: int = 1,
                record: bool = False) -> MapResult:
     """Apply the stride map ``n_strides`` times from section state ``x`` (n,)."""
-    steps: list[StepResult] = []
-    xc = np.asarray(x, dtype=float)
-    for stance in stances(model, n_strides):
-        r = model.step(xc, slope, stance=stance, record=record)
-        steps.append(r)
-        if r.outcome is not Outcome.STEP:
-            return MapResult(r.outcome, None, steps)
-        if r.x_next is None or not np.all(np.isfinite(r.x_next)):
-            return MapResult(Outcome.NONFINITE, None, steps)
-        xc = np.asarray(r.x_next, dtype=float)
-    return MapResult(Outcome.STEP, xc, steps)
+    def step(xc, stance):
+        return model.step(xc, slope, stance=stance, record=record), None
+
+    return _chain(step, x, stances(model, n_strides))[0]
 
 
 LocalMap = Callable[[np.ndarray], "MapResult | None"]
@@ -111,6 +126,12 @@ REPLAY_REL_STEP_CENTRAL = 1e-6
 # kneed walker) is the stall tolerance of Newton on replays.
 REPLAY_RADIUS = 1e-4
 REPLAY_STALL_TOL = 1e-12
+
+
+def _near(x: np.ndarray, origin: np.ndarray | None) -> bool:
+    """``x`` is within :data:`REPLAY_RADIUS` (∞-norm) of a replay's recorded ``origin``."""
+    return origin is not None and \
+        float(np.max(np.abs(np.asarray(x) - origin))) <= REPLAY_RADIUS
 
 
 def can_replay(model: StepModel) -> bool:
@@ -128,32 +149,20 @@ def local_stride_map(model: StepModel, x: np.ndarray, slope: float, *, n_strides
     cannot replay its steps or the map fails."""
     if not can_replay(model):
         return stride_map(model, x, slope, n_strides=n_strides), None
-    replayer = model.replayer
-    steps: list[StepResult] = []
-    fns: list = []
-    xc = np.asarray(x, dtype=float)
-    for stance in stances(model, n_strides):
-        r, f = replayer(xc, slope, stance=stance)
-        steps.append(r)
-        if r.outcome is not Outcome.STEP:
-            return MapResult(r.outcome, None, steps), None
-        if r.x_next is None or not np.all(np.isfinite(r.x_next)):
-            return MapResult(Outcome.NONFINITE, None, steps), None
-        fns.append(f)
-        xc = np.asarray(r.x_next, dtype=float)
-    res = MapResult(Outcome.STEP, xc, steps)
-    if any(f is None for f in fns):
+
+    def record(xc, stance):
+        return model.replayer(xc, slope, stance=stance)
+
+    res, fns = _chain(record, x, stances(model, n_strides))
+    if res.x is None or any(f is None for f in fns):
         return res, None
 
+    def replay(xc, f):
+        return f(xc), None
+
     def local(xp: np.ndarray) -> MapResult | None:
-        out = []
-        for f in fns:
-            r = f(xp)
-            if r is None or r.x_next is None or not np.all(np.isfinite(r.x_next)):
-                return None
-            out.append(r)
-            xp = r.x_next
-        return MapResult(Outcome.STEP, np.asarray(xp, dtype=float), out)
+        r = _chain(replay, xp, fns)[0]
+        return None if r.x is None else r
 
     return res, local
 
@@ -264,11 +273,7 @@ class NewtonResult:
 
     def local_at(self, x: np.ndarray) -> LocalMap | None:
         """The replayed map Newton ended on, if it stands in for the map at ``x``."""
-        if self.local_map is None or self.local_origin is None:
-            return None
-        if float(np.max(np.abs(np.asarray(x) - self.local_origin))) > REPLAY_RADIUS:
-            return None
-        return self.local_map
+        return self.local_map if _near(x, self.local_origin) else None
 
     @property
     def converged(self) -> bool:
@@ -318,7 +323,7 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
     local: list = [None, None]      # the replayed map and the state it was recorded at
 
     def evaluate(xt: np.ndarray) -> MapResult:
-        if local[0] is not None and float(np.max(np.abs(xt - local[1]))) <= REPLAY_RADIUS:
+        if local[0] is not None and _near(xt, local[1]):
             rr = local[0](xt)
             if rr is not None:
                 return rr
@@ -351,10 +356,8 @@ def newton_fixed_point(model: StepModel, x0: np.ndarray, slope: float, *, n_stri
             return done(NewtonStop.CONVERGED, it - 1)
         fresh = DF is None
         if fresh:
-            near = local[0] is not None and \
-                float(np.max(np.abs(x - local[1]))) <= REPLAY_RADIUS
             kw = dict(n_strides=n_strides, central=False, px=r.x, replay=replay,
-                      local=local[0] if near else None)
+                      local=local[0] if _near(x, local[1]) else None)
             J = map_jacobian(model, x, slope, rel_step=rel_step, **kw)
             if J is None:
                 J = map_jacobian(model, x, slope,

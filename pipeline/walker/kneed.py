@@ -650,9 +650,9 @@ class KneedWalker:
 
         Returns ``(result, replay)``: ``replay(x)`` (8,) → the step's
         :class:`StepResult` re-runs the step from a nearby section state ``x`` with the
-        decisions the step from ``x0``
-        took (:class:`StepTape`): the same phases, step sizes, BDF orders, Newton
-        iteration counts and LUs, each phase ending on its own event's root. It is a
+        decisions the step from ``x0`` took (:class:`StepTape`): the same phases, step
+        sizes, BDF orders, Newton iteration counts and LUs, each phase ending on its own
+        event's root. It is a
         smooth function of ``x`` (one fixed discretisation), so finite differences of it
         are accurate at any step size where the step's are noise; it equals the step at
         ``x0`` to ~1e-15; its metrics are the replayed step's, except the maxima over the
@@ -664,7 +664,7 @@ class KneedWalker:
         (:data:`pipeline.walker.gait.REPLAY_RADIUS`). ``replay`` is None when the step
         failed or the fast engine is not in use.
         """
-        if self.engine is not Engine.FAST:
+        if not self.can_replay:
             return self.step(x0, slope, stance=stance), None
         tape = StepTape()
         res = self.step(x0, slope, stance=stance, tape=tape)
