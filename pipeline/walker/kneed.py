@@ -113,7 +113,7 @@ from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker, TABLE_3_1
 from pipeline.walker import bdf as _bdf
 from pipeline.walker import integrate as _dopri
 from pipeline.walker import kneed_eom as E
-from pipeline.walker.integrate import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND
+from pipeline.walker.integrate import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND, _finite
 from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
 
 # Behaviour version of a step (both engines, their integrators and outcomes). Bump it when a
@@ -312,14 +312,17 @@ def _segment(bdf: bool, out, t0: float, buffers) -> _Segment | None:
     return _Segment(False, event, float(t - t_last), (hs,))
 
 
+def _nonfinite(t0, y0):
+    return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
+
+
 def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
-    bad = (STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0)
     if tape.cursor >= len(tape.phases):
-        return bad
+        return _nonfinite(t0, y0)
     ph = tape.phases[tape.cursor]
     tape.cursor += 1
     if not np.array_equal(ph.mode, mode):
-        return bad
+        return _nonfinite(t0, y0)
     t, y = t0, y0
     for sg in ph.segments:
         if sg.bdf:
@@ -327,7 +330,7 @@ def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
         else:
             ok, t, y = E.replay_fast(y, t, sg.steps[0], sg.event, sg.tau0, p, mode, kp)
         if not ok:
-            return bad
+            return _nonfinite(t0, y0)
     return STATUS_EVENT, ph.segments[-1].event, t, y, ph.acc.copy(), None, None, 0
 
 
@@ -347,7 +350,6 @@ def stop_rate(y, p, mode, kp) -> float:
 def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
                     stiff=False, tape: StepTape | None = None):
     bdf = stiff and opts.stiff_bdf and opts.h_fixed <= 0
-    fail = (STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0)
     try:
         if tape is not None and tape.replaying:
             return _replay_phase(y0, t0, p, mode, kp, tape)
@@ -392,10 +394,15 @@ def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record
             else:
                 tape.phases.append(_PhaseTape(np.array(mode, copy=True), acc.copy(), segments))
     except Exception as exc:  # singular KKT system etc.
-        return fail
+        return _nonfinite(t0, y0)
     if st not in (STATUS_EVENT, STATUS_TEND):
         st = STATUS_NONFINITE
     return st, ev, t, y, acc, tt, ty, int(n_steps)
+
+
+# events that end a step as a failure when already below 0 at a phase start
+_START_FAILURES = (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
+                   E.E_SLIP2, E.E_ARC2B, E.E_ARC2F)
 
 
 # -- the model ------------------------------------------------------------------------------
@@ -441,6 +448,7 @@ class KneedWalker:
         self.symmetric = params.symmetric
         self.ns = E.FAST if self.engine is Engine.FAST else E.PY
         self._integ = _integrate_fast if self.engine is Engine.FAST else _integrate_reference
+        self._setups: dict = {}     # (slope, stance) -> (p, kp), see setup
 
     @property
     def map_noise(self) -> float:
@@ -477,14 +485,21 @@ class KneedWalker:
         return _guess_from_table(slope, _UNI_GUESS_SLOPES_DEG, _UNI_GUESS_STATES)
 
     def setup(self, slope: float, stance: str = "outer"):
-        """(p (27,), kp (KP_N,)) for a step with ``stance`` in slot 1."""
+        """(p (27,), kp (KP_N,)) for a step with ``stance`` in slot 1 (kept per (slope,
+        stance): params and options are frozen; the engines only read them)."""
         other = "inner" if stance == "outer" else "outer"
         st_leg, sw_leg = self.params.leg(stance), self.params.leg(other)
         self._swing_leg_k, self._swing_leg_d = sw_leg.k, sw_leg.d
         self._swing_leg_stop, self._stance_leg_stop = sw_leg.knee_stop, st_leg.knee_stop
         self._foot_arcs = (st_leg.foot_arc, sw_leg.foot_arc)
-        p = param_vector(self.params, slope, stance)
-        return p, self._kp(p)
+        key = (slope, stance)
+        hit = self._setups.get(key)
+        if hit is None:
+            p = param_vector(self.params, slope, stance)
+            if len(self._setups) > 64:
+                self._setups.clear()
+            hit = self._setups[key] = (p, self._kp(p))
+        return hit
 
     # -- small kinematic helpers ---------------------------------------------------------
     def _kp(self, p: np.ndarray) -> np.ndarray:
@@ -689,7 +704,7 @@ class KneedWalker:
             raise ValueError(f"stance must be one of {LEG_NAMES}, got {stance!r}")
         if not math.isfinite(slope):
             raise ValueError(f"slope must be finite, got {slope!r}")
-        if not np.all(np.isfinite(x0)):
+        if not _finite(x0):
             return StepResult(Outcome.NONFINITE, None, 0.0, {"detail": "x0 not finite"})
         p, kp = self.setup(slope, stance)
         o = self.options
@@ -711,7 +726,7 @@ class KneedWalker:
             t = np.concatenate(run.ts)
             yy = np.vstack(run.ys)
             traj = Trajectory(t=t, q=yy[:, :6], qd=yy[:, 6:12], names=Q_NAMES)
-        if x_next is not None and not np.all(np.isfinite(x_next)):
+        if x_next is not None and not _finite(x_next):
             outcome, x_next = Outcome.NONFINITE, None
         if outcome is Outcome.STEP and o.t_max < run.t:
             outcome = Outcome.TIMEOUT
@@ -769,23 +784,24 @@ class KneedWalker:
         t = 0.0
         for _phase in range(o.max_phases):
             mode = np.array([1, int(ds), 1, int(k2_locked), int(engaged)], dtype=np.int64)
-            mask = np.zeros(E.N_EV, dtype=np.int64)
+            ml = [0] * E.N_EV
             for k in (E.E_FLIGHT1, E.E_SLIP1, E.E_HIP, E.E_ARC1B, E.E_ARC1F):
-                mask[k] = 1
+                ml[k] = 1
             if not locked:
-                mask[E.E_BUCKLE1] = 1
+                ml[E.E_BUCKLE1] = 1
             if ds:
                 for k in (E.E_LIFTOFF2, E.E_SLIP2, E.E_ARC2B, E.E_ARC2F):
-                    mask[k] = 1
+                    ml[k] = 1
             else:
                 # the swing foot's clearance can graze: look inside steps for it
-                mask[E.E_GROUND2] = _dopri.MASK_GRAZE if ground_armed and not ground_up else 0
-                mask[E.E_GROUND2UP] = int(ground_armed and ground_up)
-                mask[E.E_PASS] = int(not passed)
+                ml[E.E_GROUND2] = _dopri.MASK_GRAZE if ground_armed and not ground_up else 0
+                ml[E.E_GROUND2UP] = int(ground_armed and ground_up)
+                ml[E.E_PASS] = int(not passed)
             if plastic:
-                mask[E.E_KNEE2REL if k2_locked else E.E_KNEE2HIT] = 1
+                ml[E.E_KNEE2REL if k2_locked else E.E_KNEE2HIT] = 1
             elif o.knee is KneeModel.COMPLIANT:
-                mask[E.E_KNEE2LEAVE if engaged else E.E_KNEE2HIT] = 1
+                ml[E.E_KNEE2LEAVE if engaged else E.E_KNEE2HIT] = 1
+            mask = np.array(ml, dtype=np.int64)
             # failures already present at the start of the phase
             gv = np.empty(E.N_EV)
             av = np.empty(E.N_ACC)
@@ -794,16 +810,16 @@ class KneedWalker:
             except Exception as exc:  # singular KKT matrix
                 run.detail = f"constraint system failed: {exc}"
                 return Outcome.NONFINITE, None, {}
-            if ds and gv[E.E_LIFTOFF2] <= 0:  # trailing foot not pressed: lift off now
+            gl = gv.tolist()
+            if ds and gl[E.E_LIFTOFF2] <= 0:  # trailing foot not pressed: lift off now
                 ds = False
                 ground_armed = passed or not o.ignore_early_scuff
                 continue
-            if plastic and k2_locked and gv[E.E_KNEE2REL] < 0:
+            if plastic and k2_locked and gl[E.E_KNEE2REL] < 0:
                 k2_locked = False
                 continue
-            for k in (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
-                      E.E_SLIP2, E.E_ARC2B, E.E_ARC2F):
-                if mask[k] and gv[k] < 0:
+            for k in _START_FAILURES:
+                if ml[k] and gl[k] < 0:
                     run.t = t
                     return self._fail(k, run, at_start=True)
             st, ev, t1, y1, acc, tt, ty, n_rk = self._integ(y.copy(), t, o.t_max, p, mode, kp,
@@ -823,7 +839,7 @@ class KneedWalker:
             if st == STATUS_TEND:
                 run.detail = f"no heel strike within t_max = {o.t_max} s"
                 return Outcome.TIMEOUT, None, {}
-            if st != STATUS_EVENT or not np.all(np.isfinite(y)):
+            if st != STATUS_EVENT or not _finite(y):
                 run.detail = "integration produced a non-finite state"
                 return Outcome.NONFINITE, None, {}
             if ev in (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
