@@ -63,7 +63,7 @@ from pipeline.walker.outcomes import Outcome, StepResult
 # Behaviour version of the classification: this module and the Newton, continuation and
 # walks of pipeline.walker.gait. Bump it when a cell's result changes (guarded by
 # tests/test_engine_version.py).
-MAPS_VERSION = 5
+MAPS_VERSION = 6
 # Newton in the maps. A model may declare ``map_noise``: the level to which its stride
 # map is smooth (an integrated map: about its integration tolerance, through step-size
 # decisions); Newton converges at max(NEWTON_TOL, 10 × map_noise), where the residual is
@@ -86,12 +86,18 @@ NEWTON = dict(max_iter=15, max_halvings=4)
 # DOPRI5's at rtol 1e-9 and max |λ| within ~2e-5 (docs/kneed_model.md), and a stride
 # costs about a quarter. The decays stay below ln(1/rtol) ≈ 16: beyond, DOPRI5's last
 # steps reach its stability limit, where its Jacobian no longer damps the fast mode
-# (20 decays: max |λ| off by 5.5e-4 at -3°). rtol 1e-6 would be 20 % faster, but it
-# moved 23 cells of the shallow knee-buckle edge by one cell against rtol 1e-9 (10 at
-# 1e-7) before the graze check: there the swing foot skims the ground early, which its
-# larger steps stepped over (docs/kneed_model.md, "Resolved: grazing touchdowns").
+# (20 decays: max |λ| off by 5.5e-4 at -3°). rtol 1e-6 (10 decays) is 20 % faster with
+# the graze check's labels, but its max |λ| is wrong at some shallow cells (m_B = 0.315,
+# -1°: 0.574 against 0.282 from DOPRI5 at rtol 1e-9 and 0.272 at 1e-7; k = 1172.5,
+# -1.5°: 0.173 against 0.140) and one label moves from walks to no_gait (L_B = 0.3615,
+# -0.7°, where DOPRI5 at rtol 1e-9 walks).
 MAP_ENGINE_OPTIONS = {"stiff_bdf": True, "stiff_start_decays": 12.0, "rtol": 1e-7,
                       "atol": 1e-9}
+# A failed continuation step along a column is bisected this many times (gait.continuation
+# bisects 3 times by default). Where a branch ends at a fold each bisection is one more
+# failing Newton; the cells past the last converged one are classified by the walk
+# fallback either way (the k map: identical cells; a failing Newton costs ~13 strides).
+COLUMN_HALVINGS = 1
 
 # Parameters swept by the maps (Table 3-2) and their physical lower bounds (None: signed).
 MAP_PARAMETERS = ("I_H", "m_U", "I_U", "L_U", "l_U", "k", "d", "m_B", "I_B", "L_B", "l_B", "l_BX")
@@ -154,7 +160,7 @@ class MapOptions:
     legs: Legs = Legs.BOTH
     centre: Centre = Centre.DESIGN
     seed_tries: int = 7
-    confirm_converged_tol: float = 1e-5
+    confirm_converged_tol: float = 1e-4
 
     def __post_init__(self):
         object.__setattr__(self, "method", Method(self.method))
@@ -611,7 +617,7 @@ def classify_slopes(model, slopes: Sequence[float], seeds: Sequence[tuple[int, n
                                 del _cell[:-2]
                     _last[0] = _jacobian_of(gg)
                 return gg
-            continuation(solve, vals, g.state)
+            continuation(solve, vals, g.state, max_halvings=COLUMN_HALVINGS)
 
     for i, x in seeds:
         if cells[i] is not None:

@@ -93,8 +93,9 @@ def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
                    help="steps of the confirming forward walk (default 30)")
     p.add_argument("--confirm-tol", type=float, default=None, metavar="TOL",
                    help="the confirming walk stops early once back within TOL of the fixed "
-                        "point and contracting (default 1e-5: the 1e-3 perturbation decayed "
-                        "100-fold, where the map is linear; 0: always walk all steps)")
+                        "point and contracting (default 1e-4: the 1e-3 relative perturbation, "
+                        "up to 5e-3 in the rates, decayed 10- to 50-fold, where the map is "
+                        "linear; 0: always walk all steps)")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
     p.add_argument("--no-cache", action="store_true", help="neither read nor write .cache/maps")

@@ -120,7 +120,7 @@ from pipeline.walker.outcomes import Outcome, StepResult, Trajectory
 # step's result or outcome changes; tests/test_engine_version.py fails when behaviour
 # changes without a bump. It keys the maps' cache (pipeline.maps.map_key): an edit that
 # keeps behaviour (a docstring, a refactor) keeps the committed maps.
-ENGINE_VERSION = 3
+ENGINE_VERSION = 4   # 4: the KKT and impulse systems solved for the free coordinates (1e-14)
 
 STATE_NAMES = ("theta_sU", "theta_sK", "theta_wU", "theta_wK",
                "dtheta_sU", "dtheta_sK", "dtheta_wU", "dtheta_wK")
@@ -400,6 +400,8 @@ def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record
     return st, ev, t, y, acc, tt, ty, int(n_steps)
 
 
+# impact constraint names -> kneed_eom.impulse's rows
+_IMPULSE_ROWS = {"f1": 0, "f2": 1, "k1": 2, "k2": 3}
 # events that end a step as a failure when already below 0 at a phase start
 _START_FAILURES = (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
                    E.E_SLIP2, E.E_ARC2B, E.E_ARC2F)
@@ -562,31 +564,25 @@ class KneedWalker:
 
     def impact(self, y, p, rows):
         """Impulsive velocity jump with the constraint set ``rows`` (subset of
-        "f1", "f2", "k1", "k2"): returns (qd⁺ (6,), impulses dict [N s] / [N m s])."""
-        q, qd = y[:6], y[6:12]
-        M = np.empty((6, 6))
-        self.ns.mass_matrix(q, p, M)
-        G = []
-        names = []
+        "f1", "f2", "k1", "k2"): returns (qd⁺ (6,), impulses dict [N s] / [N m s])
+        (:func:`pipeline.walker.kneed_eom.impulse`)."""
+        active = np.zeros(4, dtype=np.int64)
+        for r in rows:
+            active[_IMPULSE_ROWS[r]] = 1
+        qd_p, imp = np.empty(6), np.empty(6)
+        try:
+            self.ns.impulse(y[:6], y[6:12], p, active, qd_p, imp)
+        except ZeroDivisionError as exc:
+            raise np.linalg.LinAlgError(str(exc)) from None
+        il = imp.tolist()
+        out = {}
         for r in rows:
             if r in ("f1", "f2"):
-                J, _ = self._contact(q, qd, p, int(r[1]))
-                G += [J[0], J[1]]
-                names += [r + "x", r + "n"]
+                k = 2 * (int(r[1]) - 1)
+                out[r + "x"], out[r + "n"] = il[k], il[k + 1]
             else:
-                e = np.zeros(6)
-                e[3 if r == "k1" else 5] = 1.0
-                G.append(e)
-                names.append(r)
-        G = np.array(G)
-        m = len(G)
-        A = np.zeros((6 + m, 6 + m))
-        A[:6, :6] = M
-        A[:6, 6:] = -G.T
-        A[6:, :6] = G
-        b = np.concatenate([M @ qd, np.zeros(m)])
-        x = np.linalg.solve(A, b)
-        return x[:6], dict(zip(names, x[6:]))
+                out[r] = il[4 if r == "k1" else 5]
+        return qd_p, out
 
     def _impact_lcp(self, y, p, fixed, foot, knee, knee_free_ok=True):
         """Impact with constraints ``fixed`` plus the first consistent choice for the
