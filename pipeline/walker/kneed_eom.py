@@ -72,38 +72,21 @@ _GEN_NAMES = ("mass_matrix", "bias", "contact1", "contact2", "geom1", "geom2", "
               "angular_momentum", "com")
 
 
-def kkt(y, p, mode, kp, qdd, lam):
-    """Solve the phase dynamics: fills q̈ (6,) and lam (6,) (inactive entries 0).
-
-    A locked knee's q̈ is 0: the system is solved for the free accelerations and the feet's
-    forces only (7 unknowns instead of 9 in single stance), and the lock's torque follows
-    from its own row of M q̈ + h = Q + Γᵀλ."""
-    q = y[:6]
-    qd = y[6:]
-    M = carray(stack_f8(36), (6, 6))
-    mass_matrix(q, p, M)
-    h = carray(stack_f8(6), (6,))
-    bias(q, qd, p, h)
-    f = carray(stack_f8(6), (6,))      # Q − h
-    for i in range(6):
-        lam[i] = 0.0
-        f[i] = -h[i]
-    if mode[M_SPRING] == 1 and mode[M_K2] == 0:
-        # engaged (the phase logic switches it at the stop): smooth across delta = 0
-        delta = q[5] - kp[KP_STOP2]
-        tau = -kp[KP_K] * delta - kp[KP_D] * qd[5]
-        if tau > 0.0:
-            tau = 0.0
-        f[5] = tau - h[5]
-        lam[L_T2] = tau
-    # contact rows (foot 1 x, y; foot 2 x, y): Γc q̈ = γc
+def constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
+    """Solve M x − Γᵀ ι = f, Γ x = γ for the active constraints: feet 1, 2 rolling (``c1``,
+    ``c2``), knees 1, 2 locked (``k1``, ``k2``); γ = −Γ̇ q̇ with ``accel``, else 0. Fills x
+    (6,) and the active entries of ``out`` (6,) [foot 1 x, n, foot 2 x, n, knee 1, knee 2]
+    (the others are left alone). A locked knee's x is 0: the system is solved for the free
+    coordinates and the feet's forces only (7 unknowns instead of 9 in single stance), and
+    the lock's torque follows from its own row."""
+    # contact rows (foot 1 x, y; foot 2 x, y)
     Jc = carray(stack_f8(24), (4, 6))
     gam = carray(stack_f8(4), (4,))
     J = carray(stack_f8(12), (2, 6))
     c = carray(stack_f8(2), (2,))
     m = 0
     for foot in range(2):
-        if mode[M_C1 + foot] == 1:
+        if (c1 if foot == 0 else c2) == 1:
             if foot == 0:
                 contact1(q, qd, p, J, c)
             else:
@@ -111,13 +94,13 @@ def kkt(y, p, mode, kp, qdd, lam):
             for r in range(2):
                 for j in range(6):
                     Jc[m + r, j] = J[r, j]
-                gam[m + r] = -c[r]
+                gam[m + r] = -c[r] if accel else 0.0
             m += 2
     # free coordinates (not a locked knee)
     free = carray(stack_f8(6), (6,))
     nf = 0
     for i in range(6):
-        if not ((i == 3 and mode[M_K1] == 1) or (i == 5 and mode[M_K2] == 1)):
+        if not ((i == 3 and k1 == 1) or (i == 5 and k2 == 1)):
             free[nf] = i
             nf += 1
     n = nf + m
@@ -137,33 +120,56 @@ def kkt(y, p, mode, kp, qdd, lam):
         b[nf + r] = gam[r]
     solve_in_place(A, b, n)
     for i in range(6):
-        qdd[i] = 0.0
+        x[i] = 0.0
     for a in range(nf):
-        qdd[int(free[a])] = b[a]
+        x[int(free[a])] = b[a]
     r = nf
-    if mode[M_C1] == 1:
-        lam[L_F1] = b[r]
-        lam[L_N1] = b[r + 1]
-        r += 2
-    if mode[M_C2] == 1:
-        lam[L_F2] = b[r]
-        lam[L_N2] = b[r + 1]
-        r += 2
-    for k, L in ((M_K1, 3), (M_K2, 5)):
-        if mode[k] == 1:
+    for foot in range(2):
+        if (c1 if foot == 0 else c2) == 1:
+            out[2 * foot] = b[r]
+            out[2 * foot + 1] = b[r + 1]
+            r += 2
+    for k in range(2):
+        if (k1 if k == 0 else k2) == 1:
+            L = 3 + 2 * k
             t = -f[L]
             for j in range(6):
-                t += M[L, j] * qdd[j]
+                t += M[L, j] * x[j]
             for r2 in range(m):
                 t -= Jc[r2, L] * b[nf + r2]
-            lam[L_T1 if L == 3 else L_T2] = t
+            out[4 + k] = t
+
+
+def kkt(y, p, mode, kp, qdd, lam):
+    """Solve the phase dynamics: fills q̈ (6,) and lam (6,) (inactive entries 0), from
+    M q̈ + h = Q + Γᵀλ, Γ q̈ = −Γ̇ q̇ (:func:`constrained`)."""
+    q = y[:6]
+    qd = y[6:]
+    M = carray(stack_f8(36), (6, 6))
+    mass_matrix(q, p, M)
+    h = carray(stack_f8(6), (6,))
+    bias(q, qd, p, h)
+    f = carray(stack_f8(6), (6,))      # Q − h
+    for i in range(6):
+        lam[i] = 0.0
+        f[i] = -h[i]
+    if mode[M_SPRING] == 1 and mode[M_K2] == 0:
+        # engaged (the phase logic switches it at the stop): smooth across delta = 0
+        delta = q[5] - kp[KP_STOP2]
+        tau = -kp[KP_K] * delta - kp[KP_D] * qd[5]
+        if tau > 0.0:
+            tau = 0.0
+        f[5] = tau - h[5]
+        lam[L_T2] = tau
+    constrained(M, f, q, qd, p, mode[M_C1], mode[M_C2], mode[M_K1], mode[M_K2], True, qdd,
+                lam)
 
 
 def impulse(q, qd, p, rows, qd_out, imp):
     """Impulsive velocity jump with the constraints ``rows`` (4,) int [foot 1, foot 2,
     knee 1, knee 2] active: M (q̇⁺ − q̇) = Γᵀ ι, Γ q̇⁺ = 0. Fills q̇⁺ (6,) and the
-    impulses ``imp`` (6,) [f1x, f1n, f2x, f2n, k1, k2] (N s, N m s; inactive 0). A locked
-    knee's q̇⁺ is 0, as in :func:`kkt`."""
+    impulses ``imp`` (6,) [f1x, f1n, f2x, f2n, k1, k2] (N s, N m s; inactive 0)
+    (:func:`constrained`)."""
     M = carray(stack_f8(36), (6, 6))
     mass_matrix(q, p, M)
     f = carray(stack_f8(6), (6,))      # M q̇
@@ -173,61 +179,7 @@ def impulse(q, qd, p, rows, qd_out, imp):
         for j in range(6):
             acc += M[i, j] * qd[j]
         f[i] = acc
-    Jc = carray(stack_f8(24), (4, 6))
-    J = carray(stack_f8(12), (2, 6))
-    c = carray(stack_f8(2), (2,))
-    m = 0
-    for foot in range(2):
-        if rows[foot] == 1:
-            if foot == 0:
-                contact1(q, qd, p, J, c)
-            else:
-                contact2(q, qd, p, J, c)
-            for r in range(2):
-                for j in range(6):
-                    Jc[m + r, j] = J[r, j]
-            m += 2
-    free = carray(stack_f8(6), (6,))
-    nf = 0
-    for i in range(6):
-        if not ((i == 3 and rows[2] == 1) or (i == 5 and rows[3] == 1)):
-            free[nf] = i
-            nf += 1
-    n = nf + m
-    A = carray(stack_f8(100), (10, 10))
-    b = carray(stack_f8(10), (10,))
-    for a in range(nf):
-        ia = int(free[a])
-        for bb in range(nf):
-            A[a, bb] = M[ia, int(free[bb])]
-        for r in range(m):
-            A[a, nf + r] = -Jc[r, ia]
-            A[nf + r, a] = Jc[r, ia]
-        b[a] = f[ia]
-    for r in range(m):
-        for r2 in range(m):
-            A[nf + r, nf + r2] = 0.0
-        b[nf + r] = 0.0
-    solve_in_place(A, b, n)
-    for i in range(6):
-        qd_out[i] = 0.0
-    for a in range(nf):
-        qd_out[int(free[a])] = b[a]
-    r = nf
-    for foot in range(2):
-        if rows[foot] == 1:
-            imp[2 * foot] = b[r]
-            imp[2 * foot + 1] = b[r + 1]
-            r += 2
-    for k in range(2):
-        if rows[2 + k] == 1:
-            L = 3 + 2 * k
-            t = -f[L]
-            for j in range(6):
-                t += M[L, j] * qd_out[j]
-            for r2 in range(m):
-                t -= Jc[r2, L] * b[nf + r2]
-            imp[4 + k] = t
+    constrained(M, f, q, qd, p, rows[0], rows[1], rows[2], rows[3], False, qd_out, imp)
 
 
 def violations(lam, mode, kp, out):
@@ -366,7 +318,7 @@ def _stack_f8(typingctx, size):
     return nbt.CPointer(nbt.float64)(size), codegen
 
 
-_CORE = (kkt, impulse, violations, rhs, arc_clearance, monitor)
+_CORE = (constrained, kkt, impulse, violations, rhs, arc_clearance, monitor)
 
 
 def _build_py():
