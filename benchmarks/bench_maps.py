@@ -9,7 +9,9 @@ The sample: the design (or thesis nominal) walker, one column of PARAM at the de
 value, N inclines spread evenly over the map axis (so walking and failing cells in their
 map proportions) plus the required interval's middle (the seed); cells are classified
 with the map's continuation method (seeded like `pdw maps`). The first (JIT) call is
-excluded from the timing. ``--map``: also one whole map of PARAM (`compute_maps`, local
+excluded from the timing. Before that it times one stride of the fast engine at the
+fixed point at ``--stride-deg`` (default −3.5°): the stride map, its replay and its
+recording (best of 9 runs of 40). ``--map``: also one whole map of PARAM (`compute_maps`, local
 processes, no cache), and the extrapolation to the full map set; ``--all``: the full set.
 """
 
@@ -38,6 +40,34 @@ def _sample(slopes_all, walk, n):
                         reverse=True))
 
 
+def _best_ms(f, n=40, repeat=9):
+    best = math.inf
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        for _ in range(n):
+            f()
+        best = min(best, (time.perf_counter() - t0) / n)
+    return 1e3 * best
+
+
+def _stride_times(spec, slope):
+    """(stride, replay, recording) [ms] at the fast engine's fixed point at ``slope``."""
+    from pipeline.maps import _solve
+    from pipeline.walker.gait import local_stride_map, stride_map
+
+    model = spec.model()
+    g = _solve(model, slope, spec.guess(slope))
+    if not g.walks:
+        return None
+    x = np.asarray(g.state)
+    xp = x * (1 + 1e-6)
+    _, local = local_stride_map(model, x, slope)
+    for _ in range(3):   # JIT and caches
+        stride_map(model, x, slope), local(xp), local_stride_map(model, x, slope)
+    return (_best_ms(lambda: stride_map(model, x, slope)), _best_ms(lambda: local(xp)),
+            _best_ms(lambda: local_stride_map(model, x, slope)))
+
+
 def _run(spec, slopes, walk, opts):
     t0 = time.perf_counter()
     seed = run_seed(SeedJob(spec, slopes, seed_order(slopes, walk), 3))
@@ -57,6 +87,8 @@ def main() -> int:
     ap.add_argument("--all", action="store_true",
                     help="also time the full map set (no cache: about 10 min on 2 cores)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--stride-deg", type=float, default=-3.5,
+                    help="incline of the stride timing (default -3.5)")
     a = ap.parse_args()
     from pipeline.build import compute
     r = compute(Path("bom"), progress=False)
@@ -69,6 +101,10 @@ def main() -> int:
     slopes_all = targets.map_incline.values_rad()
     slopes = _sample(slopes_all, walk, a.cells)
     opts = MapOptions(confirm_steps=a.steps)
+    st = _stride_times(KneedSpec(walker), math.radians(a.stride_deg))
+    if st is not None:
+        print(f"one stride at {a.stride_deg:g} deg (fast engine, the maps' options): "
+              f"{st[0]:.2f} ms, its replay {st[1]:.2f} ms, its recording {st[2]:.2f} ms")
     out = {}
     for engine in ("fast",) + (() if a.no_reference else ("reference",)):
         spec = KneedSpec(walker, engine=engine)

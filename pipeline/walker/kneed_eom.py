@@ -295,12 +295,49 @@ def solve_in_place(a, x, n):
         x[k] = acc / a[k, k]
 
 
+_PY_FREE = {(k1, k2): np.array([i for i in range(6)
+                                 if not ((i == 3 and k1) or (i == 5 and k2))])
+            for k1 in (0, 1) for k2 in (0, 1)}
+
+
+def _py_constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
+    """:func:`constrained` for the Python engine, with numpy's array operations in place of
+    its loops (the same system and the same elimination of locked knees)."""
+    feet = [leg for leg, on in ((0, c1), (1, c2)) if on == 1]
+    m = 2 * len(feet)
+    Jc, gam = np.zeros((m, 6)), np.zeros(m)
+    c = np.empty(2)
+    for r, leg in enumerate(feet):
+        (_gen.contact1 if leg == 0 else _gen.contact2)(q, qd, p, Jc[2 * r:2 * r + 2], c)
+        if accel:
+            gam[2 * r:2 * r + 2] = -c
+    free = _PY_FREE[(int(k1), int(k2))]
+    nf = free.size
+    Jf = Jc[:, free]
+    A = np.zeros((nf + m, nf + m))
+    A[:nf, :nf] = M[free][:, free]
+    A[:nf, nf:] = -Jf.T
+    A[nf:, :nf] = Jf
+    sol = np.linalg.solve(A, np.concatenate((f[free], gam)))
+    x[:] = 0.0
+    x[free] = sol[:nf]
+    for r, leg in enumerate(feet):
+        out[2 * leg:2 * leg + 2] = sol[nf + 2 * r:nf + 2 * r + 2]
+    for k, (on, L) in enumerate(((k1, 3), (k2, 5))):
+        if on == 1:
+            out[4 + k] = M[L] @ x - f[L] - Jc[:, L] @ sol[nf:]
+
+
 def _py_solve_in_place(a, x, n):
     x[:n] = np.linalg.solve(a[:n, :n], x[:n])
 
 
-def _py_carray(a, shape):
-    return a[:math.prod(shape)].reshape(shape)
+def _py_stack_f8(size):
+    return None
+
+
+def _py_carray(buffer, shape):
+    return np.empty(shape)
 
 
 @intrinsic
@@ -323,7 +360,7 @@ _CORE = (constrained, kkt, impulse, violations, rhs, arc_clearance, monitor)
 
 def _build_py():
     g = {"np": np, "__name__": __name__, "solve_in_place": _py_solve_in_place,
-         "stack_f8": np.empty, "carray": _py_carray,
+         "stack_f8": _py_stack_f8, "carray": _py_carray,
          **{n: getattr(_gen, n) for n in _GEN_NAMES},
          **{k: v for k, v in globals().items() if k.isupper()}}
     ns = types.SimpleNamespace(**{n: getattr(_gen, n) for n in _GEN_NAMES})
@@ -331,6 +368,7 @@ def _build_py():
         nf = types.FunctionType(f.__code__, g, f.__name__)
         g[f.__name__] = nf
         setattr(ns, f.__name__, nf)
+    g["constrained"] = ns.constrained = _py_constrained
     return ns
 
 
