@@ -16,7 +16,9 @@ engaged: set and cleared by the phase logic at the stop, so the torque is smooth
 Every function exists twice, with the same code: numba-compiled (``FAST``) and plain
 Python/numpy (``PY``, used by the scipy reference engine). Their scratch arrays are
 ``carray(stack_f8(size), shape)``: in ``FAST`` on the stack (no heap allocation: the RHS
-takes 0.6 µs instead of 1.0 µs, with bit-identical results), in ``PY`` numpy arrays.
+took 0.6 µs instead of 1.0 µs with bit-identical results; 0.5 µs with the locked knees
+eliminated, :func:`constrained`), in ``PY`` numpy arrays; ``PY`` replaces
+:func:`constrained`'s loops by numpy's array operations (``_py_constrained``).
 
 State y (15,) = [q (6), q̇ (6), I_flight, I_slip, I_knee], q = [xH, yH, θ1U, θ1K, θ2U,
 θ2K] (slot 1 = stance leg). The last three integrate the contact violations of the
@@ -31,7 +33,6 @@ knee-2 compliant stop on]. kp (KP_N,) float: see the KP_* indices.
 
 from __future__ import annotations
 
-import math
 import types
 
 import numpy as np
@@ -328,10 +329,6 @@ def _py_constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
             out[4 + k] = M[L] @ x - f[L] - Jc[:, L] @ sol[nf:]
 
 
-def _py_solve_in_place(a, x, n):
-    x[:n] = np.linalg.solve(a[:n, :n], x[:n])
-
-
 def _py_stack_f8(size):
     return None
 
@@ -359,8 +356,7 @@ _CORE = (constrained, kkt, impulse, violations, rhs, arc_clearance, monitor)
 
 
 def _build_py():
-    g = {"np": np, "__name__": __name__, "solve_in_place": _py_solve_in_place,
-         "stack_f8": _py_stack_f8, "carray": _py_carray,
+    g = {"np": np, "__name__": __name__, "stack_f8": _py_stack_f8, "carray": _py_carray,
          **{n: getattr(_gen, n) for n in _GEN_NAMES},
          **{k: v for k, v in globals().items() if k.isupper()}}
     ns = types.SimpleNamespace(**{n: getattr(_gen, n) for n in _GEN_NAMES})
