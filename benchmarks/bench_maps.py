@@ -11,8 +11,9 @@ map proportions) plus the required interval's middle (the seed); cells are class
 with the map's continuation method (seeded like `pdw maps`). The first (JIT) call is
 excluded from the timing. Before that it times one stride of the fast engine at the
 fixed point at ``--stride-deg`` (default −3.5°): the stride map, its replay and its
-recording (best of 9 runs of 40). ``--map``: also one whole map of PARAM (`compute_maps`, local
-processes, no cache), and the extrapolation to the full map set; ``--all``: the full set.
+recording (best of 9 runs of 40). ``--map``: also one whole map of PARAM
+(`compute_maps`, local processes, no cache), and the extrapolation to the full map set;
+``--all``: the full set.
 """
 
 from __future__ import annotations
@@ -85,7 +86,7 @@ def main() -> int:
     ap.add_argument("--no-reference", action="store_true", help="skip the scipy engine")
     ap.add_argument("--map", action="store_true", help="also time one whole map of PARAM")
     ap.add_argument("--all", action="store_true",
-                    help="also time the full map set (no cache: about 10 min on 2 cores)")
+                    help="also time the full map set (no cache: about 5 min on 2 cores)")
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--stride-deg", type=float, default=-3.5,
                     help="incline of the stride timing (default -3.5)")
