@@ -402,8 +402,8 @@ def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record
 
 # impact constraint names -> kneed_eom.impulse's rows
 _IMPULSE_ROWS = {"f1": 0, "f2": 1, "k1": 2, "k2": 3}
-# events that end a step as a failure when already below 0 at a phase start
-_START_FAILURES = (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
+# events that end a step as a failure (when they fire, or are below 0 at a phase start)
+_FAILURE_EVENTS = (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
                    E.E_SLIP2, E.E_ARC2B, E.E_ARC2F)
 
 
@@ -814,7 +814,7 @@ class KneedWalker:
             if plastic and k2_locked and gl[E.E_KNEE2REL] < 0:
                 k2_locked = False
                 continue
-            for k in _START_FAILURES:
+            for k in _FAILURE_EVENTS:
                 if ml[k] and gl[k] < 0:
                     run.t = t
                     return self._fail(k, run, at_start=True)
@@ -838,8 +838,7 @@ class KneedWalker:
             if st != STATUS_EVENT or not _finite(y):
                 run.detail = "integration produced a non-finite state"
                 return Outcome.NONFINITE, None, {}
-            if ev in (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
-                      E.E_SLIP2, E.E_ARC2B, E.E_ARC2F):
+            if ev in _FAILURE_EVENTS:
                 return self._fail(ev, run)
             if ev == E.E_LIFTOFF2:
                 ds = False
