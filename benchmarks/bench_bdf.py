@@ -1,4 +1,4 @@
-"""NDF/BDF (:mod:`pipeline.walker.bdf`) vs DOPRI5 (:mod:`pipeline.walker.integrate`), with
+"""NDF/BDF (:mod:`pipeline.dynamics.numerics.bdf`) vs DOPRI5 (:mod:`pipeline.dynamics.numerics.dopri5`), with
 equal error weights and with the stop's rate weighted (``dopri5 w``, the walker's
 default: ``KneedOptions.stop_rate_tol_factor``), on the walker's stiff
 engaged-compliant-knee phase.
@@ -24,10 +24,10 @@ from pathlib import Path
 import numpy as np
 from numba import njit
 
-from pipeline.walker import bdf
-from pipeline.walker import integrate as dopri
-from pipeline.walker import kneed_eom as E
-from pipeline.walker.kneed import KneedOptions
+from pipeline.dynamics.numerics import bdf
+from pipeline.dynamics.numerics import dopri5 as dopri
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.kneed import KneedOptions
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -43,10 +43,10 @@ def _counting_rhs(t, y, p, mode, kp, out):
 
 def knee_phase():
     """Arguments of the stiff phase call (as the ``knee_phase`` fixture of tests/test_bdf.py)."""
-    from pipeline.build import compute
-    from pipeline.maps import KneedSpec
-    from pipeline.walker.gait import find_gait
-    from pipeline.walker.kneed import KneedWalker
+    from pipeline.design.build import compute
+    from pipeline.stability.maps import KneedSpec
+    from pipeline.dynamics.gait import find_gait
+    from pipeline.dynamics.kneed import KneedWalker
 
     r = compute(BOM, progress=False)
     spec = KneedSpec(r.derivation.walker)

@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from pipeline.model import thesis_nominal
-from pipeline.walker.kneed import KneedWalker
+from pipeline.dynamics.kneed import KneedWalker
 
 
 def _time(w, x0, slope, repeat):
@@ -55,7 +55,7 @@ def main(argv=None) -> int:
 
 def _fixed_points(P) -> bool:
     """Warm-started fixed point (fast engine) and fast vs reference fixed points."""
-    from pipeline.walker.gait import find_gait
+    from pipeline.dynamics.gait import find_gait
 
     fast = KneedWalker(P, engine="fast")
     s0, s1 = math.radians(-2.0), math.radians(-2.1)

@@ -30,7 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.maps import (KneedSpec, MapOptions, SeedJob, classify_slopes, run_seed,  # noqa: E402
+from pipeline.stability.maps import (KneedSpec, MapOptions, SeedJob, classify_slopes, run_seed,  # noqa: E402
                            seed_order)
 
 
@@ -53,8 +53,8 @@ def _best_ms(f, n=40, repeat=9):
 
 def _stride_times(spec, slope):
     """(stride, replay, recording) [ms] at the fast engine's fixed point at ``slope``."""
-    from pipeline.maps import _solve
-    from pipeline.walker.gait import local_stride_map, stride_map
+    from pipeline.stability.maps import _solve
+    from pipeline.dynamics.gait import local_stride_map, stride_map
 
     model = spec.model()
     g = _solve(model, slope, spec.guess(slope))
@@ -91,7 +91,7 @@ def main() -> int:
     ap.add_argument("--stride-deg", type=float, default=-3.5,
                     help="incline of the stride timing (default -3.5)")
     a = ap.parse_args()
-    from pipeline.build import compute
+    from pipeline.design.build import compute
     r = compute(Path("bom"), progress=False)
     targets = r.bom.targets
     if a.nominal:
@@ -121,14 +121,14 @@ def main() -> int:
         same = out["fast"][2] == out["reference"][2]
         print(f"fast / reference speed ratio: {ratio:.1f}x; identical walk/fall labels: "
               f"{same}; identical labels: {out['fast'][1] == out['reference'][1]}")
-    from pipeline.maps import requests_from_targets
+    from pipeline.stability.maps import requests_from_targets
     spec = KneedSpec(walker)
     reqs = requests_from_targets(spec, targets, opts)
     full = sum(len(q.axis.values) * len(q.slopes) for q in reqs)
     print(f"full map set: {len(reqs)} maps, {full} cells; at the sample rate on {a.jobs} "
           f"processes: {full / (rate * a.jobs) / 60:.1f} min")
     if a.map or a.all:
-        from pipeline.maps import compute_maps, make_executor
+        from pipeline.stability.maps import compute_maps, make_executor
         names = None if a.all else [a.param]
         qs = requests_from_targets(spec, targets, opts, names)
         t0 = time.perf_counter()

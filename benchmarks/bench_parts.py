@@ -18,14 +18,14 @@ from pathlib import Path
 REPO = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(REPO))
 
-from pipeline.build import build  # noqa: E402
-from pipeline.bom import load_bom  # noqa: E402
+from pipeline.design.build import build  # noqa: E402
+from pipeline.design.bom import load_bom  # noqa: E402
 
 
 def per_part_times(bom_dir: Path) -> list[tuple[float, float, str, int]]:
     from parts.registry import build_part
 
-    from pipeline import massprops as mp
+    from pipeline.design import massprops as mp
 
     bom = load_bom(bom_dir)
     rows = []
@@ -45,7 +45,7 @@ def compare_minkowski(bom_dir: Path, name: str) -> None:
     import numpy as np
     from parts.registry import build_part
 
-    from pipeline import massprops as mp
+    from pipeline.design import massprops as mp
 
     p = load_bom(bom_dir).printed[name]
     s = mp.FdmSettings.from_print(p.print)

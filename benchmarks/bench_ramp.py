@@ -1,4 +1,4 @@
-"""Benchmark: 3D MuJoCo walks (pipeline/ramps.py) vs real time on this machine.
+"""Benchmark: 3D MuJoCo walks (pipeline/sim3d/ramps.py) vs real time on this machine.
 
 1. ``pdw ramp``-equivalent runs of the three ramps (they end at the first fall).
 2. The inner loop alone (knee-stop forces + mj_step, contacts on ramp 3's ground) for
@@ -14,8 +14,8 @@ from pathlib import Path
 
 import mujoco
 
-from pipeline import mjcf, ramps
-from pipeline.build import compute
+from pipeline.sim3d import mjcf, ramps
+from pipeline.design.build import compute
 
 
 def main() -> None:

@@ -4,7 +4,7 @@ thesis parts from parts.registry (fixed at a shaft bore, 110 N on a ball around 
     .venv/bin/python benchmarks/bench_stress.py [--parts] [--preserve-surface] [--default [--jobs N]]
 
 Prints wall time per stage (mesh, solve) and the element/DOF counts. No cache is used.
-``--default``: the whole ``pdw stress`` check of bom/ (pipeline.stress.run), cold (fresh
+``--default``: the whole ``pdw stress`` check of bom/ (pipeline.strength.stress.run), cold (fresh
 cache directory) then warm (same cache), with the time of each FEA case measured serially
 when ``--jobs 1``. Budget (issue 5): cold < 120 s on the 2-core machine.
 """
@@ -16,7 +16,7 @@ import time
 
 import trimesh
 
-from pipeline import fea
+from pipeline.strength import fea
 
 PETG = fea.ElasticMaterial(2.1e9, 0.38, "petg")
 
@@ -63,7 +63,7 @@ def bench_default(jobs: int) -> None:
     import tempfile
     from pathlib import Path
 
-    from pipeline import stress
+    from pipeline.strength import stress
 
     bom = Path(__file__).resolve().parents[1] / "bom"
     with tempfile.TemporaryDirectory(prefix="pdw-bench-stress-") as tmp:

@@ -10,8 +10,8 @@ import sys
 import numpy as np
 
 from pipeline.model import thesis_nominal
-from pipeline.walker.gait import find_slope_range
-from pipeline.walker.kneed import KneedWalker
+from pipeline.dynamics.gait import find_slope_range
+from pipeline.dynamics.kneed import KneedWalker
 
 
 def main(knee: str = "compliant") -> None:

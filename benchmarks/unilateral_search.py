@@ -61,8 +61,9 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from pipeline.model import PlanarWalker, thesis_nominal  # noqa: E402
-from pipeline.walker.gait import GaitOutcome, find_gait, stances, walks  # noqa: E402
-from pipeline.walker.kneed import (_GUESS_SLOPES_DEG, KneedWalker,  # noqa: E402
+from pipeline.dynamics.outcomes import Outcome
+from pipeline.dynamics.gait import find_gait, stances, walks  # noqa: E402
+from pipeline.dynamics.kneed import (_GUESS_SLOPES_DEG, KneedWalker,  # noqa: E402
                                    table_3_1_state)
 
 EPS = 0.3662
@@ -122,7 +123,7 @@ def guesses(w: KneedWalker, extra=()) -> list[np.ndarray]:
 def solve(w, slope_deg, cands, settle=20):
     for x0 in cands:
         g = find_gait(w, math.radians(slope_deg), x0, settle_steps=settle, try_period_two=False)
-        if g.outcome is GaitOutcome.CONVERGED:
+        if g.outcome is Outcome.CONVERGED:
             return g
     return None
 

@@ -8,7 +8,7 @@ from typing import Iterable
 import manifold3d as m3d
 import numpy as np
 
-from pipeline.errors import GeometryError
+from pipeline.core.errors import GeometryError
 
 from . import fits
 

@@ -11,7 +11,7 @@ from typing import Any, Callable
 
 import manifold3d as m3d
 
-from pipeline.errors import GeometryError
+from pipeline.core.errors import GeometryError
 
 from . import (clamp, clamping_ring, foot, hip_joint_thigh, idler_base, imu_base,
                imu_counterweight, knee_joint_shank, knee_joint_thigh, knee_stop, sole, spacer)

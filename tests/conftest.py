@@ -9,8 +9,8 @@ BOM = Path(__file__).resolve().parents[1] / "bom"
 
 @pytest.fixture(scope="session")
 def built():
-    """``pipeline.build.compute`` of the repository's bom/ (parts from the cache)."""
-    from pipeline.build import compute
+    """``pipeline.design.build.compute`` of the repository's bom/ (parts from the cache)."""
+    from pipeline.design.build import compute
 
     return compute(BOM, progress=False)
 
@@ -19,6 +19,6 @@ def built():
 def spec(built):
     """The MuJoCo ``WalkerSpec`` of the default design."""
     pytest.importorskip("mujoco")
-    from pipeline import mjcf
+    from pipeline.sim3d import mjcf
 
     return mjcf.spec_from_build(built)

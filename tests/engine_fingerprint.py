@@ -1,6 +1,6 @@
 """Behaviour fingerprint of the engines and the map classification that the maps' cache is
-keyed on (``pipeline.walker.kneed.ENGINE_VERSION``, ``pipeline.walker.simplest
-.ENGINE_VERSION``, ``pipeline.maps.MAPS_VERSION``); ``tests/test_engine_version.py``
+keyed on (``pipeline.dynamics.kneed.ENGINE_VERSION``, ``pipeline.dynamics.simplest
+.ENGINE_VERSION``, ``pipeline.stability.maps.MAPS_VERSION``); ``tests/test_engine_version.py``
 compares it with ``tests/data/engine_fingerprint.json``.
 
     .venv/bin/python tests/engine_fingerprint.py --write   # after bumping a version
@@ -56,7 +56,7 @@ def kneed_steps(inputs: dict | None = None, extra_options: dict | None = None) -
     """Each case's step: {name: {x0, outcome, x_next, t_step, metrics}}; ``inputs`` gives
     the stored start states (else they are made from the guess / Table 3-1);
     ``extra_options``: KneedOptions overrides for every case (to test the guard)."""
-    from pipeline.walker.kneed import KneedWalker, table_3_1_state
+    from pipeline.dynamics.kneed import KneedWalker, table_3_1_state
 
     out = {}
     for name, opts, engine, deg, asym, start in KNEED_CASES:
@@ -76,7 +76,7 @@ def kneed_steps(inputs: dict | None = None, extra_options: dict | None = None) -
 
 
 def simplest_step() -> dict:
-    from pipeline.walker.simplest import GARCIA_GAMMA, GARCIA_LONG, SimplestWalker
+    from pipeline.dynamics.simplest import GARCIA_GAMMA, GARCIA_LONG, SimplestWalker
 
     r = SimplestWalker().step(np.array(GARCIA_LONG), GARCIA_GAMMA)
     return {"outcome": r.outcome.value, "x_next": np.asarray(r.x_next).tolist(),
@@ -85,8 +85,8 @@ def simplest_step() -> dict:
 
 def map_column() -> dict:
     """One column of cells of the nominal walker (fast engine), seeded at -3°."""
-    from pipeline.maps import KneedSpec, MapOptions, classify_slopes
-    from pipeline.walker.gait import find_gait
+    from pipeline.stability.maps import KneedSpec, MapOptions, classify_slopes
+    from pipeline.dynamics.gait import find_gait
 
     spec = KneedSpec(_walker(False))
     m = spec.model()
@@ -104,8 +104,8 @@ def map_column() -> dict:
 
 
 def versions() -> dict:
-    from pipeline.maps import MAPS_VERSION
-    from pipeline.walker import kneed, simplest
+    from pipeline.stability.maps import MAPS_VERSION
+    from pipeline.dynamics import kneed, simplest
 
     return {"kneed_engine": kneed.ENGINE_VERSION, "simplest_engine": simplest.ENGINE_VERSION,
             "maps": MAPS_VERSION}

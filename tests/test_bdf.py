@@ -1,8 +1,8 @@
-"""Tests of the numba NDF/BDF integrator :mod:`pipeline.walker.bdf`.
+"""Tests of the numba NDF/BDF integrator :mod:`pipeline.dynamics.numerics.bdf`.
 
 References are independent of the code under test: matrix exponentials, closed-form
 crossing times, scipy's own ``solve_ivp(method="BDF")`` and the DOPRI5 engine of
-:mod:`pipeline.walker.integrate` on the walker's stiff compliant-knee phase.
+:mod:`pipeline.dynamics.numerics.dopri5` on the walker's stiff compliant-knee phase.
 """
 
 from __future__ import annotations
@@ -15,8 +15,8 @@ from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
-from pipeline.walker import bdf
-from pipeline.walker.integrate import (STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS,
+from pipeline.dynamics.numerics import bdf
+from pipeline.dynamics.numerics.dopri5 import (STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS,
                                        STATUS_NONFINITE, STATUS_TEND)
 
 # -- a linear stiff system y' = A y (eigenvalues -6000, -1 ± 5i) ------------------------
@@ -209,10 +209,10 @@ def test_blowup_terminates():
 def knee_phase(built):
     """Arguments of the 4th phase integration of one outer-stance step at a -3° slope
     (the design's gait; ``KneedWalker.phase_calls``)."""
-    from pipeline.maps import KneedSpec
-    from pipeline.walker import kneed_eom as E
-    from pipeline.walker.gait import find_gait
-    from pipeline.walker.kneed import KneedWalker
+    from pipeline.stability.maps import KneedSpec
+    from pipeline.dynamics import kneed_eom as E
+    from pipeline.dynamics.gait import find_gait
+    from pipeline.dynamics.kneed import KneedWalker
 
     spec = KneedSpec(built.derivation.walker)
     m = KneedWalker(built.derivation.walker)      # the engine's defaults: DOPRI5 throughout
@@ -229,7 +229,7 @@ def knee_phase(built):
 
 
 def test_walker_knee_phase_matches_dopri5(knee_phase):
-    from pipeline.walker import kneed_eom as E
+    from pipeline.dynamics import kneed_eom as E
 
     rb = E.integrate_stiff(*knee_phase)
     rd = E.integrate_fast(*knee_phase)
@@ -249,7 +249,7 @@ def test_weighting_the_stop_rate_keeps_the_phase_and_saves_steps(knee_phase):
     stiff phase: the same event, time and state as with equal weights to ~1e-9, and the
     step nears the stability limit (−6100 1/s: h ≤ 3.3/6100 s) instead of the error
     estimate's."""
-    from pipeline.walker import kneed_eom as E
+    from pipeline.dynamics import kneed_eom as E
 
     w = np.ones(E.NY)
     w[11] = 30.0
@@ -264,8 +264,8 @@ def test_weighting_the_stop_rate_keeps_the_phase_and_saves_steps(knee_phase):
 
 def test_walker_step_with_the_stiff_option_matches(built):
     """``KneedOptions(stiff_bdf=True)``: same outcome, next state and step time as DOPRI5."""
-    from pipeline.walker.gait import find_gait
-    from pipeline.walker.kneed import KneedOptions, KneedWalker
+    from pipeline.dynamics.gait import find_gait
+    from pipeline.dynamics.kneed import KneedOptions, KneedWalker
 
     w = built.derivation.walker
     s = math.radians(-3.0)

@@ -4,8 +4,8 @@ import math
 
 import pytest
 
-from pipeline import beams
-from pipeline.errors import PdwError, ValidationError
+from pipeline.strength import beams
+from pipeline.core.errors import PdwError, ValidationError
 
 
 def test_axial_110n_on_6mm_shaft_is_3_89_mpa():

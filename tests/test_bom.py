@@ -1,4 +1,4 @@
-"""Tests of pipeline/bom.py: the default bom/ loads, SI conversion, quantity accounting and
+"""Tests of pipeline/design/bom.py: the default bom/ loads, SI conversion, quantity accounting and
 one clear message (file, line, key) per bad input."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.bom import (BoxPrimitive, CylinderPrimitive, MassSource, PartKind, PointPrimitive,
+from pipeline.design.bom import (BoxPrimitive, CylinderPrimitive, MassSource, PartKind, PointPrimitive,
                           SegmentName, TubePrimitive, load_bom, rotation_from_axis,
                           rotation_from_euler_deg)
-from pipeline.errors import ValidationError
+from pipeline.core.errors import ValidationError
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -364,7 +364,7 @@ def test_missing_file(tmp_path):
 
 
 def test_foot_arc_comes_from_the_foot_part(bom):
-    from pipeline.bom import SegmentName as S
+    from pipeline.design.bom import SegmentName as S
 
     for seg in (S.OUTER_SHANK, S.INNER_SHANK):
         foot = bom.segments[seg].foot

@@ -13,8 +13,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pipeline.bom import BOM_FILES, Bom, load_bom
-from pipeline.errors import ValidationError
+from pipeline.design.bom import BOM_FILES, Bom, load_bom
+from pipeline.core.errors import ValidationError
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 TEXTS = {n: (BOM / n).read_text() for n in BOM_FILES}

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from pipeline.build import MASSPROPS_FILE, PARAMS_FILE, build, stale_files
-from pipeline.errors import ValidationError
+from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, build, stale_files
+from pipeline.core.errors import ValidationError
 from pipeline.model import PlanarWalker
 
 REPO = Path(__file__).resolve().parents[1]
@@ -26,7 +26,7 @@ def first(tmp_path_factory):
     base = tmp_path_factory.mktemp("build")
     cache, out = base / "cache", base / "out"
     result = build(BOM, out, cache_dir=cache, progress=False)
-    return base, cache, out, result
+    return base, cache, out, result.design
 
 
 def test_second_build_without_cache_is_byte_identical(first):
@@ -172,15 +172,15 @@ def test_changed_part_rebuilds_only_that_part_and_calibrates(first, tmp_path):
     (bom / "printed.yaml").write_text(head + sep + tail)
     r = build(bom, tmp_path / "gen", cache_dir=cache, progress=False)
     assert r.built == ["foot_outer"]
-    f = r.parts["foot_outer"].fdm
+    f = r.design.parts["foot_outer"].fdm
     assert f.props.mass_kg == pytest.approx(0.050)
     assert f.correction == pytest.approx(0.050 / r1.parts["foot_outer"].fdm.props.mass_kg)
     # the STL does not depend on the weighed mass
-    assert r.parts["foot_outer"].stl == r1.parts["foot_outer"].stl
+    assert r.design.parts["foot_outer"].stl == r1.parts["foot_outer"].stl
 
 
 def test_geometry_error_leaves_output_untouched(first, tmp_path):
-    from pipeline.errors import GeometryError
+    from pipeline.core.errors import GeometryError
 
     _, cache, out, _ = first
     bom = tmp_path / "bom"

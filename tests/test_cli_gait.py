@@ -6,9 +6,9 @@ import json
 import pytest
 
 from pipeline.cli import main
-from pipeline.walker.simplest import GARCIA_LONG
+from pipeline.dynamics.simplest import GARCIA_LONG
 
-HAS_KNEED = importlib.util.find_spec("pipeline.walker.kneed") is not None
+HAS_KNEED = importlib.util.find_spec("pipeline.dynamics.kneed") is not None
 
 
 def run(capsys, *argv):

@@ -1,4 +1,4 @@
-"""3D vs planar comparison (pipeline/compare3d.py) and its report section."""
+"""3D vs planar comparison (pipeline/sim3d/compare3d.py) and its report section."""
 
 import json
 import math
@@ -8,9 +8,9 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from pipeline import compare3d  # noqa: E402
-from pipeline.atomic import dumps_json  # noqa: E402
-from pipeline.report import threed_section  # noqa: E402
+from pipeline.sim3d import compare3d  # noqa: E402
+from pipeline.core.atomic import dumps_json  # noqa: E402
+from pipeline.report.render import threed_section  # noqa: E402
 
 SLOPE_DEG = -3.0
 OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3, ramps=(3,))
@@ -54,8 +54,8 @@ def test_ramp_3_like_the_thesis(result):
 
 @pytest.mark.parametrize("convention", ["unilateral", "bilateral"])
 def test_planar_rows_are_the_design_gaits(result, built, convention):
-    from pipeline.walker.gait import find_gait
-    from pipeline.walker.kneed import KneedWalker
+    from pipeline.dynamics.gait import find_gait
+    from pipeline.dynamics.kneed import KneedWalker
 
     doc = result[0]
     row = doc["rows"][0]

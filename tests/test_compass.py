@@ -5,9 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.walker.compass import (GOSWAMI_SLOPE, CompassParameterError, CompassParams,
+from pipeline.dynamics.compass import (GOSWAMI_SLOPE, CompassParameterError, CompassParams,
                                      CompassWalker, energy, impact, kinetic_energy)
-from pipeline.walker.gait import GaitOutcome, continue_in_slope, find_gait
+from pipeline.dynamics.outcomes import Outcome
+from pipeline.dynamics.gait import continue_in_slope, find_gait
 
 P = CompassParams()
 M = CompassWalker(P)
@@ -43,7 +44,7 @@ def test_impact_matches_goswami_closed_form():
 
 def test_fixed_point_at_3_degrees_matches_published():
     g = find_gait(M, GOSWAMI_SLOPE)
-    assert g.outcome is GaitOutcome.CONVERGED
+    assert g.outcome is Outcome.CONVERGED
     assert g.state == pytest.approx(GOSWAMI_FP, abs=1e-3)
     assert g.stable and g.max_abs_eigenvalue < 1
     # section constraint: both feet on the slope
@@ -66,7 +67,7 @@ def test_period_doubling_between_4_and_5_degrees():
     slopes = np.radians(np.arange(3.0, 5.01, 0.25))
     c = continue_in_slope(M, slopes, find_gait(M, slopes[0]).state)
     lam = [g.max_abs_eigenvalue for g in c.gaits]
-    assert all(g.outcome is GaitOutcome.CONVERGED for g in c.gaits)
+    assert all(g.outcome is Outcome.CONVERGED for g in c.gaits)
     i = next(k for k, v in enumerate(lam) if v > 1)
     assert 4.0 < math.degrees(slopes[i]) <= 5.0
     crit = c.gaits[i].eigenvalues[0]

@@ -1,6 +1,6 @@
 """The maps' cache is keyed on behaviour versions, not source digests
-(``pipeline.walker.kneed.ENGINE_VERSION``, ``pipeline.walker.simplest.ENGINE_VERSION``,
-``pipeline.maps.MAPS_VERSION``): these tests fail when the behaviour they stand for
+(``pipeline.dynamics.kneed.ENGINE_VERSION``, ``pipeline.dynamics.simplest.ENGINE_VERSION``,
+``pipeline.stability.maps.MAPS_VERSION``): these tests fail when the behaviour they stand for
 changes without a bump, so that an edit which keeps behaviour keeps the committed maps and
 one that changes it cannot reuse them. Fingerprint and tolerances:
 ``tests/engine_fingerprint.py``."""
@@ -33,14 +33,14 @@ def test_kneed_engine_behaviour_matches_its_version(golden):
     _rewrite_hint(golden, "kneed_engine")
     inputs = {k: v["x0"] for k, v in golden["kneed"].items()}
     diff = F.compare_kneed(golden["kneed"], F.kneed_steps(inputs))
-    assert not diff, BUMP.format(what="ENGINE_VERSION in pipeline/walker/kneed.py") + \
+    assert not diff, BUMP.format(what="ENGINE_VERSION in pipeline/dynamics/kneed.py") + \
         "\n".join(diff)
 
 
 def test_simplest_engine_behaviour_matches_its_version(golden):
     _rewrite_hint(golden, "simplest_engine")
     diff = F.compare_simplest(golden["simplest"], F.simplest_step())
-    assert not diff, BUMP.format(what="ENGINE_VERSION in pipeline/walker/simplest.py") + \
+    assert not diff, BUMP.format(what="ENGINE_VERSION in pipeline/dynamics/simplest.py") + \
         "\n".join(diff)
 
 
@@ -48,7 +48,7 @@ def test_map_classification_matches_its_version(golden):
     _rewrite_hint(golden, "maps")
     _rewrite_hint(golden, "kneed_engine")
     diff = F.compare_map_column(golden["map_column"], F.map_column())
-    assert not diff, BUMP.format(what="MAPS_VERSION in pipeline/maps.py") + "\n".join(diff)
+    assert not diff, BUMP.format(what="MAPS_VERSION in pipeline/stability/maps.py") + "\n".join(diff)
 
 
 def test_guard_sees_a_change_of_the_error_control(golden):
@@ -73,9 +73,9 @@ def test_guard_tolerates_last_bit_noise(golden):
 
 
 def test_map_key_follows_the_versions_not_the_source(monkeypatch):
-    from pipeline import maps
+    from pipeline.stability import maps
     from pipeline.model import thesis_nominal
-    from pipeline.walker import kneed
+    from pipeline.dynamics import kneed
 
     spec = maps.KneedSpec(thesis_nominal())
     opts = maps.MapOptions()
@@ -89,8 +89,8 @@ def test_map_key_follows_the_versions_not_the_source(monkeypatch):
 
 
 def _request(spec, opts):
-    from pipeline.build import compute
-    from pipeline.maps import requests_from_targets
+    from pipeline.design.build import compute
+    from pipeline.stability.maps import requests_from_targets
     from conftest import BOM
 
     targets = compute(BOM, progress=False).bom.targets

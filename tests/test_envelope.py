@@ -7,10 +7,10 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.envelope import (CheckReport, Criterion, MarginJob, ProbeResult, bisect_margin,
+from pipeline.stability.envelope import (CheckReport, Criterion, MarginJob, ProbeResult, bisect_margin,
                                locked_leg_alignment, margin_from_mask, required_columns_ok,
                                run_margin_job)
-from pipeline.maps import MapOptions, SimplestSpec
+from pipeline.stability.maps import MapOptions, SimplestSpec
 from pipeline.model import thesis_leg
 
 VALUES = np.round(np.arange(0.0, 1.0001, 0.1), 10)   # 0, 0.1, ..., 1.0
@@ -64,7 +64,7 @@ def test_bisection_finds_a_known_boundary():
 
 def test_bisection_margin_of_the_simplest_walker():
     """Walks iff 0 < γ + c < 0.0151 at both γ = 0.004 and 0.008: c in (-0.004, 0.0071)."""
-    from pipeline.maps import classify_slopes
+    from pipeline.stability.maps import classify_slopes
 
     spec = SimplestSpec()
     slopes, opts = (0.004, 0.008), MapOptions(confirm_steps=4)
@@ -113,8 +113,8 @@ def test_report_lists_every_failed_criterion():
 def test_stored_maps_match_by_key_only(tmp_path):
     import json
 
-    from pipeline.envelope import FirstHit, StoredMaps
-    from pipeline.maps import MapCache
+    from pipeline.stability.envelope import FirstHit, StoredMaps
+    from pipeline.stability.maps import MapCache
 
     entry = {"cache_key": "k1", "labels": [["walks"]]}
     (tmp_path / "maps.json").write_text(json.dumps({"maps": {"m_U": entry}}))

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline import beams, fea
+from pipeline.strength import beams, fea
 
 E_PA, NU = 2.0e9, 0.3  # PETG-like
 MAT = fea.ElasticMaterial(E_PA, NU, "test")

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline import beams, fea, stresscache
+from pipeline.strength import beams, fea, stresscache
 
 MAT = fea.ElasticMaterial(2e9, 0.3)
 

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 import trimesh
 
-from pipeline import fea
-from pipeline.errors import GeometryError, PdwError, ValidationError
+from pipeline.strength import fea
+from pipeline.core.errors import GeometryError, PdwError, ValidationError
 
 MAT = fea.ElasticMaterial(2e9, 0.3)
 

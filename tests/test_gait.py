@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.walker.gait import (GaitOutcome, NewtonStop, continue_in_parameter,
+from pipeline.dynamics.gait import (NewtonStop, continue_in_parameter,
                                   continue_in_slope, find_gait, find_period_two,
                                   find_slope_range, newton_fixed_point, stride_map, walks)
-from pipeline.walker.outcomes import Outcome, StepResult
+from pipeline.dynamics.outcomes import Outcome, StepResult
 
 
 class Linear:
@@ -65,7 +65,7 @@ A = np.array([[0.5, 0.2], [-0.1, 0.3]])
 def test_newton_finds_closed_form_fixed_point_and_multipliers():
     m = Linear(A)
     g = find_gait(m, 0.05, np.array([1.0, -1.0]))
-    assert g.outcome is GaitOutcome.CONVERGED
+    assert g.outcome is Outcome.CONVERGED
     assert g.state == pytest.approx([0.15, 0.1], abs=1e-10)
     assert sorted(g.eigenvalues, key=lambda z: z.imag) == pytest.approx(
         sorted(np.linalg.eigvals(A), key=lambda z: z.imag), abs=1e-7)
@@ -81,7 +81,7 @@ def test_newton_finds_closed_form_fixed_point_and_multipliers():
 def test_unstable_fixed_point_is_found_and_reported_unstable():
     m = Linear(np.array([[-1.5, 0.0], [0.0, 0.2]]))
     g = find_gait(m, 0.0, np.array([0.3, 0.2]))
-    assert g.outcome is GaitOutcome.CONVERGED and not g.stable
+    assert g.outcome is Outcome.CONVERGED and not g.stable
     assert g.max_abs_eigenvalue == pytest.approx(1.5, abs=1e-7)
 
 
@@ -110,25 +110,25 @@ def test_period_two_of_logistic_map_matches_closed_form():
     lo = ((r + 1) - math.sqrt((r - 3) * (r + 1))) / (2 * r)
     hi = ((r + 1) + math.sqrt((r - 3) * (r + 1))) / (2 * r)
     g = find_period_two(Logistic(r), 0.0, np.array([0.5]))
-    assert g.outcome is GaitOutcome.PERIOD_TWO
+    assert g.outcome is Outcome.PERIOD_TWO
     assert sorted([g.state[0], g.state2[0]]) == pytest.approx([lo, hi], abs=1e-9)
     # multiplier of the two-step map: r²(1 − 2x1)(1 − 2x2) = 4 + 2r − r²
     assert g.eigenvalues[0].real == pytest.approx(4 + 2 * r - r * r, abs=1e-6)
     # period one exists (unstable, λ = 2 − r) and Newton finds it when not forbidden
     g1 = find_gait(Logistic(r), 0.0, np.array([0.7]))
-    assert g1.outcome is GaitOutcome.CONVERGED
+    assert g1.outcome is Outcome.CONVERGED
     assert g1.eigenvalues[0].real == pytest.approx(2 - r, abs=1e-6)
 
 
 def test_find_gait_reports_period_two_when_period_one_fails():
     g = find_gait(Logistic(3.2, forbid_period_one=True), 0.0, np.array([0.5]))
-    assert g.outcome is GaitOutcome.PERIOD_TWO and g.walks
+    assert g.outcome is Outcome.PERIOD_TWO and g.walks
 
 
 def test_failure_outcomes_are_named():
     m = Linear(np.array([[2.0, 0.0], [0.0, 0.5]]), limit=10.0)
     g = find_gait(m, 0.0, np.array([50.0, 0.0]))
-    assert g.outcome is GaitOutcome.FALL and not g.walks and g.reason
+    assert g.outcome is Outcome.FALL and not g.walks and g.reason
     nr = newton_fixed_point(m, np.array([50.0, 0.0]), 0.0)
     assert nr.stop is NewtonStop.STEP_FAILED and nr.step_outcome is Outcome.FALL
 
@@ -161,7 +161,7 @@ def test_continuation_step_halving_rescues_a_coarse_grid():
     m = Linear(np.array([[0.5, 0], [0, 0.5]]), xstar=lambda s: np.array([s ** 3, 0.0]), basin=0.3)
     slopes = [0.0, 0.1, 0.2, 1.0]
     bad = continue_in_slope(m, slopes, np.zeros(2), max_halvings=0)
-    assert bad.gaits[-1].outcome is not GaitOutcome.CONVERGED
+    assert bad.gaits[-1].outcome is not Outcome.CONVERGED
     good = continue_in_slope(m, slopes, np.zeros(2), max_halvings=4)
     assert good.gaits[-1].state == pytest.approx([1.0, 0.0], abs=1e-9)
 
@@ -262,14 +262,14 @@ def test_newton_and_find_gait_stall_at_a_declared_map_noise():
     nr = newton_fixed_point(Declared(A), x0, 0.0, tol=1e-13)
     assert nr.converged and nr.residual <= 1e-9
     assert find_gait(Noisy(A), 0.0, x0, tol=1e-13, settle_steps=0).outcome is \
-        GaitOutcome.NO_FIXED_POINT
+        Outcome.NO_FIXED_POINT
     g = find_gait(Declared(A), 0.0, x0, tol=1e-13, settle_steps=0)
-    assert g.outcome is GaitOutcome.CONVERGED
+    assert g.outcome is Outcome.CONVERGED
     assert np.max(np.abs(g.state - Noisy(A).xstar(0.0))) < 1e-9
 
 
 def test_forward_difference_multipliers_match_central():
-    from pipeline.walker.gait import floquet
+    from pipeline.dynamics.gait import floquet
     A = np.array([[0.4, 0.2], [-0.1, 0.3]])
     m = Quadratic(A)
     xs = m.xstar(0.0)
@@ -297,7 +297,7 @@ class Overriding(Linear):
 
 
 def test_jacobian_skips_the_inputs_a_model_ignores():
-    from pipeline.walker.gait import map_jacobian
+    from pipeline.dynamics.gait import map_jacobian
 
     A = np.array([[0.4, 0.3], [0.2, -0.1]])
     m = Overriding(A)
@@ -313,7 +313,7 @@ def test_kneed_walker_ignores_the_inputs_it_declares(built):
     """The declaration is true: perturbing θ̇sK (index 5) does not change the step."""
     import math as _m
 
-    from pipeline.maps import KneedSpec
+    from pipeline.stability.maps import KneedSpec
 
     spec = KneedSpec(built.derivation.walker)
     m = spec.model()
@@ -334,17 +334,17 @@ def test_kneed_walker_ignores_the_inputs_it_declares(built):
 def test_continuation_predictor_is_exact_on_a_cubic_branch():
     """The predictor extrapolates the cubic through the last four points: on a branch
     x(v) = (v³, −v) the guesses from the fifth value on are exact."""
-    from pipeline.walker.gait import Gait, continuation
+    from pipeline.dynamics.gait import Gait, continuation
 
     guesses = []
 
     def solve(v, guess):
         guesses.append((v, np.array(guess, dtype=float)))
-        return Gait(GaitOutcome.CONVERGED, v, ("a", "b"), state=np.array([v ** 3, -v]))
+        return Gait(Outcome.CONVERGED, v, ("a", "b"), state=np.array([v ** 3, -v]))
 
     vals = [0.0, 0.3, 0.5, 0.9, 1.4, 1.6]
     c = continuation(solve, vals, np.array([0.0, 0.0]))
-    assert all(g.outcome is GaitOutcome.CONVERGED for g in c.gaits)
+    assert all(g.outcome is Outcome.CONVERGED for g in c.gaits)
     for v, g in guesses[4:]:
         assert g == pytest.approx([v ** 3, -v], abs=1e-12)
     # the fourth guess is the quadratic through three points (exact in b, not in a)
@@ -355,7 +355,7 @@ def test_continuation_predictor_is_exact_on_a_cubic_branch():
 @pytest.mark.parametrize("noise, step", [(None, 3e-7), (1e-11, 1e-6), (1e-9, 1e-5),
                                          (3e-9, 3e-5), (1e-7, 1e-4)])
 def test_fd_rel_step_follows_the_declared_map_noise(noise, step):
-    from pipeline.walker.gait import fd_rel_step
+    from pipeline.dynamics.gait import fd_rel_step
 
     m = Linear(A)
     if noise is not None:
@@ -367,7 +367,7 @@ def test_default_jacobian_step_is_the_noise_aware_one():
     """map_jacobian's default step is fd_rel_step: on a map with a kink-free quadratic
     term the forward-difference error is the step times the curvature, so the default
     shows in the result."""
-    from pipeline.walker.gait import map_jacobian
+    from pipeline.dynamics.gait import map_jacobian
 
     class Quad(Linear):
         map_noise = 1e-8           # -> step 1e-4
@@ -383,13 +383,13 @@ def test_default_jacobian_step_is_the_noise_aware_one():
     assert J[0, 0] - A[0, 0] - 2 * x[0] == pytest.approx(1e-4, rel=1e-6)
 
 
-def test_gait_outcomes_and_map_labels_cover_every_step_failure():
-    """GaitOutcome and maps.Label mirror the step failures of Outcome (their from_step /
-    from_outcome convert by value): a new Outcome must be added to both."""
-    from pipeline.maps import Label
+def test_one_outcome_enum_names_failures_and_walking_apart():
+    """Every step failure is ``failed`` and never ``walks``; only a found gait or a walking
+    map cell ``walks``; the values are unique (they are what the JSON outputs hold)."""
+    from pipeline.dynamics.outcomes import FAILURES
 
-    for o in Outcome:
-        if o is Outcome.STEP:
-            continue
-        assert GaitOutcome.from_step(o).value == o.value
-        assert Label.from_outcome(o).value == o.value
+    assert {o for o in Outcome if o.walks} == {Outcome.CONVERGED, Outcome.PERIOD_TWO,
+                                               Outcome.WALKS}
+    assert {o for o in Outcome if o.failed} == set(FAILURES)
+    assert Outcome.STEP not in FAILURES and not (set(FAILURES) & {o for o in Outcome if o.walks})
+    assert len({o.value for o in Outcome}) == len(Outcome)

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 from numba import njit
 
-from pipeline.walker import bdf
-from pipeline.walker import integrate as dopri
-from pipeline.walker.integrate import MASK_GRAZE, STATUS_EVENT, STATUS_TEND
+from pipeline.dynamics.numerics import bdf
+from pipeline.dynamics.numerics import dopri5 as dopri
+from pipeline.dynamics.numerics.dopri5 import MASK_GRAZE, STATUS_EVENT, STATUS_TEND
 
 _AMP, _W, _DIP = 0.01, 7.0, 1e-5
 

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.walker import _kneed_generated as gen
-from pipeline.walker import kneed_derive
+from pipeline.dynamics import _kneed_generated as gen
+from pipeline.dynamics import kneed_derive
 
 
 def _random_params(rng, l_UX=0.0):

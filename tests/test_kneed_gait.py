@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from pipeline.model import thesis_nominal
-from pipeline.walker import _kneed_generated as gen
-from pipeline.walker.gait import map_jacobian, newton_fixed_point, walks
-from pipeline.walker.kneed import KneedWalker, table_3_1_state
-from pipeline.walker.outcomes import Outcome
+from pipeline.dynamics import _kneed_generated as gen
+from pipeline.dynamics.gait import map_jacobian, newton_fixed_point, walks
+from pipeline.dynamics.kneed import KneedWalker, table_3_1_state
+from pipeline.dynamics.outcomes import Outcome
 
 SLOPE = math.radians(-2.0)
 _DX = np.array([0.0, 0.0, 0.0, 0.0, 1e-3, 0.0, 0.0, 0.0])  # keeps the swing foot on the ground

@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from pipeline.model import thesis_nominal
-from pipeline.walker import kneed_eom as E
-from pipeline.walker.kneed import KneedWalker
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.kneed import KneedWalker
 
 ROWS = ("f1", "f2", "k1", "k2")
 

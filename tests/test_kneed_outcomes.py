@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pipeline.model import thesis_nominal
-from pipeline.walker.kneed import STATE_NAMES, KneedWalker, table_3_1_state
-from pipeline.walker.outcomes import Outcome
+from pipeline.dynamics.kneed import STATE_NAMES, KneedWalker, table_3_1_state
+from pipeline.dynamics.outcomes import Outcome
 
 SLOPE = math.radians(-3.0)
 X0 = table_3_1_state()

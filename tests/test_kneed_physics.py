@@ -9,10 +9,10 @@ import sympy as sp
 from scipy.integrate import solve_ivp
 
 from pipeline.model import PlanarLeg, PlanarWalker, thesis_nominal
-from pipeline.walker import _kneed_generated as gen
-from pipeline.walker import kneed_eom as E
-from pipeline.walker.kneed import KneedWalker, table_3_1_state
-from pipeline.walker.outcomes import Outcome
+from pipeline.dynamics import _kneed_generated as gen
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.kneed import KneedWalker, table_3_1_state
+from pipeline.dynamics.outcomes import Outcome
 
 SLOPE = math.radians(-3.0)
 

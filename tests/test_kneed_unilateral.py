@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from pipeline.model import ParameterError, thesis_leg, thesis_nominal
-from pipeline.walker.gait import find_gait, walks
-from pipeline.walker.kneed import HeelStrike, KneedOptions, KneedWalker, table_3_1_state
-from pipeline.walker.outcomes import Outcome
+from pipeline.dynamics.gait import find_gait, walks
+from pipeline.dynamics.kneed import HeelStrike, KneedOptions, KneedWalker, table_3_1_state
+from pipeline.dynamics.outcomes import Outcome
 
 PRINTED_ARC = 0.5   # parts/foot.py default arc_half_angle_rad
 SLOPE = math.radians(-3.0)

@@ -9,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.maps import (CellResult, Label, MapCache, MapOptions, MapRequest, Method,
+from pipeline.dynamics.outcomes import CELL_OUTCOMES, Outcome
+from pipeline.stability.maps import (CellResult, MapCache, MapOptions, MapRequest, Method,
                            ParameterAxis, SimplestSpec, axis_values, classify_slopes,
                            compute_maps, map_key, maps_document, parameter_axis)
 
@@ -65,7 +66,7 @@ def test_cells_carry_outcomes_and_metrics(offset_map):
                 # past the period doubling the period-one gait exists but is unstable
                 assert cell.max_abs_eigenvalue is None or cell.max_abs_eigenvalue >= 1
             elif eff < -5e-4:
-                assert cell.label is Label.FALL or cell.label is Label.NO_GAIT
+                assert cell.label is Outcome.FALL or cell.label is Outcome.NO_GAIT
 
 
 def test_scale_parameter_map():
@@ -87,7 +88,7 @@ def test_thesis_method_walks_from_a_fixed_state():
     r = compute_maps(SimplestSpec(), [MapRequest(axis, (-0.02, 0.009), ())], opts)["slope_offset"]
     assert r.cells[0][1].walks
     assert r.cells[0][1].max_abs_eigenvalue is None
-    assert not r.cells[0][0].walks and r.cells[0][0].label is Label.FALL
+    assert not r.cells[0][0].walks and r.cells[0][0].label is Outcome.FALL
 
 
 def test_cache_hit_and_one_map_recomputed(tmp_path):
@@ -117,18 +118,18 @@ def test_maps_json_document(offset_map):
     m = doc["maps"]["slope_offset"]
     assert m["parameter"]["values"] == list(OFFSETS)
     assert len(m["labels"]) == len(OFFSETS) and len(m["labels"][0]) == len(SLOPES)
-    assert set(doc["labels"]) == {l.value for l in Label}
+    assert set(doc["labels"]) == {l.value for l in CELL_OUTCOMES}
 
 
 def test_unreached_cells_are_classified_by_a_walk():
     """With no seed at all, every cell is classified (walk from the guess, then Newton)."""
-    from pipeline.maps import _OffsetSimplest
+    from pipeline.stability.maps import _OffsetSimplest
 
     model = _OffsetSimplest(0.0)
     slopes = (-0.01, 0.009)
     gaits, cells = classify_slopes(model, slopes, [], SimplestSpec().guess, OPTS)
     assert cells[1].walks and gaits[1] is not None
-    assert cells[0].label is Label.FALL and gaits[0] is None
+    assert cells[0].label is Outcome.FALL and gaits[0] is None
 
 
 def test_axis_values_and_design_centring():
@@ -141,7 +142,7 @@ def test_axis_values_and_design_centring():
 
 
 def test_kneed_axis_centred_on_design_and_shifted_at_zero():
-    from pipeline.maps import KneedSpec, Legs
+    from pipeline.stability.maps import KneedSpec, Legs
     from pipeline.model import thesis_nominal
 
     w = thesis_nominal().with_values({"outer.m_U": 0.40, "inner.m_U": 0.44, "I_H": 0.01})
@@ -160,14 +161,14 @@ def test_kneed_axis_centred_on_design_and_shifted_at_zero():
 
 
 def test_cell_roundtrip():
-    c = CellResult(Label.WALKS, 0.5, 0.3, 0.4, 30, "")
+    c = CellResult(Outcome.WALKS, 0.5, 0.3, 0.4, 30, "")
     assert CellResult.from_dict(c.to_dict()) == c
 
 
 def test_newton_start_jacobian_is_linear_in_the_slope():
     """predict_jacobian extrapolates the last two cells' Jacobians linearly in the slope
     (exact on J(s) = J0 + s J1) and falls back to the neighbour's with fewer than two."""
-    from pipeline.maps import predict_jacobian
+    from pipeline.stability.maps import predict_jacobian
 
     J0 = np.array([[0.3, 0.1], [-0.2, 0.5]])
     J1 = np.array([[1.0, -2.0], [0.5, 3.0]])

@@ -3,7 +3,7 @@ as the inline executor."""
 
 import pytest
 
-from pipeline.maps import (InlineExecutor, LocalExecutor, MapOptions, MapRequest, ParameterAxis,
+from pipeline.stability.maps import (InlineExecutor, LocalExecutor, MapOptions, MapRequest, ParameterAxis,
                            SimplestSpec, compute_maps)
 
 OPTS = MapOptions(confirm_steps=4)
@@ -33,7 +33,7 @@ def test_local_process_pool_same_labels(inline_labels):
 
 def test_dask_local_cluster_same_labels(inline_labels):
     pytest.importorskip("distributed")
-    from pipeline.maps import DaskExecutor
+    from pipeline.stability.maps import DaskExecutor
 
     with DaskExecutor(None, jobs=2) as ex:
         assert _labels(ex) == inline_labels

@@ -15,10 +15,10 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.maps import (MapOptions, MapRequest, ParameterAxis, SimplestSpec,
+from pipeline.stability.maps import (MapOptions, MapRequest, ParameterAxis, SimplestSpec,
                            _solve, compute_maps, dumps_maps_json, maps_document, round_floats)
-from pipeline.walker.gait import find_gait, walks
-from pipeline.walker.simplest import SimplestWalker
+from pipeline.dynamics.gait import find_gait, walks
+from pipeline.dynamics.simplest import SimplestWalker
 
 GAMMA = 0.009          # stable long-period gait, max|λ| ≈ 0.4 (published: 0.0151 loses it)
 UNSTABLE_GAMMA = 0.018  # past the period doubling
@@ -121,7 +121,7 @@ def test_maps_json_is_rounded_sorted_and_stable():
 
 
 def test_png_is_byte_deterministic(tmp_path):
-    from pipeline.mapplots import map_figure_bytes
+    from pipeline.stability.plots import map_figure_bytes
 
     r = _map(MapOptions(confirm_steps=6))
     a, b = map_figure_bytes(r, (0.004, 0.012)), map_figure_bytes(r, (0.004, 0.012))

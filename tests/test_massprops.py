@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pipeline.massprops import (FdmSettings, MassProps, box, cylinder, fdm_props, point_mass,
+from pipeline.design.massprops import (FdmSettings, MassProps, box, cylinder, fdm_props, point_mass,
                                 solid_props, total, tube)
 
 RHO = 1270.0  # kg/m^3 (PETG-like)

@@ -1,4 +1,4 @@
-"""MJCF export (pipeline/mjcf.py): inertias from the pipeline, belt coupling, determinism."""
+"""MJCF export (pipeline/sim3d/mjcf.py): inertias from the pipeline, belt coupling, determinism."""
 
 import math
 from pathlib import Path
@@ -8,10 +8,10 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from pipeline import mjcf  # noqa: E402
-from pipeline.bom import SegmentName  # noqa: E402
-from pipeline.build import compute  # noqa: E402
-from pipeline.massprops import total  # noqa: E402
+from pipeline.sim3d import mjcf  # noqa: E402
+from pipeline.design.bom import SegmentName  # noqa: E402
+from pipeline.design.build import compute  # noqa: E402
+from pipeline.design.massprops import total  # noqa: E402
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -47,7 +47,7 @@ def test_outer_shanks_sum_to_the_pipeline_segment(built, model):
     parts = []
     for side in ("left", "right"):
         bid = model.body(f"outer_shank_{side}").id
-        from pipeline.massprops import MassProps
+        from pipeline.design.massprops import MassProps
         parts.append(MassProps(float(model.body_mass[bid]), model.body_ipos[bid].copy(),
                                _tensor(model, bid), "segment:outer_shank"))
     s = total(parts, "segment:outer_shank")

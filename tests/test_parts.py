@@ -11,7 +11,7 @@ import pytest
 from parts import foot, knee_joint_thigh, sole, spacer
 from parts.registry import GENERATORS, Generator, build_part, part_regions
 from parts.regions import Fit, RegionKind
-from pipeline.errors import GeometryError
+from pipeline.core.errors import GeometryError
 
 
 def _variants(gen: Generator):

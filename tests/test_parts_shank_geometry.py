@@ -10,7 +10,7 @@ import pytest
 from parts import foot, knee_joint_shank
 from parts._layout import LegVariant
 from parts.registry import build_part, part_regions
-from pipeline.errors import GeometryError
+from pipeline.core.errors import GeometryError
 
 
 def _filled(solid, x, y, z, h=0.4):

@@ -1,4 +1,4 @@
-"""3D walks (pipeline/ramps.py): ramps of FACTS 5, planar → 3D start, outcomes."""
+"""3D walks (pipeline/sim3d/ramps.py): ramps of FACTS 5, planar → 3D start, outcomes."""
 
 import math
 from pathlib import Path
@@ -8,7 +8,7 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 
-from pipeline import mjcf, ramps  # noqa: E402
+from pipeline.sim3d import mjcf, ramps  # noqa: E402
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -83,7 +83,7 @@ def test_planar_state_maps_to_double_support(built, spec, start):
 
 def test_first_step_matches_planar_model(built, spec, start):
     """3D step 1 (same masses, planar constraint) takes the planar step's time and length."""
-    from pipeline.walker.kneed import KneedWalker
+    from pipeline.dynamics.kneed import KneedWalker
 
     params = built.derivation.walker
     sr = KneedWalker(params).step(start.x0, start.slope_rad, stance="outer")

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.build import build
-from pipeline.report import (ReportOptions, collect, diff_values, flatten, render, stress_rows,
+from pipeline.design.build import build
+from pipeline.report.render import (ReportOptions, collect, diff_values, flatten, render, stress_rows,
                              write_report)
 
 REPO = Path(__file__).resolve().parents[1]
@@ -46,7 +46,7 @@ def _md_table_row(md: str, first_cell: str) -> list[str]:
 
 def test_numbers_equal_the_pipeline(workspace):
     bom, out = workspace
-    r = build(bom, out, progress=False)
+    r = build(bom, out, progress=False).design
     rep = write_report(_opts(bom, out))
     d = rep.data
     w = r.derivation.walker
@@ -161,9 +161,9 @@ def test_stale_map_is_flagged_and_used(workspace):
 
 
 def test_stress_json_rows_and_verdict(workspace):
-    """stress.json in pipeline/stress.py's layout (rows: part, component, value + unit,
+    """stress.json in pipeline/strength/stress.py's layout (rows: part, component, value + unit,
     thesis_mpa, safety_factor, passed) and a stress/<part>.png field picture."""
-    from pipeline.reportplots import png_bytes
+    from pipeline.report.plots import png_bytes
     import matplotlib.pyplot as plt
 
     bom, out = workspace

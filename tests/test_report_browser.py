@@ -12,8 +12,8 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.build import build
-from pipeline.report import SECTIONS, ReportOptions, write_report
+from pipeline.design.build import build
+from pipeline.report.render import SECTIONS, ReportOptions, write_report
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

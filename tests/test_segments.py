@@ -6,12 +6,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.bom import (IDENTITY, Bom, BoughtPart, BoxPrimitive, CylinderPrimitive, FootGeometry,
+from pipeline.design.bom import (IDENTITY, Bom, BoughtPart, BoxPrimitive, CylinderPrimitive, FootGeometry,
                           KneeStop, MassSource, PartKind, Placement, PointPrimitive, Segment,
                           SegmentName, Targets, TubePrimitive, InclineAxis)
-from pipeline.massprops import box, tube
-from pipeline.planar import planar_walker
-from pipeline.segments import bought_props, compose_segment, compose_segments, robot_mass_kg
+from pipeline.design.massprops import box, tube
+from pipeline.design.planar import planar_walker
+from pipeline.design.segments import bought_props, compose_segment, compose_segments, robot_mass_kg
 
 ROT_Z_TO_Y = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0))  # part z → segment y
 
@@ -124,7 +124,7 @@ def test_planar_parameters_from_segments():
 
 
 def test_missing_segment_and_massless_segment_are_errors():
-    from pipeline.errors import ValidationError
+    from pipeline.core.errors import ValidationError
 
     bom = _bom()
     segs = compose_segments(bom, {})
@@ -134,7 +134,7 @@ def test_missing_segment_and_massless_segment_are_errors():
 
 
 def test_physical_leg_convention_halves_masses_only():
-    from pipeline.planar import LegConvention
+    from pipeline.design.planar import LegConvention
 
     bom = _bom()
     segs = compose_segments(bom, {})

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from pipeline.walker.gait import GaitOutcome, continue_in_slope, find_gait, floquet
-from pipeline.walker.outcomes import Outcome
-from pipeline.walker.simplest import (GARCIA_LONG, GARCIA_SHORT, SimplestWalker, heel_strike,
+from pipeline.dynamics.gait import continue_in_slope, find_gait, floquet
+from pipeline.dynamics.outcomes import Outcome
+from pipeline.dynamics.simplest import (GARCIA_LONG, GARCIA_SHORT, SimplestWalker, heel_strike,
                                       section_to_full)
 
 M = SimplestWalker()
@@ -20,14 +20,14 @@ SHORT_EIG = (4.000, 0.459)
 
 def test_long_period_fixed_point_matches_published():
     g = find_gait(M, GAMMA, np.array([0.2, -0.2]))
-    assert g.outcome is GaitOutcome.CONVERGED
+    assert g.outcome is Outcome.CONVERGED
     assert g.state == pytest.approx(GARCIA_LONG, abs=1e-9)
     assert g.stable
 
 
 def test_short_period_fixed_point_matches_published_and_is_unstable():
     g = find_gait(M, GAMMA, np.array([0.19, -0.2]))
-    assert g.outcome is GaitOutcome.CONVERGED
+    assert g.outcome is Outcome.CONVERGED
     assert g.state == pytest.approx(GARCIA_SHORT, abs=1e-9)
     lam = sorted(abs(z) for z in g.eigenvalues)
     assert lam[1] == pytest.approx(SHORT_EIG[0], abs=5e-3)
@@ -86,7 +86,7 @@ def test_small_slope_scaling_theta_proportional_to_gamma_cube_root():
     slopes = np.geomspace(GAMMA, 1e-6, 16)
     c = continue_in_slope(M, slopes, np.array(GARCIA_LONG))
     g = c.gaits[-1]
-    assert g is not None and g.outcome is GaitOutcome.CONVERGED
+    assert g is not None and g.outcome is Outcome.CONVERGED
     assert g.state[0] / 1e-6 ** (1 / 3) == pytest.approx(coef, abs=1e-3)
     assert g.step_period == pytest.approx(tau0, abs=2e-3)
     assert tau0 == pytest.approx(3.812, abs=1e-3)
@@ -97,7 +97,7 @@ def test_period_doubling_of_long_period_gait_near_published_slope():
     slopes = np.linspace(0.0145, 0.0158, 14)
     c = continue_in_slope(M, slopes, find_gait(M, 0.0145, np.array(GARCIA_LONG)).state)
     lam = [g.max_abs_eigenvalue for g in c.gaits]
-    assert all(g.outcome is GaitOutcome.CONVERGED for g in c.gaits)
+    assert all(g.outcome is Outcome.CONVERGED for g in c.gaits)
     i = next(k for k, v in enumerate(lam) if v > 1)
     # linear interpolation of the crossing; published: 0.0151 < γ < 0.0152
     s = slopes[i - 1] + (1 - lam[i - 1]) * (slopes[i] - slopes[i - 1]) / (lam[i] - lam[i - 1])
@@ -128,7 +128,7 @@ def test_failure_outcomes_are_named():
     assert r.outcome is Outcome.FALL and r.x_next is None
     r = M.step(np.array([0.2, -0.2]), GAMMA, record=True)
     assert r.outcome is Outcome.STEP and r.trajectory.q.shape[1] == 2
-    assert find_gait(M, 0.5).outcome in (GaitOutcome.FALL, GaitOutcome.NO_FIXED_POINT)
+    assert find_gait(M, 0.5).outcome in (Outcome.FALL, Outcome.NO_FIXED_POINT)
 
 
 def test_bad_state_is_rejected():

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from pipeline import beams, stress
-from pipeline.bom import load_bom
-from pipeline.errors import ValidationError
-from pipeline.loads import BeamCase, BeamPoint, TableRow, load_cases
+from pipeline.strength import beams, stress
+from pipeline.design.bom import load_bom
+from pipeline.core.errors import ValidationError
+from pipeline.strength.loads import BeamCase, BeamPoint, TableRow, load_cases
 
 REPO = Path(__file__).resolve().parents[1]
 BOM = REPO / "bom"
@@ -128,7 +128,7 @@ def test_axial_shaft_stress_is_f_over_a():
 
 # ----------------------------------------------------------------------------- fall load
 def test_fall_load_is_factor_times_bom_mass_times_g(tmp_path):
-    from pipeline.build import compute
+    from pipeline.design.build import compute
 
     d = copy_bom(tmp_path, SMALL)
     rep = stress.run(d, jobs=1)
@@ -151,7 +151,7 @@ def test_gate_fails_naming_the_weak_part(tmp_path):
     assert "outer_shank_shaft" not in detail     # SF ≈ 138 > 50
     assert limit == ">= 50"
 
-    from pipeline.commands.maps import stress_criterion
+    from pipeline.cli.maps import stress_criterion
 
     crit = stress_criterion(d)
     assert crit.passed is False and "hip_shaft_inner_flying" in crit.detail

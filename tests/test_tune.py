@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.tune import (DesignModel, nominal_residuals, tune_nominal,
+from pipeline.stability.tune import (DesignModel, nominal_residuals, tune_nominal,
                            updated_assembly_text)
 
 REPO = Path(__file__).resolve().parents[1]
@@ -23,8 +23,8 @@ def dm():
 
 def test_lever_rule(dm):
     """Moving the inner thigh masses by Δ along y shifts l_U by m_part·Δ / m_U."""
-    from pipeline.segments import compose_segments
-    from pipeline.bom import SegmentName
+    from pipeline.design.segments import compose_segments
+    from pipeline.design.bom import SegmentName
 
     i = next(k for k, a in enumerate(dm.adj) if a.segment is SegmentName.INNER_THIGH
              and a.part == "thigh_mass")

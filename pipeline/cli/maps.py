@@ -1,0 +1,305 @@
+"""``pdw maps`` (stability maps), ``pdw check`` (the walking-envelope gate) and ``pdw tune``
+(adjustable positions). The work is done by :mod:`pipeline.stability.maps`, :mod:`pipeline.stability.envelope`
+and :mod:`pipeline.stability.tune`.
+
+    pdw maps  [--only PARAM ...] [--jobs N] [--executor local|dask] [--scheduler ADDR]
+              [--method continuation|thesis] [--legs both|outer|inner] [--centre design|target]
+              [--steps N] [--bom DIR] [--out DIR] [--set NAME=VALUE ...] [--no-cache]
+    pdw check [--set NAME=VALUE ...] [--json] [--jobs N] [--bom DIR] [--only PARAM ...]
+    pdw tune  [--objective nominal|margin] [--write] [--bom DIR] [--no-margins]
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+
+from pipeline.core.errors import PdwError
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+def _design(bom_dir: Path, sets):
+    """(PlanarWalker of the design in ``bom_dir`` with ``--set`` applied, Targets)."""
+    from pipeline.design.build import compute
+    from pipeline.model import ParameterError
+
+    if not Path(bom_dir).is_dir():
+        raise PdwError(f"BOM directory {bom_dir} does not exist")
+    r = compute(Path(bom_dir), progress=False)
+    try:
+        w = r.derivation.walker.with_overrides(sets or [])
+    except ParameterError as e:
+        raise PdwError(str(e)) from None
+    return w, r.bom.targets
+
+
+def _cache_dir(args):
+    from pipeline.stability.maps import MapCache, default_cache_dir
+
+    if getattr(args, "no_cache", False):
+        return MapCache(None)
+    return MapCache(default_cache_dir(REPO_ROOT))
+
+
+def _map_sources(args):
+    """The map cache, then the committed ``maps.json`` (``--maps DIR``), for the gate."""
+    from pipeline.stability.envelope import FirstHit, StoredMaps
+
+    cache = _cache_dir(args)
+    if getattr(args, "no_cache", False):
+        return cache
+    return FirstHit(cache, StoredMaps(Path(args.maps) / "maps.json"))
+
+
+def _options(args):
+    from pipeline.stability.maps import MapOptions
+
+    try:
+        return MapOptions(method=getattr(args, "method", "continuation"),
+                          confirm_steps=args.steps, legs=getattr(args, "legs", "both"),
+                          centre=getattr(args, "centre", "design"),
+                          confirm_converged_tol=(MapOptions.confirm_converged_tol
+                                                 if getattr(args, "confirm_tol", None) is None
+                                                 else args.confirm_tol))
+    except ValueError as e:
+        raise PdwError(str(e)) from None
+
+
+def _executor(args):
+    from pipeline.stability.maps import make_executor
+
+    jobs = args.jobs or os.cpu_count() or 1
+    if jobs < 1:
+        raise PdwError(f"--jobs must be >= 1, got {jobs}")
+    try:
+        return make_executor(getattr(args, "executor", "local"), jobs,
+                             getattr(args, "scheduler", None))
+    except (RuntimeError, ValueError, OSError) as e:
+        raise PdwError(f"cannot start the executor: {e}") from None
+
+
+def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
+    p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
+                   help="BOM directory (default: bom/)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a planar parameter of the design (repeatable)")
+    p.add_argument("--jobs", type=int, default=jobs_default, metavar="N",
+                   help="parallel workers (default: all cores)")
+    p.add_argument("--steps", type=int, default=30, metavar="N",
+                   help="steps of the confirming forward walk (default 30)")
+    p.add_argument("--confirm-tol", type=float, default=None, metavar="TOL",
+                   help="the confirming walk stops early once back within TOL of the fixed "
+                        "point and contracting (default 1e-4: the 1e-3 relative perturbation, "
+                        "up to 5e-3 in the rates, decayed 10- to 50-fold, where the map is "
+                        "linear; 0: always walk all steps)")
+    p.add_argument("--engine", choices=("fast", "reference"), default="fast")
+    p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
+    p.add_argument("--no-cache", action="store_true", help="neither read nor write .cache/maps")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("maps", help="stability maps: each swept parameter x the incline",
+                       description="One map per swept parameter of bom/targets.yaml: cells "
+                                   "walk (green) or fail (red), max|lambda|, step length, "
+                                   "speed; writes <out>/<param>.png and <out>/maps.json.")
+    _common(p)
+    p.add_argument("--executor", choices=("local", "dask"), default="local")
+    p.add_argument("--scheduler", metavar="ADDR",
+                   help="Dask scheduler address (default: a LocalCluster)")
+    p.add_argument("--method", choices=("continuation", "thesis"), default="continuation",
+                   help="continuation (default) or the thesis's walk from Table 3-1")
+    p.add_argument("--legs", choices=("both", "outer", "inner"), default="both",
+                   help="which legs a leg parameter moves (default both, by the same amount)")
+    p.add_argument("--centre", choices=("design", "target"), default="design",
+                   help="axis centred on the design value (default) or the Table 3-2 range")
+    p.add_argument("--out", type=Path, default=REPO_ROOT / "generated" / "maps", metavar="DIR")
+    p.set_defaults(func=cmd_maps)
+
+    c = sub.add_parser("check", help="the walking-envelope gate: gaits on the required "
+                                     "inclines, parameter margins, stress; exit 1 on failure",
+                       description="Design parameters fresh from the BOM; exits 1 naming "
+                                   "every failed criterion.")
+    _common(c)
+    c.add_argument("--json", action="store_true", help="print JSON")
+    c.add_argument("--maps", type=Path, default=REPO_ROOT / "generated" / "maps", metavar="DIR",
+                   help="also take margins from DIR/maps.json where its maps match the "
+                        "design and engine exactly (default generated/maps)")
+    c.add_argument("--incline-step", type=float, default=0.5, metavar="DEG",
+                   help="incline spacing of the margin search (default 0.5 deg)")
+    c.set_defaults(func=cmd_check)
+
+    t = sub.add_parser("tune", help="move the adjustable positions towards the targets",
+                       description="Adjust the BOM's adjustable positions within their "
+                                   "limits; writes bom/assembly.yaml only with --write.")
+    t.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR")
+    t.add_argument("--objective", choices=("nominal", "margin"), default="nominal")
+    t.add_argument("--write", action="store_true", help="write the new positions into the BOM")
+    t.add_argument("--no-margins", action="store_true",
+                   help="do not compute the margins before/after (faster)")
+    t.add_argument("--max-evals", type=int, default=20, help="margin objective: evaluations")
+    t.add_argument("--json", action="store_true")
+    t.set_defaults(func=cmd_tune, jobs=None, steps=30, engine="fast", only=None, set=None,
+                   no_cache=False)
+
+
+# ----------------------------------------------------------------------------- maps
+def cmd_maps(args) -> int:
+    from pipeline.core.atomic import dumps_json, write_text
+    from pipeline.stability.maps import (KneedSpec, compute_maps, dumps_maps_json, maps_document,
+                               requests_from_targets)
+    from pipeline.stability.plots import write_map_png
+
+    walker, targets = _design(args.bom, args.set)
+    opts = _options(args)
+    spec = KneedSpec(walker, engine=args.engine)
+    try:
+        reqs = requests_from_targets(spec, targets, opts, args.only)
+    except ValueError as e:
+        raise PdwError(str(e)) from None
+    with _executor(args) as ex:
+        res = compute_maps(spec, reqs, opts, executor=ex, cache=_cache_dir(args),
+                           progress=sys.stderr.isatty())
+    out = Path(args.out)
+    for name, r in res.items():
+        write_map_png(r, out / f"{name}.png", targets.walk_incline_deg)
+        n = int(r.walk_mask().sum())
+        print(f"{name:5s}: {n:5d}/{r.walk_mask().size} cells walk"
+              f"{' (cached)' if r.cached else f' ({r.seconds:.1f} s)'} -> {out / (name + '.png')}")
+    # maps.json keeps the maps of earlier runs that this one did not recompute
+    doc_path = out / "maps.json"
+    doc = maps_document(res, targets)
+    if args.only and doc_path.is_file():
+        import json
+        try:
+            old = json.loads(doc_path.read_text())
+            merged = dict(old.get("maps", {}))
+            merged.update(doc["maps"])
+            doc["maps"] = merged
+        except ValueError:
+            pass
+    write_text(doc_path, dumps_maps_json(doc))
+    print(f"maps.json -> {doc_path}")
+    return 0
+
+
+# ----------------------------------------------------------------------------- check
+def stress_criterion(bom_dir: Path):
+    """The stress verdict from ``pipeline.strength.stress.gate_criterion(bom_dir)`` when that exists:
+    it returns (value, limit, passed, detail)."""
+    from pipeline.stability.envelope import Criterion
+
+    try:
+        import pipeline.strength.stress as st
+    except ModuleNotFoundError as e:
+        if e.name != "pipeline.strength.stress":
+            raise
+        return None
+    fn = getattr(st, "gate_criterion", None)
+    if fn is None:
+        return None
+    value, limit, passed, detail = fn(Path(bom_dir))
+    return Criterion("stress (fall load)", str(value), str(limit), bool(passed), str(detail))
+
+
+def cmd_check(args) -> int:
+    from pipeline.core.atomic import dumps_json
+    from pipeline.stability.envelope import check_design
+
+    walker, targets = _design(args.bom, args.set)
+    opts = _options(args)
+    with _executor(args) as ex:
+        try:
+            report = check_design(walker, targets, options=opts, engine=args.engine,
+                                  cache=_map_sources(args), executor=ex,
+                                  check_step_deg=args.incline_step, only=args.only,
+                                  stress=stress_criterion(args.bom))
+        except ValueError as e:
+            raise PdwError(str(e)) from None
+    if args.json:
+        print(dumps_json(report.to_dict()), end="")
+    else:
+        print(report.table())
+        print(f"({report.seconds:.1f} s)")
+    if report.failed:
+        print("pdw check FAILED: " + "; ".join(c.name for c in report.failed), file=sys.stderr)
+        return 1
+    return 0
+
+
+# ----------------------------------------------------------------------------- tune
+def _param_rows(before, after, targets) -> list[str]:
+    from pipeline.model import LEG_NAMES
+    from pipeline.stability.tune import swept_targets
+
+    rows = [f"{'parameter':12s} {'nominal':>10s} {'before':>10s} {'after':>10s}"]
+    for name, nom, _w in swept_targets(targets):
+        if name in ("M", "I_H", "g"):
+            rows.append(f"{name:12s} {nom:10.5g} {getattr(before, name):10.5g} "
+                        f"{getattr(after, name):10.5g}")
+            continue
+        for leg in LEG_NAMES:
+            b, a = getattr(before.leg(leg), name), getattr(after.leg(leg), name)
+            rows.append(f"{leg + '.' + name:12s} {nom:10.5g} {b:10.5g} {a:10.5g}")
+    return rows
+
+
+def cmd_tune(args) -> int:
+    from pipeline.core.atomic import dumps_json
+    from pipeline.stability.tune import DesignModel, Objective, tune_margin, tune_nominal, write_positions
+
+    if not Path(args.bom).is_dir():
+        raise PdwError(f"BOM directory {args.bom} does not exist")
+    dm = DesignModel.from_bom_dir(args.bom)
+    targets = dm.bom.targets
+    if not dm.adj:
+        raise PdwError("the BOM declares no adjustable positions")
+    opts = _options(args)
+
+    def margins(w):
+        from pipeline.stability.envelope import check_design
+
+        rep = check_design(w, targets, options=opts, cache=_cache_dir(args))
+        return rep.margins
+
+    if Objective(args.objective) is Objective.NOMINAL:
+        res = tune_nominal(dm, targets)
+    else:
+        def score(w):
+            ms = margins(w)
+            return min((m.share for m in ms), default=0.0)
+        res = tune_margin(dm, targets, score, max_evals=args.max_evals)
+    lines = [f"objective {res.objective.value}: cost {res.cost_before:.6g} -> {res.cost_after:.6g}",
+             "", "positions [mm] (coordinate along the adjustable direction):"]
+    for a, old, new in res.moves_mm():
+        lines.append(f"  {a.segment.value:12s} {a.label:24s} {old:8.1f} -> {new:8.1f} "
+                     f"({new - old:+.1f})  [{a.min_m * 1e3:g}, {a.max_m * 1e3:g}]")
+    lines += ["", *_param_rows(res.walker_before, res.walker_after, targets)]
+    mb = ma = None
+    if not args.no_margins:
+        mb, ma = margins(res.walker_before), margins(res.walker_after)
+        lines += ["", "margins (share of range): before -> after"]
+        for b, a in zip(mb, ma):
+            lines.append(f"  {b.parameter:5s} {100 * b.share:6.3g}% -> {100 * a.share:6.3g}%")
+    if args.write:
+        path = write_positions(args.bom, res)
+        lines.append(f"\nwrote {path}")
+    else:
+        lines.append("\n(not written: use --write)")
+    if args.json:
+        print(dumps_json({
+            "objective": res.objective.value, "cost_before": res.cost_before,
+            "cost_after": res.cost_after,
+            "moves_mm": [{"segment": a.segment.value, "index": a.index, "label": a.label,
+                          "before": o, "after": n} for a, o, n in res.moves_mm()],
+            "params_before": res.walker_before.to_flat(),
+            "params_after": res.walker_after.to_flat(),
+            "margins_before": None if mb is None else [m.to_dict() for m in mb],
+            "margins_after": None if ma is None else [m.to_dict() for m in ma],
+            "written": bool(args.write)}), end="")
+    else:
+        print("\n".join(lines))
+    return 0

@@ -1,0 +1,187 @@
+"""``pdw parts``, ``pdw massprops`` and ``pdw inertia``.
+
+    pdw parts [--bom DIR] [--out DIR] [--check-stale] [--jobs N] [--no-cache]
+    pdw massprops [--bom DIR] [--out DIR] [--json] [--contributions]
+    pdw inertia FILE.stl --density KG_PER_M3 [--json] [--bom DIR] [--out DIR]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from pipeline.core.errors import GeometryError, PdwError
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--bom", type=Path, default=Path("bom"), metavar="DIR",
+                   help="BOM directory (default: bom/)")
+    p.add_argument("--out", type=Path, default=Path("generated"), metavar="DIR",
+                   help="output directory (default: generated/)")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("parts", help="build the printed parts, mass properties and planar "
+                                     "parameters into generated/",
+                       description="Build every printed part (STL), the mass properties of "
+                                   "parts and segments and the planar walker parameters.")
+    _common(p)
+    p.add_argument("--check-stale", action="store_true",
+                   help="build into a temporary directory and compare with --out byte by "
+                        "byte; exit 1 listing the files that differ (writes nothing)")
+    p.add_argument("--jobs", type=int, default=1, metavar="N",
+                   help="parts built in parallel (default 1)")
+    p.add_argument("--no-cache", action="store_true", help="ignore and do not fill the cache")
+    p.set_defaults(func=cmd_parts)
+
+    p = sub.add_parser("massprops", help="table of the mass properties of every part and "
+                                         "segment (computed from the BOM)")
+    _common(p)
+    p.add_argument("--json", action="store_true", help="print the massprops.json document")
+    p.add_argument("--contributions", action="store_true",
+                   help="also list every placement line of each segment (mass, CoM)")
+    p.set_defaults(func=cmd_massprops)
+
+    p = sub.add_parser("inertia", help="mass, CoM and inertia tensor of a closed STL mesh (mm)")
+    _common(p)
+    p.add_argument("stl", type=Path, metavar="FILE.stl")
+    p.add_argument("--density", type=float, required=True, metavar="KG_PER_M3",
+                   help="uniform density [kg/m^3]")
+    p.add_argument("--json", action="store_true", help="JSON output")
+    p.set_defaults(func=cmd_inertia)
+
+
+def cmd_parts(args) -> int:
+    from pipeline.design.build import build, stale_files
+
+    cache = None if args.no_cache else True
+    if args.check_stale:
+        differ = stale_files(args.bom, args.out, cache, jobs=args.jobs)
+        if differ:
+            print(f"pdw parts --check-stale: {len(differ)} file(s) in {args.out} differ from "
+                  f"what {args.bom} and the code produce (run `make parts`):", file=sys.stderr)
+            for d in differ:
+                print(f"  {d}", file=sys.stderr)
+            return 1
+        print(f"{args.out} is up to date with {args.bom}")
+        return 0
+    result = build(args.bom, args.out, cache, jobs=args.jobs)
+    r = result.design
+    w = r.derivation.walker
+    print(f"built {len(result.built)} part(s), {len(result.cached)} from cache; "
+          f"{len(result.changed)} file(s) written, {len(result.removed)} removed in {args.out}")
+    out_of_range = _out_of_range(r)
+    print(f"total mass {r.derivation.total_mass_kg:.4f} kg (target "
+          f"{r.bom.targets.total_mass_kg:.4f} kg), hip M {w.M:.4f} kg")
+    for leg, name, v, rng in out_of_range:
+        print(f"warning: {leg}.{name} = {v:.6g} outside the Table 3-2 range "
+              f"[{rng[0]:.6g}, {rng[1]:.6g}]", file=sys.stderr)
+    return 0
+
+
+def _out_of_range(r):
+    from pipeline.model import LEG_NAMES, LEG_SPECS
+
+    targets = r.bom.targets.parameters
+    bad = []
+    for leg in LEG_NAMES:
+        for s in LEG_SPECS:
+            t = targets.get(s.name)
+            rng = t.range if t is not None else s.range
+            v = getattr(r.derivation.walker.leg(leg), s.name)
+            if rng is not None and not rng[0] <= v <= rng[1]:
+                bad.append((leg, s.name, v, rng))
+    return bad
+
+
+def _fmt_props(label: str, kind: str, p) -> str:
+    i = p.inertia_com_kg_m2
+    c = p.com_m * 1e3
+    return (f"{label:<34} {kind:<8} {p.mass_kg * 1e3:10.2f} "
+            f"{c[0]:8.2f} {c[1]:8.2f} {c[2]:8.2f} "
+            f"{i[0, 0] * 1e6:10.2f} {i[1, 1] * 1e6:10.2f} {i[2, 2] * 1e6:10.2f} "
+            f"{i[0, 1] * 1e6:9.2f} {i[0, 2] * 1e6:9.2f} {i[1, 2] * 1e6:9.2f}")
+
+
+def cmd_massprops(args) -> int:
+    from pipeline.design.build import MASSPROPS_FILE, compute
+    from pipeline.design.segments import bought_props
+
+    r = compute(args.bom)
+    if args.json:
+        sys.stdout.write(r.files[MASSPROPS_FILE].decode())
+    else:
+        head = (f"{'name':<34} {'kind':<8} {'mass[g]':>10} {'cx[mm]':>8} {'cy[mm]':>8} "
+                f"{'cz[mm]':>8} {'Ixx':>10} {'Iyy':>10} {'Izz':>10} {'Ixy':>9} {'Ixz':>9} "
+                f"{'Iyz':>9}")
+        print("Parts: one unit, part frame. Inertia about the CoM [kg*mm^2 = 1e-6 kg*m^2].")
+        print(head)
+        for name, b in sorted(r.bom.bought.items()):
+            print(_fmt_props(name, "bought", bought_props(b)))
+        for name, b in sorted(r.parts.items()):
+            print(_fmt_props(name, "printed", b.fdm.props))
+        print("\nSegments: segment frame (origin proximal joint, x forward, y distal, z left).")
+        print(head)
+        for s in r.segments.values():
+            print(_fmt_props(s.name.value, "segment", s.props))
+        if args.contributions:
+            for s in r.segments.values():
+                print(f"\n{s.name.value}: placement lines (copies, mass [g], CoM [mm], "
+                      f"segment frame)")
+                for c in s.contributions:
+                    x, y, z = c.props.com_m * 1e3
+                    print(f"  {c.label:<36} {c.part:<28} {c.copies:3d} "
+                          f"{c.props.mass_kg * 1e3:9.2f} {x:8.2f} {y:8.2f} {z:8.2f}")
+        print(f"\nrobot total {r.derivation.total_mass_kg:.4f} kg")
+    current = args.out / MASSPROPS_FILE
+    if not current.is_file() or current.read_bytes() != r.files[MASSPROPS_FILE]:
+        print(f"note: {current} is missing or stale; run `pdw parts`", file=sys.stderr)
+    return 0
+
+
+def inertia_of_stl(path: Path, density_kg_m3: float):
+    """Mass properties (SI, the mesh's frame) of a closed STL in mm."""
+    import trimesh
+
+    from pipeline.design.massprops import mesh_props
+
+    if not (np.isfinite(density_kg_m3) and density_kg_m3 > 0):
+        raise PdwError(f"--density must be > 0 kg/m^3, got {density_kg_m3!r}")
+    if not path.is_file():
+        raise PdwError(f"{path}: no such file")
+    try:
+        mesh = trimesh.load_mesh(path, file_type="stl", process=True)
+    except Exception as e:  # trimesh raises many types for bad files
+        raise GeometryError(f"{path}: cannot read as STL: {e}") from None
+    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
+        raise GeometryError(f"{path}: no triangles")
+    if not mesh.is_watertight:
+        raise GeometryError(f"{path}: the mesh is not closed (watertight); its volume and "
+                            "inertia are undefined")
+    if not mesh.is_winding_consistent or mesh.volume <= 0:
+        mesh.fix_normals()
+    return mesh_props(mesh.vertices, mesh.faces, density_kg_m3, frame=f"mesh:{path.name}")
+
+
+def cmd_inertia(args) -> int:
+    from pipeline.design.massprops import round_sig
+
+    p = inertia_of_stl(args.stl, args.density)
+    if args.json:
+        print(json.dumps(p.to_dict(9) | {"density_kg_m3": args.density}, indent=2,
+                         sort_keys=True))
+        return 0
+    c, i = p.com_m, p.inertia_com_kg_m2
+    print(f"{args.stl} (mm), density {args.density:g} kg/m^3")
+    print(f"mass            {round_sig(p.mass_kg, 6):.6g} kg")
+    print(f"CoM             [{c[0]:.6g}, {c[1]:.6g}, {c[2]:.6g}] m (mesh frame)")
+    print("inertia about the CoM, mesh axes [kg*m^2]:")
+    for row in i:
+        print("  [" + ", ".join(f"{x: .6e}" for x in row) + "]")
+    w = np.linalg.eigvalsh(i)
+    print(f"principal moments [{w[0]:.6e}, {w[1]:.6e}, {w[2]:.6e}] kg*m^2")
+    return 0

@@ -1,0 +1,90 @@
+"""One content-addressed store for every cache of the pipeline.
+
+Each cache is a *kind* (``parts``, ``stress``, ``maps``, ...) under one root:
+``<root>/<kind>/<key>.<ext>``. A key is the sha256 (hex) of everything the entry depends
+on (:func:`pipeline.core.cache.digest`), so an entry is never stale: a change to any input
+gives another key. The root is ``$PDW_CACHE_DIR`` when set, else ``.cache/pdw/`` in the
+repository (``.cache/`` is gitignored). Deleting the root is always safe.
+
+Writes are atomic (:func:`pipeline.core.atomic.write_bytes`), and an entry that cannot be
+read (missing, torn, corrupted) is a miss, never an error. A store whose root is ``None``
+holds nothing (``--no-cache``).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from pipeline.core.atomic import dumps_json, write_bytes
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+CACHE_ENV = "PDW_CACHE_DIR"
+
+
+def default_root() -> Path:
+    """``$PDW_CACHE_DIR`` or ``<repository>/.cache/pdw``."""
+    env = os.environ.get(CACHE_ENV)
+    return Path(env) if env else REPO_ROOT / ".cache" / "pdw"
+
+
+class Store:
+    """The entries of one kind: ``<root>/<kind>/<key>.<ext>``.
+
+    Parameters
+    ----------
+    kind : str
+        The cache's name, a folder under the root (``"parts"``, ``"stress"``, ``"maps"``).
+    root : Path, True or None
+        The store's root; ``True`` (default) for :func:`default_root`, ``None`` for a
+        store that holds nothing.
+    """
+
+    def __init__(self, kind: str, root: Path | str | bool | None = True):
+        if root is True:
+            root = default_root()
+        self.kind = kind
+        self.dir = None if root in (None, False) else Path(root) / kind
+
+    @property
+    def enabled(self) -> bool:
+        return self.dir is not None
+
+    def path(self, key: str, ext: str = "json") -> Path | None:
+        """Where the entry ``key`` with extension ``ext`` lives (None: no store)."""
+        return None if self.dir is None else self.dir / f"{key}.{ext}"
+
+    def get_bytes(self, key: str, ext: str) -> bytes | None:
+        p = self.path(key, ext)
+        if p is None:
+            return None
+        try:
+            return p.read_bytes()
+        except OSError:
+            return None
+
+    def put_bytes(self, key: str, ext: str, data: bytes) -> None:
+        p = self.path(key, ext)
+        if p is None:
+            return
+        try:
+            write_bytes(p, data)
+        except OSError:
+            pass  # a cache that cannot be written is not an error
+
+    def get_json(self, key: str) -> Any | None:
+        data = self.get_bytes(key, "json")
+        if data is None:
+            return None
+        try:
+            return json.loads(data)
+        except ValueError:
+            return None
+
+    def put_json(self, key: str, obj: Any) -> None:
+        self.put_bytes(key, "json", dumps_json(obj).encode())
+
+
+__all__ = ["CACHE_ENV", "Store", "default_root"]

@@ -1,0 +1,439 @@
+"""``build(bom_dir, out_dir)``: BOM → printed parts → mass properties → ``generated/``.
+
+Outputs (all staged and committed together through :mod:`pipeline.core.atomic`; an error
+anywhere leaves ``out_dir`` untouched):
+
+- ``stl/<part>.stl``: binary STL of each printed part, mm, part frame (z = print direction),
+  byte-identical between runs;
+- ``massprops.json``: every part (one unit, part frame) and segment (segment frame): mass,
+  CoM, inertia tensor about the CoM, frame, units; floats rounded to :data:`SIG` digits;
+- ``params.yaml``: both planar legs' parameters, the hip and g (readable by
+  ``pipeline.model.PlanarWalker.from_params_dict``), each with unit, Table 3-2 nominal and
+  range (from ``bom/targets.yaml``), deviation and whether it is in range.
+
+Built parts are cached (:mod:`pipeline.core.cache`): a re-run with nothing changed builds
+nothing. STL files in ``out_dir/stl`` that no longer belong to a part are removed.
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import sys
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from pipeline.design import massprops as mp
+from pipeline.core.atomic import Staging, dumps_json, dumps_yaml
+from pipeline.design.bom import Bom, PrintedPart, SegmentName, load_bom
+from pipeline.core.cache import (CACHE_VERSION, PartCache, default_cache_dir, digest, file_digest,
+                            generator_sources, jsonable, library_versions)
+from pipeline.model import HIP_SPECS, LEG_NAMES, LEG_SPECS, SPECS, PlanarWalker
+from pipeline.design.planar import PlanarDerivation, planar_walker
+from pipeline.design.segments import SegmentProps, bought_props, compose_segments, part_frame
+
+SIG = 9  # significant digits of every float written
+STL_DIR = "stl"
+PARAMS_FILE = "params.yaml"
+MASSPROPS_FILE = "massprops.json"
+
+
+# -- one printed part -------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class BuiltPart:
+    """A printed part's STL (binary, mm) and FDM mass properties (one unit, part frame)."""
+
+    name: str
+    stl: bytes
+    fdm: mp.FdmResult
+    cached: bool
+
+
+def _props_to_raw(p: mp.MassProps | None):
+    if p is None:
+        return None
+    return {"mass_kg": p.mass_kg, "com_m": p.com_m.tolist(),
+            "inertia_com_kg_m2": p.inertia_com_kg_m2.tolist(), "frame": p.frame}
+
+
+def _props_from_raw(d) -> mp.MassProps | None:
+    if d is None:
+        return None
+    return mp.MassProps(d["mass_kg"], np.array(d["com_m"]), np.array(d["inertia_com_kg_m2"]),
+                        d["frame"])
+
+
+def _fdm_to_raw(r: mp.FdmResult) -> dict:
+    return {"props": _props_to_raw(r.props), "solid": _props_to_raw(r.solid),
+            "shell": _props_to_raw(r.shell), "infill_volume_m3": r.infill_volume_m3,
+            "predicted_mass_kg": r.predicted_mass_kg, "correction": r.correction,
+            "weighed_mass_kg": r.weighed_mass_kg, "layers": r.layers}
+
+
+def _fdm_from_raw(d: dict) -> mp.FdmResult:
+    return mp.FdmResult(_props_from_raw(d["props"]), _props_from_raw(d["solid"]),
+                        _props_from_raw(d["shell"]), d["infill_volume_m3"],
+                        d["predicted_mass_kg"], d["correction"], d["weighed_mass_kg"],
+                        d["layers"])
+
+
+def part_cache_key(part: PrintedPart) -> str:
+    """Cache key of a printed part (see :mod:`pipeline.core.cache`)."""
+    from parts.registry import GENERATORS
+
+    gen = GENERATORS[part.generator]
+    return digest({
+        "cache_version": CACHE_VERSION,
+        "generator": part.generator,
+        "params": jsonable(part.params),
+        "sources": generator_sources(gen, GENERATORS),
+        "massprops_source": file_digest(mp.__file__),
+        "density_kg_m3": part.material.density_kg_m3,
+        "print": jsonable(mp.FdmSettings.from_print(part.print)),
+        "weighed_mass_kg": part.weighed_mass_kg,
+        "libraries": library_versions(),
+    })
+
+
+def stl_of(solid) -> bytes:
+    """Binary STL bytes of a Manifold (mm) via ``parts.mesh.stl_bytes``."""
+    from parts.mesh import stl_bytes
+
+    return stl_bytes(solid)
+
+
+def make_part(part: PrintedPart) -> tuple[bytes, mp.FdmResult]:
+    """Build one printed part (pure; runs in a worker process when parallel)."""
+    from parts.registry import build_part
+
+    solid = build_part(part.generator, part.params)
+    fdm = mp.fdm_props(solid, part.material.density_kg_m3, mp.FdmSettings.from_print(part.print),
+                       part.weighed_mass_kg, part_frame(part.name))
+    return stl_of(solid), fdm
+
+
+def build_parts(bom: Bom, cache: PartCache, jobs: int = 1, progress: bool = True
+                ) -> dict[str, BuiltPart]:
+    """Every printed part of ``bom`` (sorted by name), from the cache where possible."""
+    names = sorted(bom.printed)
+    keys = {n: part_cache_key(bom.printed[n]) for n in names}
+    out: dict[str, BuiltPart] = {}
+    todo = []
+    for n in names:
+        hit = cache.get(keys[n])
+        if hit is not None:
+            out[n] = BuiltPart(n, hit[0], _fdm_from_raw(hit[1]["fdm"]), cached=True)
+        else:
+            todo.append(n)
+    bar = _progress(len(todo), progress)
+    try:
+        def done(n, stl, fdm):
+            cache.put(keys[n], stl, {"part": n, "fdm": _fdm_to_raw(fdm)})
+            out[n] = BuiltPart(n, stl, fdm, cached=False)
+            bar.set_postfix_str(n)
+            bar.update(1)
+
+        if jobs > 1 and len(todo) > 1:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+                futures = {n: pool.submit(make_part, bom.printed[n]) for n in todo}
+                for n in todo:
+                    done(n, *futures[n].result())
+        else:
+            for n in todo:
+                done(n, *make_part(bom.printed[n]))
+    finally:
+        bar.close()
+    return {n: out[n] for n in names}
+
+
+def _progress(total: int, enabled: bool):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc="building parts", unit="part", file=sys.stderr,
+                disable=not enabled or total == 0 or not sys.stderr.isatty(), leave=False)
+
+
+# -- the report files -------------------------------------------------------------------
+def _r(x: float) -> float:
+    return mp.round_sig(x, SIG)
+
+
+def massprops_document(bom: Bom, built: Mapping[str, BuiltPart],
+                       segments: Mapping[SegmentName, SegmentProps]) -> dict:
+    """Content of ``massprops.json``."""
+    parts: dict[str, dict] = {}
+    for name, b in sorted(bom.bought.items()):
+        parts[name] = {"kind": "bought", "quantity": b.quantity, "spare": b.spare,
+                       "mass_source": b.mass_source.value, "geometry": b.geometry.kind.value,
+                       "unit": bought_props(b).to_dict(SIG)}
+    for name, b in sorted(built.items()):
+        p = bom.printed[name]
+        f = b.fdm
+        parts[name] = {
+            "kind": "printed", "generator": p.generator, "quantity": p.quantity,
+            "spare": p.spare, "material": p.material.name,
+            "unit": f.props.to_dict(SIG),
+            "fdm": {
+                "solid_mass_kg": _r(f.solid.mass_kg),
+                "shell_mass_kg": _r(f.shell.mass_kg) if f.shell is not None else 0.0,
+                "infill_volume_m3": _r(f.infill_volume_m3),
+                "infill_fraction": p.print.infill_fraction,
+                "predicted_mass_kg": _r(f.predicted_mass_kg),
+                "weighed_mass_kg": f.weighed_mass_kg,
+                "correction": _r(f.correction),
+                "layers": f.layers,
+            },
+            "stl": f"{STL_DIR}/{name}.stl",
+            "stl_sha256": hashlib.sha256(b.stl).hexdigest(),
+        }
+    segs = {}
+    for name in SegmentName:
+        if name not in segments:
+            continue
+        s = segments[name]
+        segs[name.value] = {
+            "length_m": None if s.length_m is None else _r(s.length_m),
+            "total": s.props.to_dict(SIG),
+            "contributions": [
+                {"label": c.label, "part": c.part, "kind": c.kind.value, "copies": c.copies,
+                 "mass_kg": _r(c.props.mass_kg), "com_m": mp.round_vec(c.props.com_m, SIG)}
+                for c in s.contributions],
+        }
+    robot = sum(s.props.mass_kg for s in segments.values())
+    return {
+        "units": {"mass": "kg", "length": "m", "inertia": "kg*m^2",
+                  "stl": "mm, part frame, z = print direction"},
+        "frames": {
+            "part:<name>": "the generator's part frame (z = print direction) or the bought "
+                           "primitive's frame (axis = z, centred)",
+            "segment:<name>": "origin on the proximal joint axis, x forward, y along the "
+                              "segment (distal), z = x cross y (robot's left, joint axis)",
+        },
+        "inertia_convention": "tensor about the CoM, I = integral(|r|^2 E - r r^T) dm",
+        "bom_sha256": bom.hash,
+        "parts": parts,
+        "segments": segs,
+        "robot": {"mass_kg": _r(robot)},
+    }
+
+
+def _entry(name: str, value: float, targets: Mapping) -> dict:
+    spec = SPECS[name]
+    t = targets.get(name)
+    nominal = t.nominal if t is not None else spec.nominal
+    rng = (t.range if t is not None else spec.range)
+    dev = value - nominal
+    return {
+        "value": _r(value),
+        "unit": spec.unit,
+        "nominal": _r(nominal),
+        "range": None if rng is None else [_r(rng[0]), _r(rng[1])],
+        "deviation": _r(dev),
+        "deviation_pct": None if nominal == 0 else _r(100 * dev / nominal),
+        "in_range": None if rng is None else bool(rng[0] <= value <= rng[1]),
+    }
+
+
+PARAMS_HEADER = """\
+# Planar walker parameters of the design in bom/, derived by `pdw parts` (do not edit:
+# generated). SI units. Per leg: thigh (U) and shank+foot (B) mass, inertia about the
+# segment CoM (sagittal axis), length, CoM offset along (l) and across (l_X, forward) the
+# segment axis; R, eps: foot; k, d, knee_stop: knee stop. nominal/range: Table 3-2
+# (bom/targets.yaml); deviation = value - nominal. Read with
+# pipeline.model.PlanarWalker.from_params_dict.
+"""
+
+
+def params_document(bom: Bom, derivation: PlanarDerivation) -> dict:
+    """Content of ``params.yaml``."""
+    w: PlanarWalker = derivation.walker
+    targets = bom.targets.parameters
+    legs = {leg: {s.name: _entry(s.name, getattr(w.leg(leg), s.name), targets)
+                  for s in LEG_SPECS} for leg in LEG_NAMES}
+    hip = {s.name: _entry(s.name, getattr(w, s.name), targets) for s in HIP_SPECS
+           if s.name != "g"}
+    target_mass = bom.targets.total_mass_kg
+    return {
+        "legs": legs,
+        "hip": hip,
+        "g": {"value": _r(w.g), "unit": "m/s^2"},
+        "convention": {
+            "value": derivation.convention.value,
+            "note": "pair: a planar leg = both physical legs of a pair, M = the whole hip; "
+                    "physical_leg: half robot (masses and inertias halved, k and d per stop)",
+        },
+        "total_mass": {"value": _r(derivation.total_mass_kg), "unit": "kg",
+                       "note": "the whole physical robot",
+                       "target": _r(target_mass),
+                       "deviation": _r(derivation.total_mass_kg - target_mass)},
+        "hip_com": {"value": mp.round_vec(derivation.hip_com_m, SIG), "unit": "m",
+                    "note": "hip CoM in the hip frame; the planar model puts M on the hip axis"},
+        "bom_sha256": bom.hash,
+    }
+
+
+# -- the whole build --------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class Design:
+    """The design as every later stage sees it: computed once from ``bom/``, never reloaded.
+
+    Attributes
+    ----------
+    bom : Bom
+        The validated BOM (SI units).
+    parts : dict[str, BuiltPart]
+        Every printed part: its STL (mm, part frame) and FDM mass properties (one unit,
+        part frame).
+    segments : dict[SegmentName, SegmentProps]
+        Each segment's mass properties (segment frame, inertia about the segment's CoM).
+    derivation : PlanarDerivation
+        Both planar legs and the hip (``walker``), and the numbers behind them.
+    """
+
+    bom: Bom
+    parts: Mapping[str, BuiltPart]
+    segments: Mapping[SegmentName, SegmentProps]
+    derivation: PlanarDerivation
+
+    @property
+    def walker(self) -> PlanarWalker:
+        """The planar kneed walker of this design (both legs, SI units)."""
+        return self.derivation.walker
+
+    @property
+    def total_mass_kg(self) -> float:
+        """The whole physical robot's mass [kg] (sum of the segments)."""
+        return float(sum(s.props.mass_kg for s in self.segments.values()))
+
+    @property
+    def fall_load_n(self) -> float:
+        """The peak fall load F = fall_load_factor × m × g [N] (``bom/targets.yaml``)."""
+        return self.bom.targets.fall_load_factor * self.total_mass_kg * self.walker.g
+
+    @property
+    def printed_props(self) -> dict[str, mp.MassProps]:
+        """Each printed part's mass properties (one unit, part frame)."""
+        return {n: b.fdm.props for n, b in self.parts.items()}
+
+    @functools.cached_property
+    def files(self) -> dict[str, bytes]:
+        """What ``build`` writes: relative path (posix) → content."""
+        files: dict[str, bytes] = {f"{STL_DIR}/{n}.stl": b.stl for n, b in self.parts.items()}
+        files[MASSPROPS_FILE] = dumps_json(
+            massprops_document(self.bom, self.parts, self.segments)).encode()
+        files[PARAMS_FILE] = dumps_yaml(params_document(self.bom, self.derivation),
+                                        PARAMS_HEADER).encode()
+        return files
+
+    def rebuilt(self, bom: Bom, printed_props: Mapping[str, mp.MassProps] | None = None
+                ) -> "Design":
+        """This design with another BOM (a mass, a position, a knee stop changed).
+
+        The segments and planar legs are recomposed from the cached per-part mass
+        properties; no printed part is rebuilt unless its generator, parameters, material
+        or print settings changed (then it comes from the part cache, or is built).
+        ``printed_props`` replaces the mass properties of the printed parts it names
+        (one unit, part frame), e.g. a printed part's mass scaled by a tolerance.
+        """
+        parts = dict(self.parts)
+        changed = [n for n, p in bom.printed.items()
+                   if n not in self.bom.printed or self.bom.printed[n] != p]
+        if changed or set(bom.printed) != set(self.bom.printed):
+            fresh = build_parts(bom, PartCache(default_cache_dir(bom_dir_of(bom))),
+                                progress=False)
+            parts = {n: (parts[n] if n in parts and n not in changed else fresh[n])
+                     for n in sorted(bom.printed)}
+        props = {n: b.fdm.props for n, b in parts.items()}
+        if printed_props:
+            props.update(printed_props)
+        segments = compose_segments(bom, props)
+        return Design(bom, parts, segments, planar_walker(bom, segments))
+
+
+def bom_dir_of(bom: Bom) -> Path:
+    """The folder the BOM's files were read from."""
+    return Path(bom.source_files[0]).parent
+
+
+@dataclass(frozen=True, eq=False)
+class BuildResult:
+    """What ``build`` did: the design, and the files it changed and removed (relative)."""
+
+    design: Design
+    changed: tuple[str, ...] = ()
+    removed: tuple[str, ...] = ()
+
+    @property
+    def built(self) -> list[str]:
+        return [n for n, b in self.design.parts.items() if not b.cached]
+
+    @property
+    def cached(self) -> list[str]:
+        return [n for n, b in self.design.parts.items() if b.cached]
+
+
+def compute(bom_dir: Path, cache_dir: Path | None | bool = True, jobs: int = 1,
+            progress: bool = True) -> Design:
+    """The :class:`Design` of ``bom_dir`` (nothing is written except the part cache).
+
+    ``cache_dir``: a directory, ``True`` for the default, ``None``/``False`` for no cache.
+    """
+    bom_dir = Path(bom_dir)
+    bom = load_bom(bom_dir)
+    if cache_dir is True:
+        cache_dir = default_cache_dir(bom_dir)
+    cache = PartCache(cache_dir or None)
+    built = build_parts(bom, cache, jobs=jobs, progress=progress)
+    segments = compose_segments(bom, {n: b.fdm.props for n, b in built.items()})
+    return Design(bom, built, segments, planar_walker(bom, segments))
+
+
+def _stale_stls(out_dir: Path, files: Mapping[str, bytes]) -> list[Path]:
+    d = out_dir / STL_DIR
+    if not d.is_dir():
+        return []
+    return sorted(p for p in d.glob("*.stl") if f"{STL_DIR}/{p.name}" not in files)
+
+
+def build(bom_dir: Path | str = "bom", out_dir: Path | str = "generated",
+          cache_dir: Path | None | bool = True, jobs: int = 1, progress: bool = True
+          ) -> BuildResult:
+    """Build ``out_dir`` from ``bom_dir``; nothing is written if anything fails."""
+    out_dir = Path(out_dir)
+    design = compute(Path(bom_dir), cache_dir, jobs, progress)
+    staging = Staging(out_dir)
+    for rel, data in design.files.items():
+        staging.put_bytes(rel, data)
+    changed = staging.commit()
+    removed = _stale_stls(out_dir, design.files)
+    for p in removed:
+        p.unlink()
+    return BuildResult(design, tuple(p.relative_to(out_dir).as_posix() for p in changed),
+                       tuple(p.relative_to(out_dir).as_posix() for p in removed))
+
+
+def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None | bool = True,
+                jobs: int = 1, progress: bool = True) -> list[str]:
+    """Files of ``out_dir`` that differ from a fresh build (missing, changed or extra)."""
+    out_dir = Path(out_dir)
+    with tempfile.TemporaryDirectory(prefix="pdw-stale-") as tmp:
+        fresh = build(bom_dir, Path(tmp) / "out", cache_dir, jobs, progress).design
+    differ = []
+    for rel, data in sorted(fresh.files.items()):
+        p = out_dir / rel
+        if not p.is_file():
+            differ.append(f"{rel} (missing)")
+        elif p.read_bytes() != data:
+            differ.append(f"{rel} (differs)")
+    differ += [f"{p.relative_to(out_dir).as_posix()} (not produced by the BOM)"
+               for p in _stale_stls(out_dir, fresh.files)]
+    return differ
+
+
+__all__ = ["BuildResult", "BuiltPart", "Design", "build", "build_parts", "compute", "make_part",
+           "massprops_document", "params_document", "part_cache_key", "stale_files"]

@@ -1,0 +1,1009 @@
+"""Planar kneed passive walker on circular feet: phases, events, impacts and outcomes.
+
+Conventions (all SI; every one is ours where the thesis is silent)
+--------------------------------------------------------------------
+* ``slope`` [rad] is the incline angle α of thesis eq. 3-4 (V = Σ m g (y cos α + x sin α)
+  in the slope frame): **negative = downhill** in the walking direction; the thesis's
+  −0.9° … −4.7° are ``slope = math.radians(-0.9)`` … ``math.radians(-4.7)``.
+* Slope frame: x along the incline in the walking direction, y along the slope normal,
+  ground y = 0. q = [xH, yH, θ1U, θ1K, θ2U, θ2K] (thesis [xH, yH, θU, θK, ψU, ψK]); slot 1
+  is always the stance leg (``stance`` names the PlanarLeg in it), slot 2 the swing leg.
+* Thigh angles are absolute, from the slope normal, positive when the distal end (knee)
+  is downhill/forward of the hip; knee angles are relative, shank φ = θU + θK; knee > 0 is
+  hyperextension; the stop is at θK = +``knee_stop``.
+* Foot: the shank end at L_B from the knee lies on the foot circle ε behind its lowest
+  point, so the circle centre is L_B − R cos ε along the shank and R sin ε forward of it.
+  The printed arc spans foot-frame angles ±``PlanarLeg.foot_arc`` (measured from the
+  lowest point, forward positive; from the foot part's ``arc_half_angle_rad`` for a built
+  design, ±ε for the thesis nominal), or ``KneedOptions.foot_arc`` (back, front) when
+  given. Feet roll without slip; a contact point beyond the arc is a ``fall``.
+* Stance knee: held rigid at its section angle (must be on/past its stop); the hold
+  torque λ1 must stay ≤ 0 (the stop can only push towards flexion), else ``knee_buckle``.
+* Swing knee: free until it reaches its stop. ``KneeModel.COMPLIANT``: one-sided
+  spring–damper torque τ = min(0, −k δ − d δ̇) for δ = θK − knee_stop > 0 (thesis);
+  ``PLASTIC``: an inelastic impulsive knee strike locks it (it unlocks when its hold torque
+  would have to pull, λ2 > 0); ``LOCKED``: both knees rigid throughout (compass gait on
+  round feet). The swing knee counts as locked when engaged on its stop (δ > 0) or locked.
+* Heel strike: the swing foot's arc reaches the ground (with ``ignore_early_scuff``, if the
+  swing foot passes the stance foot below the ground, when it emerges) after the swing foot
+  circle centre has passed the stance foot's (x_C2 ≥ x_C1) and with its knee locked.
+  Impact: inelastic and impulsive, no slip, no bounce; the new stance knee is locked
+  impulsively. ``HeelStrike.UNILATERAL`` (default; physical, as in MuJoCo and on the
+  robot): the trailing foot and knee take the first consistent choice of {leaves / stays
+  (normal impulse ≥ 0)} × {free (not hyperextending) / locked (impulse ≤ 0)}; total angular
+  momentum about the new contact point is conserved when the trailing foot leaves.
+  ``HeelStrike.BILATERAL`` (the thesis's DAE reading, for reproducing it): the trailing
+  foot's rolling constraint stays active through the impact (its normal impulse may be
+  negative: the 4-multiplier double-stance system of thesis eq. 3-11 is applied as is), the
+  trailing knee is free unless it would hyperextend past its stop (then locked); the
+  post-impact velocity is the one-degree-of-freedom double-stance motion (trailing knee
+  folding), and double stance lasts while the trailing foot's normal force is > 0 (often
+  it is ≤ 0 at once: lift-off at the impact). This reproduces Table 3-1, which is such a
+  state (trailing foot on the ground at rest, its knee folding at −5 rad/s). The two
+  conventions have different gaits with different basins: the unilateral gait has a
+  longer step and a slow trailing-knee fold (≈ −1.6 … −2 rad/s); a bilateral state does
+  not start it (docs/kneed_model.md). ``LOCKED`` knees always use the unilateral impact
+  (double stance with both knees rigid has no degree of freedom).
+* Section (Poincaré) state, just after heel strike, legs relabelled (new stance leg in
+  slot 1): ``x = [θsU, θsK, θwU, θwK, θ̇sU, θ̇sK, θ̇wU, θ̇wK]`` (s stance, w swing).
+  ``step`` places the stance foot's contact at x = 0, takes the hip velocity from
+  rolling, and ignores θ̇sK (the stance knee is held: it is 0 in every ``x_next``), and
+  θ̇wK too with ``LOCKED`` knees. A stance knee up to ``knee_tol`` [rad] below its stop
+  counts as on the stop (held at that angle), so the map is smooth at x[1] = stop.
+  ``n_trivial_multipliers`` = 8 − dim(image of the map): 4 for compliant knees with the
+  bilateral impact (configuration 3 = 4 angles − swing foot on the ground, velocity 1),
+  5 plastic (θsK on the stop), 2/3 with the unilateral impact, 3 for locked knees.
+  ``default_guess(slope)`` interpolates the nominal fixed points of the walker's
+  convention (unilateral, printed arc: −0.8° … −4.5°; bilateral: −1.3° … −2.6°).
+* Start of a step (also for arbitrary x0): the trailing foot counts as on the ground if its
+  arc is within ``contact_tol`` of it; if it is then moving into the ground it gets the
+  impact treatment; if it is pressed (double-stance normal force > 0) the step starts in
+  double stance, which ends when that force reaches 0 (``double_stance_time``).
+* Bilateral contacts: the feet and the stance knee are held by Lagrange multipliers; the
+  violations they would need (pulling feet, friction beyond mu, a pulling knee stop) are
+  integrated as impulses, and ``flight``/``slip``/``knee_buckle`` are declared when they
+  exceed ``contact_impulse_tol`` [N s] / ``knee_impulse_tol`` [N m s] (a knee strike's
+  ~0.1 ms force spike is a micro-hop, not a flight). ``friction_ratio`` is sampled where
+  the normal force exceeds ``ratio_min_load`` × the walker's weight.
+* Outcomes: ``fall`` (hip below ``fall_hip_fraction``·(L_U + L_B) of the stance leg, or a
+  contact past the arc, or touchdown on the arc edge), ``flight`` (stance foot pulled),
+  ``slip`` (|F_t|/N > mu), ``scuff`` (swing foot reaches the ground before passing
+  the stance foot; ignored with ``ignore_early_scuff``, McGeer), ``knee_buckle`` (stance
+  hold torque on the wrong side, the stance knee is flexed at the start, or touchdown with
+  the swing knee unlocked), ``timeout`` (``t_max``), ``nonfinite``.
+* Integration (``Engine.FAST``): numba DOPRI5 (:mod:`pipeline.dynamics.numerics.dopri5`) at
+  ``rtol``/``atol``. The engaged compliant-stop phase is stiff (a knee-damping mode near
+  −d/I ≈ −6000 1/s holds DOPRI5 to h ≈ 3e-4 s, ~90 % of a step's RK steps); with
+  ``stiff_bdf`` that phase uses the numba BDF (:mod:`pipeline.dynamics.numerics.bdf`), about 3×
+  faster there. Its step map is smooth only to about its tolerance (Newton/order
+  decisions), so finite differences of it are noise; those of a *replayed* step
+  (:meth:`KneedWalker.replayer`, :class:`StepTape`: the recorded step sizes, orders,
+  Newton counts and LUs re-run from a nearby state) are exact for that discretisation,
+  which is how the maps use the BDF (pipeline.stability.maps.MAP_ENGINE_OPTIONS). It is off by
+  default. In that phase DOPRI5's error control weighs the swing knee's rate θ̇wK, the
+  stop's strongly damped component whose local errors die out within a millisecond, with
+  ``stop_rate_tol_factor`` (30) × the tolerances: h then nears the stability limit
+  (5e-4 s), a third fewer RK steps per stride, end-of-phase error ~1e-10. With
+  ``stiff_bdf`` and ``stiff_start_decays`` n > 0 the phase's first n / rate seconds
+  (``rate`` = :func:`stop_rate`, the stop's damping rate d/I_eff at the knee strike:
+  the knee's deceleration) run on DOPRI5 and the rest on the BDF. The stop's
+  torque is on only while the phase logic has it engaged (from the knee strike to the
+  knee leaving the stop), so the RHS is smooth within every phase.
+* Metrics: ``step_length`` x_contact(new) − x_contact(old) at heel strike [m];
+  ``min_clearance`` height of the swing arc's lowest point at the instant the swing
+  foot circle centre passes the stance foot's (x_C2 = x_C1, located as an event) [m]
+  (None if it never passes); ``min_clearance_sampled`` the minimum over integrator
+  samples in the window |x_C2 − x_C1| ≤ ``clearance_window``·R_swing (approximate);
+  ``peak_knee_torque`` max |stop/hold torque| on either knee [N m]; ``friction_ratio``
+  max |F_t|/N over integrator samples with N ≥ ``ratio_min_load``·weight (both feet);
+  ``slip_impulse`` [N s] the integrated friction-cone violation; ``double_stance_time`` [s]; ``knee_strike_time``
+  [s]; ``detail`` text.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker, TABLE_3_1
+from pipeline.dynamics.numerics import bdf as _bdf
+from pipeline.dynamics.numerics import dopri5 as _dopri
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.numerics.dopri5 import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND, _finite
+from pipeline.dynamics.outcomes import Outcome, StepResult, Trajectory
+
+# Behaviour version of a step (both engines, their integrators and outcomes). Bump it when a
+# step's result or outcome changes; tests/test_engine_version.py fails when behaviour
+# changes without a bump. It keys the maps' cache (pipeline.stability.maps.map_key): an edit that
+# keeps behaviour (a docstring, a refactor) keeps the committed maps.
+ENGINE_VERSION = 4   # 4: the KKT and impulse systems solved for the free coordinates (1e-14)
+
+STATE_NAMES = ("theta_sU", "theta_sK", "theta_wU", "theta_wK",
+               "dtheta_sU", "dtheta_sK", "dtheta_wU", "dtheta_wK")
+Q_NAMES = ("xH", "yH", "theta_1U", "theta_1K", "theta_2U", "theta_2K")
+
+
+class KneeModel(str, enum.Enum):
+    COMPLIANT = "compliant"
+    PLASTIC = "plastic"
+    LOCKED = "locked"
+
+
+class HeelStrike(str, enum.Enum):
+    """How the trailing foot takes part in the heel-strike impact (module docstring)."""
+
+    BILATERAL = "bilateral"     # thesis DAE: its rolling constraint stays through the impact
+    UNILATERAL = "unilateral"   # complementarity: it leaves unless pressed (normal impulse ≥ 0)
+
+
+class Engine(str, enum.Enum):
+    FAST = "fast"
+    REFERENCE = "reference"
+
+
+@dataclass(frozen=True)
+class KneedOptions:
+    """Simulation options (see the module docstring)."""
+
+    knee: KneeModel = KneeModel.COMPLIANT
+    heel_strike: HeelStrike = HeelStrike.UNILATERAL
+    mu: float = 0.8
+    ignore_early_scuff: bool = False
+    t_max: float = 3.0
+    fall_hip_fraction: float = 0.5
+    foot_arc: tuple[float, float] | None = None
+    clearance_window: float = 0.5
+    contact_tol: float = 1e-4
+    knee_tol: float = 1e-5
+    contact_impulse_tol: float = 0.02
+    knee_impulse_tol: float = 0.005
+    ratio_min_load: float = 0.5
+    rtol: float = 1e-9
+    atol: float = 1e-11
+    h_fixed: float = 0.0
+    stiff_bdf: bool = False
+    stiff_start_decays: float = 0.0
+    stop_rate_tol_factor: float = 30.0
+    ref_rtol: float = 1e-11
+    ref_atol: float = 1e-13
+    max_phases: int = 40
+
+    def __post_init__(self):
+        object.__setattr__(self, "knee", KneeModel(self.knee))
+        object.__setattr__(self, "heel_strike", HeelStrike(self.heel_strike))
+        if not (self.mu > 0 and self.t_max > 0 and 0 <= self.fall_hip_fraction < 1):
+            raise ValueError("mu and t_max must be > 0 and fall_hip_fraction in [0, 1)")
+
+
+# -- parameter vectors --------------------------------------------------------------------
+
+def leg_vector(leg: PlanarLeg) -> np.ndarray:
+    from pipeline.dynamics.kneed_derive import LEG_FIELDS
+
+    return np.array([getattr(leg, f) for f in LEG_FIELDS], dtype=float)
+
+
+def param_vector(params: PlanarWalker, slope: float, stance: str) -> np.ndarray:
+    """p (27,) = [M, g, α, stance leg (12), swing leg (12)]."""
+    other = "inner" if stance == "outer" else "outer"
+    return np.concatenate(([params.M, params.g, slope], leg_vector(params.leg(stance)),
+                           leg_vector(params.leg(other))))
+
+
+def table_3_1_state() -> np.ndarray:
+    """Thesis Table 3-1 as a section state (8,): right leg = stance, in our coordinates
+    (the thesis angles map one to one: θU, θK, ψU, ψK and their rates)."""
+    t = TABLE_3_1
+    keys = ("theta_U", "theta_K", "psi_U", "psi_K")
+    return np.array([t[k][0] for k in keys] + [t[k][1] for k in keys])
+
+
+# -- engines: integrate one phase -----------------------------------------------------------
+
+def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
+                         stiff=False, tape=None):
+    from scipy.integrate import solve_ivp
+
+    if tape is not None:
+        raise ValueError("recording and replaying steps needs the fast engine")
+
+    ns = E.PY
+    g = np.empty(E.N_EV)
+    a = np.empty(E.N_ACC)
+
+    def f(t, y):
+        out = np.empty(E.NY)
+        ns.rhs(t, y, p, mode, kp, out)
+        return out
+
+    events = []
+    ids = []
+    for k in range(E.N_EV):
+        if mask[k]:
+            def ev(t, y, k=k):
+                ns.monitor(y, p, mode, kp, g, a)
+                return g[k]
+            ev.terminal = True
+            ev.direction = -1
+            events.append(ev)
+            ids.append(k)
+    try:
+        sol = solve_ivp(f, (t0, t_end), y0, method="DOP853", rtol=opts.ref_rtol,
+                        atol=opts.ref_atol, events=events)
+    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
+    acc = np.full(E.N_ACC, -np.inf)
+    ts, ys = sol.t, sol.y.T
+    n_steps = len(sol.t) - 1
+    ev_k, t_ev, y_ev = -1, None, None
+    for i, k in enumerate(ids):
+        if sol.t_events[i].size:
+            if t_ev is None or sol.t_events[i][0] < t_ev:
+                t_ev, y_ev, ev_k = sol.t_events[i][0], sol.y_events[i][0], k
+    if t_ev is not None:
+        keep = ts < t_ev
+        ts = np.append(ts[keep], t_ev)
+        ys = np.vstack([ys[keep], y_ev])
+    for y in ys:
+        if not np.all(np.isfinite(y)):
+            return STATUS_NONFINITE, -1, ts[-1], y, acc, None, None, n_steps
+        ns.monitor(y, p, mode, kp, g, a)
+        acc = np.maximum(acc, a)
+    if t_ev is not None:
+        return STATUS_EVENT, ev_k, t_ev, y_ev, acc, ts, ys, n_steps
+    status = STATUS_TEND if sol.status == 0 else STATUS_NONFINITE
+    return status, -1, ts[-1], ys[-1], acc, ts, ys, n_steps
+
+
+@dataclass
+class _Segment:
+    """The decisions of one integrator call within a phase (see :class:`StepTape`)."""
+
+    bdf: bool
+    event: int            # the event that ended it; -1: it ended at a fixed time
+    tau0: float           # event time − start of the last step [s]
+    steps: tuple          # DOPRI5: (hs,); BDF: (ops, lus, pivs)
+
+
+@dataclass
+class _PhaseTape:
+    mode: np.ndarray
+    acc: np.ndarray
+    segments: list
+
+
+@dataclass
+class StepTape:
+    """What a fast-engine step decided (per phase: step sizes, BDF orders, Newton counts
+    and LUs, the event that ended it), to replay the step from nearby section states
+    (:meth:`KneedWalker.replayer`). ``replaying`` False records, True replays."""
+
+    phases: list = field(default_factory=list)
+    replaying: bool = False
+    cursor: int = 0
+    complete: bool = True       # False: a buffer overflowed, or a phase ended otherwise
+
+
+def _segment(bdf: bool, out, t0: float, buffers) -> _Segment | None:
+    st, ev, t = out[:3]
+    if st not in (STATUS_EVENT, STATUS_TEND):
+        return None
+    event = int(ev) if st == STATUS_EVENT else -1
+    if bdf:
+        ops, lus, pivs, n = buffers
+        if n[2]:
+            return None
+        ops = ops[:n[0]].copy()
+        starts = [t0] + [r[1] for r in ops if r[0] == _bdf.OP_STEP]
+        t_last = starts[-2] if len(starts) > 1 else t0
+        return _Segment(True, event, float(t - t_last),
+                        (ops, lus[:n[1]].copy(), pivs[:n[1]].copy()))
+    hs, n = buffers
+    if n[1]:
+        return None
+    hs = hs[:n[0]].copy()
+    t_last = t0
+    for h in hs:
+        t_last = t_last + h
+    return _Segment(False, event, float(t - t_last), (hs,))
+
+
+def _nonfinite(t0, y0):
+    return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
+
+
+def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
+    if tape.cursor >= len(tape.phases):
+        return _nonfinite(t0, y0)
+    ph = tape.phases[tape.cursor]
+    tape.cursor += 1
+    if not np.array_equal(ph.mode, mode):
+        return _nonfinite(t0, y0)
+    t, y = t0, y0
+    for sg in ph.segments:
+        if sg.bdf:
+            ok, t, y = E.replay_stiff(y, t, *sg.steps, sg.event, sg.tau0, p, mode, kp)
+        else:
+            ok, t, y = E.replay_fast(y, t, sg.steps[0], sg.event, sg.tau0, p, mode, kp)
+        if not ok:
+            return _nonfinite(t0, y0)
+    return STATUS_EVENT, ph.segments[-1].event, t, y, ph.acc.copy(), None, None, 0
+
+
+def stop_rate(y, p, mode, kp) -> float:
+    """−∂θ̈wK/∂θ̇wK [1/s] at state ``y``: the engaged stop's damping rate d/I_eff (the
+    stiff mode of that phase; I_eff the knee's inertia under the active constraints),
+    plus the velocity terms' small share."""
+    f0, f1 = np.empty(E.NY), np.empty(E.NY)
+    E.FAST.rhs(0.0, y, p, mode, kp, f0)
+    y1 = np.array(y, dtype=float)
+    eps = 1e-6 * max(1.0, abs(y1[E.Y_QD2K]))
+    y1[E.Y_QD2K] += eps
+    E.FAST.rhs(0.0, y1, p, mode, kp, f1)
+    return float(-(f1[E.Y_QD2K] - f0[E.Y_QD2K]) / eps)
+
+
+def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
+                    stiff=False, tape: StepTape | None = None):
+    bdf = stiff and opts.stiff_bdf and opts.h_fixed <= 0
+    try:
+        if tape is not None and tape.replaying:
+            return _replay_phase(y0, t0, p, mode, kp, tape)
+        w = np.ones(E.NY)
+        if stiff:
+            w[E.Y_QD2K] = opts.stop_rate_tol_factor    # the stop's damped rate
+        # (integrator is BDF, end time) of each segment: with stiff_start_decays the
+        # stop's fast transient (e^{-rate t}) on DOPRI5 first
+        plan = [(bdf, t_end)]
+        if bdf and opts.stiff_start_decays > 0:
+            rate = stop_rate(y0, p, mode, kp)
+            if rate > 0:
+                plan = [(False, min(t_end, t0 + opts.stiff_start_decays / rate)), plan[0]]
+        segments, outs = [], []
+        y, t = y0, t0
+        for seg_bdf, seg_end in plan:
+            args = (y, t, seg_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed,
+                    record)
+            buffers = None
+            if tape is not None:
+                buffers = _bdf.new_tape(E.NY) if seg_bdf else _dopri.new_tape()
+            if seg_bdf:
+                out = E.integrate_stiff(*args, tape=buffers)
+            else:
+                out = E.integrate_fast(*args, w, tape=buffers)
+            outs.append(out)
+            if tape is not None:
+                segments.append(_segment(seg_bdf, out, t, buffers))
+            if out[0] != STATUS_TEND or out[2] >= t_end:
+                break
+            y, t = out[3], out[2]
+        st, ev, t, y, acc, tt, ty = outs[-1][:7]
+        n_steps = sum(int(o[7]) for o in outs)
+        if len(outs) > 1:
+            acc = np.maximum(outs[0][4], acc)
+            if record:
+                tt = np.concatenate([outs[0][5], tt[1:]])
+                ty = np.vstack([outs[0][6], ty[1:]])
+        if tape is not None:
+            if st != STATUS_EVENT or any(sg is None for sg in segments):
+                tape.complete = False
+            else:
+                tape.phases.append(_PhaseTape(np.array(mode, copy=True), acc.copy(), segments))
+    except Exception as exc:  # singular KKT system etc.
+        return _nonfinite(t0, y0)
+    if st not in (STATUS_EVENT, STATUS_TEND):
+        st = STATUS_NONFINITE
+    return st, ev, t, y, acc, tt, ty, int(n_steps)
+
+
+# impact constraint names -> kneed_eom.impulse's rows
+_IMPULSE_ROWS = {"f1": 0, "f2": 1, "k1": 2, "k2": 3}
+# events that end a step as a failure (when they fire, or are below 0 at a phase start)
+_FAILURE_EVENTS = (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
+                   E.E_SLIP2, E.E_ARC2B, E.E_ARC2F)
+
+
+# -- the model ------------------------------------------------------------------------------
+
+@dataclass
+class _Run:
+    """Mutable bookkeeping of one step."""
+
+    t: float = 0.0
+    acc: np.ndarray = field(default_factory=lambda: np.full(E.N_ACC, -np.inf))
+    ts: list = field(default_factory=list)
+    ys: list = field(default_factory=list)
+    double_stance_time: float = 0.0
+    knee_strike_time: float | None = None
+    clearance_at_pass: float | None = None
+    detail: str = ""
+    y_end: np.ndarray | None = None
+    n_phases: int = 0
+    integrator_steps: int = 0
+    tape: StepTape | None = None
+
+
+class KneedWalker:
+    """Planar kneed walker implementing ``StepModel`` (see the module docstring).
+
+    Parameters
+    ----------
+    params : PlanarWalker
+    engine : "fast" (numba) or "reference" (scipy solve_ivp, DOP853)
+    options : KneedOptions, or keyword overrides of it
+    """
+
+    state_names = STATE_NAMES
+
+    def __init__(self, params: PlanarWalker, engine: str | Engine = Engine.FAST,
+                 options: KneedOptions | None = None, **kw):
+        self.params = params
+        self.engine = Engine(engine)
+        self.options = options if options is not None else KneedOptions(**kw)
+        if options is not None and kw:
+            from dataclasses import replace
+            self.options = replace(options, **kw)
+        self.symmetric = params.symmetric
+        self.ns = E.FAST if self.engine is Engine.FAST else E.PY
+        self._integ = _integrate_fast if self.engine is Engine.FAST else _integrate_reference
+        self._setups: dict = {}     # (slope, stance) -> (p, kp), see setup
+
+    @property
+    def map_noise(self) -> float:
+        """Level to which the stride map is smooth in x (its integration's rtol): Newton
+        in the maps converges there (pipeline.stability.maps.NEWTON)."""
+        o = self.options
+        return o.rtol if self.engine is Engine.FAST else o.ref_rtol
+
+    @property
+    def can_replay(self) -> bool:
+        """Steps can be recorded and replayed (:meth:`replayer`): the fast engine."""
+        return self.engine is Engine.FAST
+
+    @property
+    def ignored_inputs(self) -> tuple[int, ...]:
+        """Section-state indices the step overrides (:meth:`initial_full_state`): θ̇sK, and
+        θ̇wK with locked knees."""
+        return (5, 7) if self.options.knee is KneeModel.LOCKED else (5,)
+
+    @property
+    def n_trivial_multipliers(self) -> int:
+        """Structurally zero Floquet multipliers of the 8-dim section map (see the module
+        docstring): the image of P has dimension 8 − n."""
+        return _n_trivial(self.options)
+
+    def default_guess(self, slope: float) -> np.ndarray:
+        """A starting state (8,) for ``find_gait`` at ``slope`` [rad]: the nominal walker's
+        period-one fixed points under this walker's heel-strike convention (compliant knee;
+        unilateral: with the printed ±0.5 rad foot arc), interpolated in slope and clamped
+        to the slope range they were computed on. (The two conventions' gaits have
+        different basins: a bilateral state does not start a unilateral gait.)"""
+        if self.options.heel_strike is HeelStrike.BILATERAL:
+            return _guess_from_table(slope, _GUESS_SLOPES_DEG, _GUESS_STATES)
+        return _guess_from_table(slope, _UNI_GUESS_SLOPES_DEG, _UNI_GUESS_STATES)
+
+    def setup(self, slope: float, stance: str = "outer"):
+        """(p (27,), kp (KP_N,)) for a step with ``stance`` in slot 1 (kept per (slope,
+        stance): params and options are frozen; the engines only read them)."""
+        other = "inner" if stance == "outer" else "outer"
+        st_leg, sw_leg = self.params.leg(stance), self.params.leg(other)
+        self._swing_leg_k, self._swing_leg_d = sw_leg.k, sw_leg.d
+        self._swing_leg_stop, self._stance_leg_stop = sw_leg.knee_stop, st_leg.knee_stop
+        self._foot_arcs = (st_leg.foot_arc, sw_leg.foot_arc)
+        key = (slope, stance)
+        hit = self._setups.get(key)
+        if hit is None:
+            p = param_vector(self.params, slope, stance)
+            if len(self._setups) > 64:
+                self._setups.clear()
+            hit = self._setups[key] = (p, self._kp(p))
+        return hit
+
+    # -- small kinematic helpers ---------------------------------------------------------
+    def _kp(self, p: np.ndarray) -> np.ndarray:
+        o = self.options
+        kp = np.zeros(E.KP_N)
+        sw = p[15:27]
+        kp[E.KP_K] = self._swing_leg_k
+        kp[E.KP_D] = self._swing_leg_d
+        kp[E.KP_STOP2] = self._swing_leg_stop
+        kp[E.KP_MU] = o.mu
+        kp[E.KP_HIPMIN] = o.fall_hip_fraction * (p[3 + 2] + p[3 + 7])
+        for i, (ib, jf) in enumerate(((E.KP_ARC1B, E.KP_ARC1F), (E.KP_ARC2B, E.KP_ARC2F))):
+            a = self._foot_arcs[i]
+            kp[ib], kp[jf] = o.foot_arc if o.foot_arc is not None else (-a, a)
+        kp[E.KP_WIN] = o.clearance_window * sw[10]
+        kp[E.KP_TOLF] = o.contact_impulse_tol
+        kp[E.KP_TOLK] = o.knee_impulse_tol
+        kp[E.KP_NMIN] = o.ratio_min_load * self.params.total_mass_kg * self.params.g
+        return kp
+
+    def _geom(self, q, p, leg):
+        out = np.empty(5)
+        (self.ns.geom1 if leg == 1 else self.ns.geom2)(q, p, out)
+        return out
+
+    def _contact(self, q, qd, p, leg):
+        J = np.empty((2, 6))
+        c = np.empty(2)
+        (self.ns.contact1 if leg == 1 else self.ns.contact2)(q, qd, p, J, c)
+        return J, c
+
+    def clearance(self, q, p, kp, leg=2) -> float:
+        g = self._geom(q, p, leg)
+        R = p[3 + 12 * (leg - 1) + 10]
+        b, f = ((kp[E.KP_ARC1B], kp[E.KP_ARC1F]) if leg == 1
+                else (kp[E.KP_ARC2B], kp[E.KP_ARC2F]))
+        return float(E.PY.arc_clearance(g[1], g[2], R, b, f))
+
+    def initial_full_state(self, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """y (15,) from a section state: stance contact at x = 0, hip velocity from rolling."""
+        q = np.zeros(6)
+        q[2:] = x0[:4]
+        g = self._geom(q, p, 1)
+        q[0] = -g[0]
+        q[1] = p[3 + 10] - g[1]
+        qd = np.zeros(6)
+        qd[2:] = x0[4:]
+        qd[3] = 0.0
+        if self.options.knee is KneeModel.LOCKED:
+            qd[5] = 0.0
+        J, _ = self._contact(q, qd, p, 1)
+        qd[:2] = -J[:, 2:] @ qd[2:]
+        return np.concatenate([q, qd, np.zeros(3)])
+
+    def _forces(self, y, p, mode, kp):
+        qdd = np.empty(6)
+        lam = np.empty(6)
+        self.ns.kkt(y, p, mode, kp, qdd, lam)
+        return lam
+
+    def impact(self, y, p, rows):
+        """Impulsive velocity jump with the constraint set ``rows`` (subset of
+        "f1", "f2", "k1", "k2"): returns (qd⁺ (6,), impulses dict [N s] / [N m s])
+        (:func:`pipeline.dynamics.kneed_eom.impulse`)."""
+        active = np.zeros(4, dtype=np.int64)
+        for r in rows:
+            active[_IMPULSE_ROWS[r]] = 1
+        qd_p, imp = np.empty(6), np.empty(6)
+        try:
+            self.ns.impulse(y[:6], y[6:12], p, active, qd_p, imp)
+        except ZeroDivisionError as exc:
+            raise np.linalg.LinAlgError(str(exc)) from None
+        il = imp.tolist()
+        out = {}
+        for r in rows:
+            if r in ("f1", "f2"):
+                k = 2 * (int(r[1]) - 1)
+                out[r + "x"], out[r + "n"] = il[k], il[k + 1]
+            else:
+                out[r] = il[4 if r == "k1" else 5]
+        return qd_p, out
+
+    def _impact_lcp(self, y, p, fixed, foot, knee, knee_free_ok=True):
+        """Impact with constraints ``fixed`` plus the first consistent choice for the
+        (foot, knee) pair, e.g. foot="f1", knee="k1". Returns (qd⁺, impulses, foot_on,
+        knee_locked).
+
+        The pair is a 2-contact LCP with a positive definite Delassus matrix, so exactly one
+        choice is consistent; when rounding leaves none within 1e-12, the choice with the
+        smallest complementarity violation is taken (never an arbitrary one)."""
+        q = y[:6]
+        leg = int(foot[1])
+        kidx = 3 if knee == "k1" else 5
+        choices = [(False, False), (False, True), (True, False), (True, True)]
+        if not knee_free_ok:
+            choices = [c for c in choices if c[1]]
+        best = None
+        for foot_on, knee_lock in choices:
+            rows = list(fixed) + ([foot] if foot_on else []) + ([knee] if knee_lock else [])
+            qd_p, imp = self.impact(y, p, rows)
+            if foot_on:
+                viol = max(0.0, -imp[foot + "n"])
+            else:
+                J, _ = self._contact(q, qd_p, p, leg)
+                viol = max(0.0, -(J @ qd_p)[1])
+            if knee_lock and knee_free_ok:
+                viol += max(0.0, imp[knee])
+            elif not q[kidx] < self._stop_of(knee, p) - 1e-9:
+                viol += max(0.0, qd_p[kidx])
+            if viol <= 1e-12:
+                return qd_p, imp, foot_on, knee_lock
+            if best is None or viol < best[0]:
+                best = (viol, (qd_p, imp, foot_on, knee_lock))
+        return best[1]
+
+    def _impact_knee(self, y, p, fixed, knee, knee_free_ok=True):
+        """Impact with the constraints ``fixed`` and the first consistent choice for
+        ``knee``: free if it does not hyperextend past its stop, else locked. Returns
+        (qd⁺, impulses, knee_locked)."""
+        kidx = 3 if knee == "k1" else 5
+        if knee_free_ok:
+            qd_p, imp = self.impact(y, p, list(fixed))
+            if qd_p[kidx] <= 1e-12 or y[kidx] < self._stop_of(knee, p) - 1e-9:
+                return qd_p, imp, False
+        qd_p, imp = self.impact(y, p, list(fixed) + [knee])
+        return qd_p, imp, True
+
+    def _stop_of(self, knee, p):
+        return self._stance_leg_stop if knee == "k1" else self._swing_leg_stop
+
+    # -- the step ---------------------------------------------------------------------
+    def phase_calls(self, x0, slope: float, *, stance: str = "outer") -> list[list]:
+        """Arguments (copies) of each DOPRI5 phase integration of one fast-engine step from
+        ``x0``, ``(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record)``, and for
+        the engaged-stop phase a 12th, its error weights (NY,): for tests and benchmarks of
+        the integrators on the walker's own phases."""
+        if self.engine is not Engine.FAST:
+            raise ValueError("phase_calls needs the fast engine")
+        calls = []
+        orig = E.integrate_fast
+
+        def capture(*a, **k):
+            calls.append([np.array(v, copy=True) if isinstance(v, np.ndarray) else v
+                          for v in a])
+            return orig(*a, **k)
+
+        E.integrate_fast = capture
+        try:
+            self.step(x0, slope, stance=stance)
+        finally:
+            E.integrate_fast = orig
+        return calls
+
+    def replayer(self, x0, slope: float, *, stance: str = "outer"
+                 ) -> tuple[StepResult, Callable[[np.ndarray], StepResult | None] | None]:
+        """The step from ``x0`` and a smooth stand-in for it near ``x0``.
+
+        Returns ``(result, replay)``: ``replay(x)`` (8,) → the step's
+        :class:`StepResult` re-runs the step from a nearby section state ``x`` with the
+        decisions the step from ``x0`` took (:class:`StepTape`): the same phases, step
+        sizes, BDF orders, Newton iteration counts and LUs, each phase ending on its own
+        event's root. It is a
+        smooth function of ``x`` (one fixed discretisation), so finite differences of it
+        are accurate at any step size where the step's are noise; it equals the step at
+        ``x0`` to ~1e-15; its metrics are the replayed step's, except the maxima over the
+        integrator's samples (``friction_ratio``, ``peak_knee_torque``, clearances),
+        which are the recorded step's. ``replay`` returns None where the step's phase
+        logic takes another path (another mode, a failure at a phase start, more or
+        fewer phases) or an event root is not found; within a phase the recorded event
+        ends it, so it is meant for states within ~1e-4 of ``x0``
+        (:data:`pipeline.dynamics.gait.REPLAY_RADIUS`). ``replay`` is None when the step
+        failed or the fast engine is not in use.
+        """
+        if not self.can_replay:
+            return self.step(x0, slope, stance=stance), None
+        tape = StepTape()
+        res = self.step(x0, slope, stance=stance, tape=tape)
+        if res.outcome is not Outcome.STEP or not tape.complete:
+            return res, None
+
+        def replay(x: np.ndarray) -> StepResult | None:
+            tape.replaying, tape.cursor = True, 0
+            r = self.step(x, slope, stance=stance, tape=tape)
+            if r.outcome is not Outcome.STEP or tape.cursor != len(tape.phases):
+                return None
+            return r
+
+        return res, replay
+
+    def step(self, x0, slope: float, *, stance: str = "outer", record: bool = False,
+             tape: StepTape | None = None) -> StepResult:
+        x0 = np.asarray(x0, dtype=float)
+        if x0.shape != (8,):
+            raise ValueError(f"x0 must have shape (8,) ({', '.join(STATE_NAMES)}), got {x0.shape}")
+        if stance not in LEG_NAMES:
+            raise ValueError(f"stance must be one of {LEG_NAMES}, got {stance!r}")
+        if not math.isfinite(slope):
+            raise ValueError(f"slope must be finite, got {slope!r}")
+        if not _finite(x0):
+            return StepResult(Outcome.NONFINITE, None, 0.0, {"detail": "x0 not finite"})
+        p, kp = self.setup(slope, stance)
+        o = self.options
+        run = _Run(tape=tape)
+        res = self._run_step(x0, p, kp, run, record)
+        outcome, x_next, metrics = res
+        metrics.setdefault("double_stance_time", run.double_stance_time)
+        metrics["friction_ratio"] = float(max(run.acc[E.A_RATIO1], run.acc[E.A_RATIO2], 0.0))
+        metrics["peak_knee_torque"] = float(max(run.acc[E.A_TAU1], run.acc[E.A_TAU2], 0.0))
+        mc = -run.acc[E.A_NEGCLEAR]
+        metrics["min_clearance"] = run.clearance_at_pass
+        metrics["min_clearance_sampled"] = float(mc) if np.isfinite(mc) else None
+        metrics["slip_impulse"] = float(run.y_end[E.Y_ISLIP]) if run.y_end is not None else 0.0
+        metrics["knee_strike_time"] = run.knee_strike_time
+        metrics["integrator_steps"] = run.integrator_steps
+        metrics["detail"] = run.detail
+        traj = None
+        if record and run.ts:
+            t = np.concatenate(run.ts)
+            yy = np.vstack(run.ys)
+            traj = Trajectory(t=t, q=yy[:, :6], qd=yy[:, 6:12], names=Q_NAMES)
+        if x_next is not None and not _finite(x_next):
+            outcome, x_next = Outcome.NONFINITE, None
+        if outcome is Outcome.STEP and o.t_max < run.t:
+            outcome = Outcome.TIMEOUT
+        return StepResult(outcome, x_next, float(run.t), metrics, traj)
+
+    def _run_step(self, x0, p, kp, run: _Run, record):
+        o = self.options
+        locked = o.knee is KneeModel.LOCKED
+        plastic = o.knee is KneeModel.PLASTIC
+        if not locked and x0[1] < self._stance_leg_stop - o.knee_tol:
+            run.detail = "stance knee flexed off its stop at the start"
+            return Outcome.KNEE_BUCKLE, None, {}
+        y = self.initial_full_state(x0, p)
+        q = y[:6]
+        c2 = self.clearance(q, p, kp)
+        if c2 < -o.contact_tol:
+            run.detail = "swing foot starts below the ground"
+            return Outcome.SCUFF, None, {}
+        # swing-knee state
+        stop2 = self._swing_leg_stop
+        k2_locked = locked
+        engaged = False
+        if plastic and y[5] >= stop2 - 1e-9 and y[11] >= -1e-12:
+            k2_locked = True
+        if o.knee is KneeModel.COMPLIANT:
+            engaged = y[5] > stop2 or (y[5] == stop2 and y[11] > 0)
+        # trailing foot: on the ground?
+        ds = False
+        if c2 <= o.contact_tol:
+            J, _ = self._contact(q, y[6:12], p, 2)
+            vn = (J @ y[6:12])[1]
+            if vn < -1e-9:
+                try:
+                    qd_p, imp, foot_on, k_lock = self._impact_lcp(
+                            y, p, ["f1", "k1"], "f2", "k2", knee_free_ok=not locked)
+                except np.linalg.LinAlgError:
+                    run.detail = "singular start projection"
+                    return Outcome.NONFINITE, None, {}
+                y = np.concatenate([q, qd_p, y[12:]])
+                self._add_impulse_violations(y, imp, p)
+                ds = foot_on
+                k2_locked = k2_locked or k_lock
+            else:
+                mode = np.array([1, 1, 1, int(k2_locked), int(engaged)])
+                lam = self._forces(y, p, mode, kp)
+                if abs(vn) <= 1e-9 and lam[E.L_N2] > 0:
+                    ds = True
+        if plastic and k2_locked:
+            mode = np.array([1, int(ds), 1, 1, 0])
+            if self._forces(y, p, mode, kp)[E.L_T2] > 0:
+                k2_locked = False
+        passed = False
+        ground_up = False  # after passing below the ground (ignore_early_scuff): wait to emerge
+        ground_armed = not ds and not o.ignore_early_scuff
+        t = 0.0
+        for _phase in range(o.max_phases):
+            mode = np.array([1, int(ds), 1, int(k2_locked), int(engaged)], dtype=np.int64)
+            ml = [0] * E.N_EV
+            for k in (E.E_FLIGHT1, E.E_SLIP1, E.E_HIP, E.E_ARC1B, E.E_ARC1F):
+                ml[k] = 1
+            if not locked:
+                ml[E.E_BUCKLE1] = 1
+            if ds:
+                for k in (E.E_LIFTOFF2, E.E_SLIP2, E.E_ARC2B, E.E_ARC2F):
+                    ml[k] = 1
+            else:
+                # the swing foot's clearance can graze: look inside steps for it
+                ml[E.E_GROUND2] = _dopri.MASK_GRAZE if ground_armed and not ground_up else 0
+                ml[E.E_GROUND2UP] = int(ground_armed and ground_up)
+                ml[E.E_PASS] = int(not passed)
+            if plastic:
+                ml[E.E_KNEE2REL if k2_locked else E.E_KNEE2HIT] = 1
+            elif o.knee is KneeModel.COMPLIANT:
+                ml[E.E_KNEE2LEAVE if engaged else E.E_KNEE2HIT] = 1
+            mask = np.array(ml, dtype=np.int64)
+            # failures already present at the start of the phase
+            gv = np.empty(E.N_EV)
+            av = np.empty(E.N_ACC)
+            try:
+                self.ns.monitor(y, p, mode, kp, gv, av)
+            except Exception as exc:  # singular KKT matrix
+                run.detail = f"constraint system failed: {exc}"
+                return Outcome.NONFINITE, None, {}
+            gl = gv.tolist()
+            if ds and gl[E.E_LIFTOFF2] <= 0:  # trailing foot not pressed: lift off now
+                ds = False
+                ground_armed = passed or not o.ignore_early_scuff
+                continue
+            if plastic and k2_locked and gl[E.E_KNEE2REL] < 0:
+                k2_locked = False
+                continue
+            for k in _FAILURE_EVENTS:
+                if ml[k] and gl[k] < 0:
+                    run.t = t
+                    return self._fail(k, run, at_start=True)
+            st, ev, t1, y1, acc, tt, ty, n_rk = self._integ(y.copy(), t, o.t_max, p, mode, kp,
+                                                            mask, o, record, stiff=engaged,
+                                                            tape=run.tape)
+            run.integrator_steps += n_rk
+            run.acc = np.maximum(run.acc, acc)
+            if record and tt is not None:
+                run.ts.append(np.asarray(tt))
+                run.ys.append(np.asarray(ty))
+            if ds:
+                run.double_stance_time = t1   # double stance only starts a step (t = 0)
+            run.t = t = float(t1)
+            y = np.asarray(y1, dtype=float).copy()
+            run.y_end = y
+            run.n_phases += 1
+            if st == STATUS_TEND:
+                run.detail = f"no heel strike within t_max = {o.t_max} s"
+                return Outcome.TIMEOUT, None, {}
+            if st != STATUS_EVENT or not _finite(y):
+                run.detail = "integration produced a non-finite state"
+                return Outcome.NONFINITE, None, {}
+            if ev in _FAILURE_EVENTS:
+                return self._fail(ev, run)
+            if ev == E.E_LIFTOFF2:
+                ds = False
+                ground_armed = passed or not o.ignore_early_scuff
+            elif ev == E.E_PASS:
+                passed = True
+                ground_armed = True
+                run.clearance_at_pass = self.clearance(y[:6], p, kp)
+                J2, _ = self._contact(y[:6], y[6:12], p, 2)
+                vy = (J2 @ y[6:12])[1]
+                cp = run.clearance_at_pass
+                ground_up = o.ignore_early_scuff and (cp < -1e-9 or (abs(cp) <= 1e-9 and vy < 0))
+            elif ev == E.E_KNEE2HIT:
+                if run.knee_strike_time is None:
+                    run.knee_strike_time = t
+                if plastic:
+                    rows = ["f1", "k1", "k2"] + (["f2"] if ds else [])
+                    try:
+                        qd_p, imp = self.impact(y, p, rows)
+                    except np.linalg.LinAlgError:
+                        run.detail = "singular knee-strike impact"
+                        return Outcome.NONFINITE, None, {}
+                    y[6:12] = qd_p
+                    self._add_impulse_violations(y, imp, p)
+                    k2_locked = True
+                else:
+                    engaged = True
+            elif ev == E.E_KNEE2REL:
+                k2_locked = False
+            elif ev == E.E_KNEE2LEAVE:
+                engaged = False
+            elif ev in (E.E_GROUND2, E.E_GROUND2UP):
+                g1, g2 = self._geom(y, p, 1), self._geom(y, p, 2)
+                passed = g2[0] >= g1[0]
+                if not passed:
+                    if o.ignore_early_scuff:
+                        ground_armed = False
+                        continue
+                    run.detail = "swing foot touched the ground before passing the stance foot"
+                    return Outcome.SCUFF, None, {}
+                if not (k2_locked or engaged):
+                    run.detail = "touchdown with the swing knee unlocked"
+                    return Outcome.KNEE_BUCKLE, None, {}
+                beta = -g2[2]
+                if not (kp[E.KP_ARC2B] <= beta <= kp[E.KP_ARC2F]):
+                    run.detail = "touchdown on the edge of the foot arc"
+                    return Outcome.FALL, None, {}
+                try:
+                    return self._heel_strike(y, p, run, g1, g2)
+                except np.linalg.LinAlgError:
+                    run.detail = "singular heel-strike impact"
+                    return Outcome.NONFINITE, None, {}
+        run.detail = f"more than {o.max_phases} phases in one step"
+        return Outcome.TIMEOUT, None, {}
+
+    def _add_impulse_violations(self, y, imp, p):
+        """Add an impact's contact-violation impulses to y[12:15] (see kneed_eom)."""
+        mu = self.options.mu
+        y[E.Y_IFLIGHT] += max(0.0, -imp.get("f1n", 0.0))
+        for f in ("f1", "f2"):
+            if f + "n" in imp:
+                y[E.Y_ISLIP] += max(0.0, abs(imp[f + "x"]) - mu * max(imp[f + "n"], 0.0))
+        y[E.Y_IKNEE] += max(0.0, imp.get("k1", 0.0))
+
+    def _fail(self, ev, run: _Run, at_start=False):
+        outcome, text = {
+            E.E_FLIGHT1: (Outcome.FLIGHT, "stance foot unloaded"),
+            E.E_SLIP1: (Outcome.SLIP, "friction beyond mu at a foot on the ground (stance or "
+                                      "trailing: the violations are integrated together)"),
+            E.E_SLIP2: (Outcome.SLIP, "trailing foot friction ratio above mu"),
+            E.E_BUCKLE1: (Outcome.KNEE_BUCKLE, "stance knee hold torque left the stop's side"),
+            E.E_HIP: (Outcome.FALL, "hip too low"),
+            E.E_ARC1B: (Outcome.FALL, "stance contact past the back of the foot arc"),
+            E.E_ARC1F: (Outcome.FALL, "stance contact past the front of the foot arc"),
+            E.E_ARC2B: (Outcome.FALL, "trailing contact past the back of the foot arc"),
+            E.E_ARC2F: (Outcome.FALL, "trailing contact past the front of the foot arc"),
+        }[ev]
+        run.detail = text + (" (at the start)" if at_start else "")
+        return outcome, None, {}
+
+    def _heel_strike(self, y, p, run: _Run, g1, g2):
+        locked = self.options.knee is KneeModel.LOCKED
+        if self.options.heel_strike is HeelStrike.BILATERAL and not locked:
+            qd_p, imp, k_lock = self._impact_knee(y, p, ["f2", "k2", "f1"], "k1",
+                                                  knee_free_ok=not locked)
+            foot_on = True
+        else:
+            qd_p, imp, foot_on, k_lock = self._impact_lcp(
+                y, p, ["f2", "k2"], "f1", "k1", knee_free_ok=not locked)
+        o = self.options
+        physical = o.heel_strike is HeelStrike.UNILATERAL or locked
+        feet = ["f2"] + (["f1"] if foot_on and physical else [])
+        excess = sum(max(0.0, abs(imp[f + "x"]) - o.mu * max(imp[f + "n"], 0.0)) for f in feet)
+        if excess > o.contact_impulse_tol:
+            run.detail = (f"heel-strike impulse outside the friction cone (mu = {o.mu:g}) by "
+                          f"{excess:.3g} N s")
+            return Outcome.SLIP, None, {}
+        q = y[:6]
+        qn = np.array([q[0], q[1], q[4], q[5], q[2], q[3]])
+        qdn = np.array([qd_p[0], qd_p[1], qd_p[4], qd_p[5], qd_p[2], qd_p[3]])
+        x_next = np.concatenate([qn[2:], qdn[2:]])
+        x_next[5] = 0.0
+        metrics = {
+            "step_length": float(g2[0] - g1[0]),
+            "impact_impulse_n": float(imp["f2n"]),
+            "strike_knee_impulse": float(imp["k2"]),
+            "trailing_foot_stays": bool(foot_on),
+            "trailing_impulse_n": float(imp.get("f1n", 0.0)),
+            "trailing_knee_locked": bool(k_lock),
+            "pre_impact_state": y.copy(),
+            "post_impact_qd": qd_p.copy(),
+        }
+        return Outcome.STEP, x_next, metrics
+
+
+def _n_trivial(o: KneedOptions) -> int:
+    """Image dimension of the section map, counted from the conventions: the post-impact
+    configuration has the new swing foot on the ground (1 constraint) and θ̇sK = 0; with
+    the bilateral heel strike the post-impact velocity is one-dimensional (double stance
+    with a free trailing knee has one degree of freedom), with the unilateral one it is
+    three-dimensional (θ̇sU, θ̇wU, θ̇wK). A plastic knee strike puts θsK on the stop;
+    locked knees also drop θ̇wK and keep both knee angles at their section values."""
+    if o.knee is KneeModel.LOCKED:
+        return 3   # unilateral always; image: θsU, θsK, θwK (θwU from the contact), θ̇sU, θ̇wU
+    n_vel = 1 if o.heel_strike is HeelStrike.BILATERAL else 3
+    n_conf = 3 if o.knee is KneeModel.COMPLIANT else 2
+    return 8 - n_conf - n_vel
+
+
+# Nominal fixed points (thesis_nominal, compliant knee, bilateral heel strike, rtol 1e-9):
+# slope [deg] -> section state; see docs/kneed_model.md (regenerate with
+# benchmarks/kneed_slope_range.py; -1.30 from a 40-step walk, the rest by continuation).
+_GUESS_SLOPES_DEG = np.array([-1.30, -1.50, -1.80, -2.00, -2.20, -2.40, -2.60])
+_GUESS_STATES = np.array([
+    [0.113795, 0.017468, -0.304783, 0.017468, -0.887650, 0.000000, 1.766039, -4.736486],
+    [0.127873, 0.017463, -0.318856, 0.017463, -0.942744, 0.000000, 2.002355, -5.248120],
+    [0.146700, 0.017467, -0.337688, 0.017467, -1.014851, 0.000000, 2.328235, -5.944108],
+    [0.158130, 0.017470, -0.349120, 0.017470, -1.057517, 0.000000, 2.530041, -6.369979],
+    [0.168880, 0.017473, -0.359873, 0.017473, -1.096718, 0.000000, 2.721550, -6.770663],
+    [0.179076, 0.017476, -0.370071, 0.017476, -1.132970, 0.000000, 2.903988, -7.149330],
+    [0.188806, 0.017478, -0.379803, 0.017478, -1.166667, 0.000000, 3.078269, -7.508368],
+])
+
+
+# Nominal fixed points with the unilateral heel strike and the printed foot arc ±0.5 rad
+# (thesis_nominal().with_values({"foot_arc": 0.5}), compliant knee, rtol 1e-9), by
+# continuation in slope from benchmarks/unilateral_search.py's seed at -1.2 deg.
+_UNI_GUESS_SLOPES_DEG = np.array([-0.80, -1.00, -1.20, -1.50, -2.00, -2.50, -3.00, -3.50, -4.00, -4.50])
+_UNI_GUESS_STATES = np.array([
+    [0.120017, 0.017490, -0.311024, 0.017490, -0.950983, 0.000000, -0.401378, -1.040818],
+    [0.144079, 0.017474, -0.335072, 0.017474, -1.048662, 0.000000, -0.338953, -1.326589],
+    [0.163853, 0.017475, -0.354847, 0.017475, -1.126974, 0.000000, -0.265342, -1.594972],
+    [0.188503, 0.017479, -0.379501, 0.017479, -1.222032, 0.000000, -0.144135, -1.973522],
+    [0.221386, 0.017487, -0.412391, 0.017487, -1.344301, 0.000000, 0.070816, -2.557871],
+    [0.247981, 0.017492, -0.438990, 0.017492, -1.439210, 0.000000, 0.291373, -3.099938],
+    [0.270559, 0.017496, -0.461571, 0.017496, -1.516577, 0.000000, 0.512975, -3.610823],
+    [0.290378, 0.017498, -0.481392, 0.017498, -1.581306, 0.000000, 0.734496, -4.098154],
+    [0.308248, 0.017501, -0.499265, 0.017501, -1.636030, 0.000000, 0.956336, -4.567842],
+    [0.324720, 0.017502, -0.515738, 0.017502, -1.682274, 0.000000, 1.179215, -5.024192],
+])
+
+
+def _guess_from_table(slope: float, slopes_deg: np.ndarray, states: np.ndarray) -> np.ndarray:
+    d = math.degrees(slope)
+    if slopes_deg.size == 1:
+        return states[0].copy()
+    order = np.argsort(slopes_deg)
+    return np.array([np.interp(d, slopes_deg[order], states[order, j]) for j in range(8)])
