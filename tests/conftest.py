@@ -18,7 +18,6 @@ def built():
 @pytest.fixture(scope="session")
 def spec(built):
     """The MuJoCo ``WalkerSpec`` of the default design."""
-    pytest.importorskip("mujoco")
     from pipeline.sim3d import mjcf
 
     return mjcf.spec_from_build(built)

@@ -6,11 +6,9 @@ import math
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco")
-
-from pipeline.sim3d import compare3d  # noqa: E402
-from pipeline.core.atomic import dumps_json  # noqa: E402
-from pipeline.report.render import threed_section  # noqa: E402
+from pipeline.sim3d import compare3d
+from pipeline.core.atomic import dumps_json
+from pipeline.report.render import threed_section
 
 SLOPE_DEG = -3.0
 OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3, ramps=(3,))

@@ -32,7 +32,6 @@ def test_local_process_pool_same_labels(inline_labels):
 
 
 def test_dask_local_cluster_same_labels(inline_labels):
-    pytest.importorskip("distributed")
     from pipeline.stability.maps import DaskExecutor
 
     with DaskExecutor(None, jobs=2) as ex:

@@ -3,15 +3,14 @@
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
-
-from pipeline.sim3d import mjcf  # noqa: E402
-from pipeline.design.bom import SegmentName  # noqa: E402
-from pipeline.design.build import compute  # noqa: E402
-from pipeline.design.massprops import total  # noqa: E402
+from pipeline.sim3d import mjcf
+from pipeline.design.bom import SegmentName
+from pipeline.design.build import compute
+from pipeline.design.massprops import total
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 

@@ -3,12 +3,11 @@
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
-
-from pipeline.sim3d import mjcf, ramps  # noqa: E402
+from pipeline.sim3d import mjcf, ramps
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
