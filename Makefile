@@ -1,10 +1,10 @@
-# pdw: `make parts` builds generated/ from bom/; `make test` runs the test suite.
+# pdw: `make parts` builds generated/ from bom/; `make test` runs the fast tests, `make test-all` all.
 PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: parts test check report maps stress compare3d bench stale clean-venv
+.PHONY: parts test test-all check report maps stress compare3d bench stale clean-venv
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -34,10 +34,17 @@ stress: $(STAMP)
 compare3d: $(STAMP)
 	$(BIN)/pdw compare3d
 
-# pytest exits 5 when it collected no test: that is a failure here, not a pass.
+# `make test`: the fast tier (every test not marked slow, about 2 min on 2 cores);
+# `make test-all`: every test (CI). pytest exits 5 when it collected no test: that is a
+# failure here, not a pass.
+PYTEST = rc=0; $(BIN)/python -m pytest -q $(1) $(PYTEST_ARGS) || rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make $@: pytest collected no tests"; exit 1; fi; exit $$rc
+
 test: $(STAMP)
-	@$(BIN)/python -m pytest -q $(PYTEST_ARGS); rc=$$?; \
-	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests"; exit 1; fi; exit $$rc
+	@$(call PYTEST,-m "not slow")
+
+test-all: $(STAMP)
+	@$(call PYTEST,)
 
 # Fails when the committed generated/ differs from what bom/ and the code produce.
 stale: $(STAMP)

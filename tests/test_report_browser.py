@@ -1,10 +1,11 @@
-"""The report in a real browser: headless Chromium (skipped when not installed) loads
+"""The report in a real browser: headless Chromium (skipped when not installed, a failure under .ci/run) loads
 report.html offline without console errors, every section and image is there, and a
 screenshot is saved as generated/report_screenshot.png."""
 
 from __future__ import annotations
 
 import base64
+import os
 import re
 import shutil
 import subprocess
@@ -21,7 +22,19 @@ FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-ne
          "--disable-component-update", "--disable-sync", "--no-first-run",
          "--enable-logging=stderr", "--v=0"]
 
-pytestmark = pytest.mark.skipif(CHROMIUM is None, reason="chromium is not installed")
+# .ci/run sets PDW_REQUIRE_BROWSER=1: there a missing chromium fails the test, not skips it.
+BROWSER_REQUIRED = os.environ.get("PDW_REQUIRE_BROWSER") == "1"
+
+pytestmark = [pytest.mark.browser,
+              pytest.mark.skipif(CHROMIUM is None and not BROWSER_REQUIRED,
+                                 reason="chromium is not installed")]
+
+
+@pytest.fixture(autouse=True)
+def _chromium_installed():
+    if CHROMIUM is None:
+        pytest.fail("PDW_REQUIRE_BROWSER=1 but neither chromium nor chromium-browser is on "
+                    "PATH: install Debian's chromium package", pytrace=False)
 
 
 def _chromium(args, tmp_path, timeout=120):
