@@ -1,0 +1,105 @@
+"""pipeline/core: the content-addressed Store, cache digests and atomic writes."""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+
+import pytest
+
+from pipeline.core.atomic import dumps_json, staged_outputs, write_bytes
+from pipeline.core.cache import digest, jsonable
+from pipeline.core.store import CACHE_ENV, Store, default_root
+
+
+@dataclass(frozen=True)
+class _Point:
+    x_m: float
+    label: str
+
+
+class _Side(enum.Enum):
+    LEFT = "left"
+
+
+# --- Store ---------------------------------------------------------------------------------
+
+def test_store_round_trip_at_root_kind_key(tmp_path):
+    store = Store("maps", tmp_path)
+    store.put_json("abc", {"b": [1, 2.5], "a": None})
+    assert (tmp_path / "maps" / "abc.json").is_file()
+    assert store.get_json("abc") == {"a": None, "b": [1, 2.5]}
+    store.put_bytes("abc", "stl", b"\x00\x01")
+    assert store.get_bytes("abc", "stl") == b"\x00\x01"
+    assert store.get_json("other") is None
+
+
+def test_store_unreadable_entry_is_a_miss(tmp_path):
+    store = Store("stress", tmp_path)
+    (tmp_path / "stress").mkdir()
+    (tmp_path / "stress" / "torn.json").write_text('{"a": ')
+    assert store.get_json("torn") is None
+
+
+def test_store_without_root_holds_nothing(tmp_path):
+    store = Store("parts", None)
+    assert not store.enabled and store.path("k") is None
+    store.put_json("k", {"a": 1})
+    assert store.get_json("k") is None and store.get_bytes("k", "stl") is None
+
+
+def test_store_default_root_follows_the_environment(tmp_path, monkeypatch):
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "c"))
+    assert default_root() == tmp_path / "c"
+    assert Store("maps").path("k") == tmp_path / "c" / "maps" / "k.json"
+    monkeypatch.delenv(CACHE_ENV)
+    assert default_root().parts[-2:] == (".cache", "pdw")
+
+
+# --- digests -------------------------------------------------------------------------------
+
+def test_digest_is_canonical_and_sensitive():
+    base = {"b": 1.0, "a": (_Point(0.25, "hip"), _Side.LEFT)}
+    assert digest(base) == digest({"a": [_Point(0.25, "hip"), _Side.LEFT], "b": 1.0})
+    assert len(digest(base)) == 64
+    # the smallest change of a float, a field or an enum gives another key
+    assert digest(dict(base, b=math.nextafter(1.0, 2.0))) != digest(base)
+    assert digest(dict(base, a=(_Point(0.25, "knee"), _Side.LEFT))) != digest(base)
+    assert digest({"b": 1}) != digest({"b": "1"})
+
+
+def test_jsonable_keeps_types_and_non_finite_floats():
+    assert jsonable(_Point(1.5, "x")) == {"__type__": "_Point", "x_m": 1.5, "label": "x"}
+    assert jsonable(_Side.LEFT) == {"__enum__": "_Side", "value": "left"}
+    assert jsonable([math.inf, -math.inf]) == ["inf", "-inf"]
+    with pytest.raises(TypeError, match="cannot hash a object"):
+        jsonable(object())
+
+
+# --- atomic writes -------------------------------------------------------------------------
+
+def test_write_bytes_skips_identical_content(tmp_path):
+    p = tmp_path / "sub" / "f.bin"
+    assert write_bytes(p, b"one") is True
+    mtime = p.stat().st_mtime_ns
+    assert write_bytes(p, b"one") is False and p.stat().st_mtime_ns == mtime
+    assert write_bytes(p, b"two") is True and p.read_bytes() == b"two"
+    assert [q.name for q in p.parent.iterdir()] == ["f.bin"]  # no temporary left over
+    assert p.stat().st_mode & 0o777 == 0o644
+
+
+def test_staged_outputs_write_nothing_on_error(tmp_path):
+    with pytest.raises(RuntimeError):
+        with staged_outputs(tmp_path) as st:
+            st.put_text("a.txt", "a")
+            raise RuntimeError("the command failed")
+    assert list(tmp_path.iterdir()) == []
+    with staged_outputs(tmp_path) as st:
+        st.put_json("b/c.json", {"z": 1, "a": 2})
+    assert (tmp_path / "b" / "c.json").read_text() == '{\n  "a": 2,\n  "z": 1\n}\n'
+
+
+def test_dumps_json_rejects_nan():
+    with pytest.raises(ValueError):
+        dumps_json({"x": math.nan})
