@@ -70,6 +70,7 @@ def _replace(node, path, value):
     return node
 
 
+@pytest.mark.slow
 @FUZZ
 @given(st.data())
 def test_random_subtree_replacement(data):
@@ -82,6 +83,7 @@ def test_random_subtree_replacement(data):
     _load_with(name, yaml.safe_dump(tree, allow_unicode=True))
 
 
+@pytest.mark.slow
 @FUZZ
 @given(st.data())
 def test_random_text_mutations(data):
@@ -96,6 +98,7 @@ def test_random_text_mutations(data):
     _load_with(name, text)
 
 
+@pytest.mark.slow
 @settings(max_examples=max(1, N // 2), deadline=None)
 @given(st.sampled_from(BOM_FILES), values)
 def test_random_whole_document(name, doc):

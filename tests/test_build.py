@@ -29,6 +29,7 @@ def first(tmp_path_factory):
     return base, cache, out, result.design
 
 
+@pytest.mark.slow
 def test_second_build_without_cache_is_byte_identical(first):
     base, _, out, r1 = first
     out2 = base / "out2"

@@ -73,6 +73,7 @@ def cache_env(tmp_path_factory, monkeypatch):
     monkeypatch.setenv("PDW_CACHE_DIR", str(tmp_path_factory.getbasetemp() / "pdw-cache"))
 
 
+@pytest.mark.slow
 def test_parts_then_check_stale_then_massprops(tmp_path, capsys, cache_env):
     from pathlib import Path
 

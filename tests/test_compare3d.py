@@ -10,10 +10,13 @@ from pipeline.sim3d import compare3d
 from pipeline.core.atomic import dumps_json
 from pipeline.report.render import threed_section
 
+pytestmark = pytest.mark.mujoco
+
 SLOPE_DEG = -3.0
 OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3, ramps=(3,))
 
 
+# The 3D comparison takes several seconds: every test that uses it is marked slow.
 @pytest.fixture(scope="module")
 def result(built, spec):
     sha = json.loads(built.files["massprops.json"].decode())["bom_sha256"]
@@ -32,6 +35,7 @@ def test_options_reject_bad_values():
         compare3d.CompareOptions(ramps=(4,))
 
 
+@pytest.mark.slow
 def test_ramp_3_like_the_thesis(result):
     """Ramp 3 (-2 ... -5 deg by -0.5, 10 m plateaus) in 3D: the thesis's Adams model walked
     to -4.7 deg and settled within 3-4 steps of each change; ours walks every plateau from
@@ -50,6 +54,7 @@ def test_ramp_3_like_the_thesis(result):
     assert all(a < b for a, b in zip(speeds, speeds[1:]))   # steeper: faster
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("convention", ["unilateral", "bilateral"])
 def test_planar_rows_are_the_design_gaits(result, built, convention):
     from pipeline.dynamics.gait import find_gait
@@ -72,6 +77,7 @@ def test_planar_rows_are_the_design_gaits(result, built, convention):
                                                            rel=1e-4)
 
 
+@pytest.mark.slow
 def test_3d_walks_the_planar_gait(result):
     """Started on the planar (unilateral) fixed point, the 3D model walks every step, and
     each leg's steps match the planar gait's within 1 cm and 20 ms: the leg mismatch (the
@@ -87,6 +93,7 @@ def test_3d_walks_the_planar_gait(result):
         assert m["legs"][leg]["period_s"] == pytest.approx(u["legs"][leg]["period_s"], abs=0.02)
 
 
+@pytest.mark.slow
 def test_document_is_deterministic_and_ranges_consistent(result, built, spec):
     doc, png, sha = result
     doc2, png2 = compare3d.compare(built.derivation.walker, spec, sha, OPTS)
@@ -97,6 +104,7 @@ def test_document_is_deterministic_and_ranges_consistent(result, built, spec):
     assert doc["thesis_adams_range_deg"] == [-0.9, -4.7]
 
 
+@pytest.mark.slow
 def test_key_depends_on_design_and_options(result, built):
     doc, _, sha = result
     w = built.derivation.walker
@@ -107,6 +115,7 @@ def test_key_depends_on_design_and_options(result, built):
     assert compare3d.comparison_key(w, "other", OPTS) != doc["key"]
 
 
+@pytest.mark.slow
 def test_report_section_fresh_stale_missing(result, built, tmp_path):
     doc, png, sha = result
     w = built.derivation.walker
@@ -123,6 +132,7 @@ def test_report_section_fresh_stale_missing(result, built, tmp_path):
     assert stale["available"] and not stale["fresh"] and "stale" in stale["status"]
 
 
+@pytest.mark.slow
 def test_cli_writes_files_and_rejects_bad_steps(tmp_path, capsys):
     from pipeline.cli import main
 

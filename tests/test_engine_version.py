@@ -51,6 +51,7 @@ def test_map_classification_matches_its_version(golden):
     assert not diff, BUMP.format(what="MAPS_VERSION in pipeline/stability/maps.py") + "\n".join(diff)
 
 
+@pytest.mark.slow
 def test_guard_sees_a_change_of_the_error_control(golden):
     """Equal error weights in the stiff phase (an earlier engine) change no outcome and
     move the end states only by about 1e-8, but the RK step counts by +20 … +80 %."""
@@ -60,11 +61,13 @@ def test_guard_sees_a_change_of_the_error_control(golden):
     assert any("integrator_steps" in d for d in diff)
 
 
+@pytest.mark.slow
 def test_guard_sees_a_looser_tolerance(golden):
     inputs = {k: v["x0"] for k, v in golden["kneed"].items()}
     assert F.compare_kneed(golden["kneed"], F.kneed_steps(inputs, {"rtol": 1e-8}))
 
 
+@pytest.mark.slow
 def test_guard_tolerates_last_bit_noise(golden):
     """A 1e-15 relative change of every start state (as another CPU's rounding would make)
     is not a behaviour change."""

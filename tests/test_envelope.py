@@ -62,6 +62,7 @@ def test_bisection_finds_a_known_boundary():
     assert d == pytest.approx(0.2) and not found
 
 
+@pytest.mark.slow
 def test_bisection_margin_of_the_simplest_walker():
     """Walks iff 0 < γ + c < 0.0151 at both γ = 0.004 and 0.008: c in (-0.004, 0.0071)."""
     from pipeline.stability.maps import classify_slopes

@@ -41,6 +41,7 @@ def _check(bom, capsys, *extra):
 SHORT_SHANK = ["--set", "outer.L_B=0.304", "--set", "inner.L_B=0.304"]   # design - 20 mm
 
 
+@pytest.mark.slow
 def test_gate_fails_when_the_shank_leaves_its_walking_range(capsys):
     """20 mm shorter shanks scuff (swing-foot clearance): the gate names the failure.
     (The knee stiffness is no such lever: the k map is flat, k = 5 N m/rad still walks.)"""
@@ -53,6 +54,7 @@ def test_gate_fails_when_the_shank_leaves_its_walking_range(capsys):
     assert not k["passed"] and k["reason"] == "the design does not walk"
 
 
+@pytest.mark.slow
 def test_gate_contrast_default_passes_short_shank_fails(capsys):
     rc, out, err = _check(REPO / "bom", capsys, "--json")
     doc = json.loads(out)

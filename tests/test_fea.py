@@ -6,6 +6,8 @@ import trimesh
 
 from pipeline.strength import beams, fea
 
+pytestmark = pytest.mark.fea
+
 E_PA, NU = 2.0e9, 0.3  # PETG-like
 MAT = fea.ElasticMaterial(E_PA, NU, "test")
 L_MM, H_MM = 100.0, 10.0

@@ -9,6 +9,8 @@ import trimesh
 
 from pipeline.strength import beams, fea, stresscache
 
+pytestmark = pytest.mark.fea
+
 MAT = fea.ElasticMaterial(2e9, 0.3)
 
 
@@ -27,6 +29,7 @@ CANTILEVER = fea.LoadCase(fea.PlaneSelector.parse("x=min"), fea.PlaneSelector.pa
                           (0.0, -10.0, 0.0))
 
 
+@pytest.mark.slow
 def test_deflection_converges_with_refinement():
     # maxvolume ÷ 4 per level (h ÷ 4^(1/3) = 1.59); reference = a finer mesh.
     vols = [80.0, 20.0, 5.0]
@@ -71,6 +74,7 @@ def test_cache_key_changes_with_load_and_geometry():
     assert stresscache.key_for(v, f, MAT, CANTILEVER, opts) == k
 
 
+@pytest.mark.slow
 def test_bore_region_selection_and_load():
     # 40 × 20 × 5 mm plate, Ø6 through-hole at x = 30 mm: fixed at x = 0, pulled by the bore.
     plate = manifold3d.Manifold.cube((40.0, 20.0, 5.0))

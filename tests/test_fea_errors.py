@@ -7,6 +7,8 @@ import trimesh
 from pipeline.strength import fea
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
 
+pytestmark = pytest.mark.fea
+
 MAT = fea.ElasticMaterial(2e9, 0.3)
 
 

@@ -87,5 +87,6 @@ def test_kinetic_energy_is_half_qd_M_qd():
     assert e[0] == pytest.approx(0.5 * qd @ M @ qd, rel=1e-12)
 
 
+@pytest.mark.slow
 def test_generated_module_is_up_to_date():
     assert kneed_derive.generate_source() == kneed_derive.GENERATED.read_text()

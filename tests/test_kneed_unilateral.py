@@ -77,6 +77,7 @@ def test_printed_arc_extends_the_steep_limit():
     assert r.outcome is Outcome.FALL and "front of the foot arc" in r.metrics["detail"]
 
 
+@pytest.mark.slow
 def test_fast_and_reference_engines_agree_on_a_unilateral_step(walker, gait):
     ref = KneedWalker(walker.params, engine="reference")
     a = walker.step(gait.state, SLOPE)

@@ -69,6 +69,7 @@ def test_cells_carry_outcomes_and_metrics(offset_map):
                 assert cell.label is Outcome.FALL or cell.label is Outcome.NO_GAIT
 
 
+@pytest.mark.slow
 def test_scale_parameter_map():
     """Walks iff 0 < k·γ < 0.0151: a column with k = 2 stops walking at γ ≈ 0.0075."""
     axis = _axis("slope_scale", (1.0, 2.0), 1.0)

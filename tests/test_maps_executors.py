@@ -31,6 +31,7 @@ def test_local_process_pool_same_labels(inline_labels):
         assert _labels(ex) == inline_labels
 
 
+@pytest.mark.slow
 def test_dask_local_cluster_same_labels(inline_labels):
     from pipeline.stability.maps import DaskExecutor
 

@@ -86,6 +86,7 @@ def _map(opts):
         "slope_offset"]
 
 
+@pytest.mark.slow
 def test_labels_identical_with_and_without_early_exit():
     slow = _map(MapOptions(confirm_steps=30, confirm_converged_tol=0.0))
     fast = _map(MapOptions(confirm_steps=30))
@@ -105,6 +106,7 @@ def test_bad_tolerance_is_rejected():
         MapOptions(confirm_converged_tol=-1.0)
 
 
+@pytest.mark.slow
 def test_maps_json_is_rounded_sorted_and_stable():
     r = _map(MapOptions(confirm_steps=6))
     doc = maps_document({"slope_offset": r})
@@ -120,6 +122,7 @@ def test_maps_json_is_rounded_sorted_and_stable():
                text.split('"labels": [\n')[1].split("]")[0].splitlines()[:len(AXIS.values)])
 
 
+@pytest.mark.slow
 def test_png_is_byte_deterministic(tmp_path):
     from pipeline.stability.plots import map_figure_bytes
 

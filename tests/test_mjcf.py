@@ -12,6 +12,8 @@ from pipeline.design.bom import SegmentName
 from pipeline.design.build import compute
 from pipeline.design.massprops import total
 
+pytestmark = pytest.mark.mujoco
+
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
 

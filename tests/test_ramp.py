@@ -9,6 +9,8 @@ import pytest
 
 from pipeline.sim3d import mjcf, ramps
 
+pytestmark = pytest.mark.mujoco
+
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
 
@@ -110,6 +112,7 @@ def test_far_outside_envelope_falls_with_named_outcome(built, spec):
     assert res.detail
 
 
+@pytest.mark.slow
 def test_cli_ramp_json(capsys):
     import json
 

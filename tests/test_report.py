@@ -44,6 +44,7 @@ def _md_table_row(md: str, first_cell: str) -> list[str]:
     raise AssertionError(f"no table row {first_cell!r}")
 
 
+@pytest.mark.slow
 def test_numbers_equal_the_pipeline(workspace):
     bom, out = workspace
     r = build(bom, out, progress=False).design
@@ -86,6 +87,7 @@ def test_numbers_equal_the_pipeline(workspace):
         assert title in rep.html
 
 
+@pytest.mark.slow
 def test_a_bom_change_shows_in_what_changed(workspace):
     bom, out = workspace
     build(bom, out, progress=False)
@@ -117,6 +119,7 @@ def test_a_bom_change_shows_in_what_changed(workspace):
     assert "Nothing changed" in third.md
 
 
+@pytest.mark.slow
 def test_missing_inputs_say_not_available(workspace):
     bom, out = workspace
     rep = render(collect(_opts(bom, out)))
@@ -128,6 +131,7 @@ def test_missing_inputs_say_not_available(workspace):
     assert rep.data["verdict"]["stress"] == "UNKNOWN"
 
 
+@pytest.mark.slow
 def test_stale_map_is_flagged_and_used(workspace):
     """A maps.json map computed for another design is shown, marked stale; its margin is
     read from its walk mask (closed form: distance to the nearest failing column)."""
@@ -160,6 +164,7 @@ def test_stale_map_is_flagged_and_used(workspace):
     assert targets_lo < targets_hi
 
 
+@pytest.mark.slow
 def test_stress_json_rows_and_verdict(workspace):
     """stress.json in pipeline/strength/stress.py's layout (rows: part, component, value + unit,
     thesis_mpa, safety_factor, passed) and a stress/<part>.png field picture."""
@@ -207,6 +212,7 @@ def test_diff_values_closed_form():
     assert flatten(None, None) == {}
 
 
+@pytest.mark.slow
 def test_deterministic_apart_from_the_timestamp(workspace):
     bom, out = workspace
     build(bom, out, progress=False)

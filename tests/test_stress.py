@@ -127,6 +127,7 @@ def test_axial_shaft_stress_is_f_over_a():
 
 
 # ----------------------------------------------------------------------------- fall load
+@pytest.mark.slow
 def test_fall_load_is_factor_times_bom_mass_times_g(tmp_path):
     from pipeline.design.build import compute
 
@@ -143,6 +144,7 @@ def test_fall_load_is_factor_times_bom_mass_times_g(tmp_path):
 
 
 # ----------------------------------------------------------------------------- gate
+@pytest.mark.slow
 def test_gate_fails_naming_the_weak_part(tmp_path):
     d = copy_bom(tmp_path, SMALL, (r"^stress_safety_factor:\s*[0-9.]+", "stress_safety_factor: 50"))
     value, limit, passed, detail = stress.gate_criterion(d)
@@ -157,12 +159,14 @@ def test_gate_fails_naming_the_weak_part(tmp_path):
     assert crit.passed is False and "hip_shaft_inner_flying" in crit.detail
 
 
+@pytest.mark.slow
 def test_gate_fails_when_the_load_factor_is_raised_100x(tmp_path):
     d = copy_bom(tmp_path, SMALL, (r"^fall_load_factor:\s*[0-9.]+", "fall_load_factor: 300"))
     _, _, passed, detail = stress.gate_criterion(d)
     assert passed is False and "hip_shaft_inner_flying" in detail
 
 
+@pytest.mark.slow
 def test_cli_writes_deterministic_json_and_exits_1_on_failure(tmp_path, capsys):
     from pipeline.cli import main
 
@@ -238,6 +242,7 @@ def test_default_load_file_is_valid_and_covers_table_4_1():
                              0.933, 24.177, 10.515, 99.81, 178.073])
 
 
+@pytest.mark.slow
 def test_refinement_not_converged_is_reported(tmp_path):
     text = """\
 settings: {refine_levels: 2, target_elements: 300, convergence_tolerance: 1.0e-9}

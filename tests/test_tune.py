@@ -41,6 +41,7 @@ def test_lever_rule(dm):
     assert w1.outer == w0.outer
 
 
+@pytest.mark.slow
 def test_nominal_objective_improves_within_limits(dm):
     r = tune_nominal(dm, dm.bom.targets)
     lo, hi = dm.bounds
@@ -50,6 +51,7 @@ def test_nominal_objective_improves_within_limits(dm):
         float(np.sum(nominal_residuals(r.walker_after, dm.bom.targets) ** 2)))
 
 
+@pytest.mark.slow
 def test_yaml_round_trip_writes_only_positions(dm, tmp_path):
     text = (REPO / "bom" / "assembly.yaml").read_text()
     r = tune_nominal(dm, dm.bom.targets)
