@@ -63,6 +63,7 @@ def test_fixed_point_converges_with_tolerance():
     assert np.max(np.abs(pts[1] - pts[2])) < np.max(np.abs(pts[0] - pts[2]))
 
 
+@pytest.mark.slow
 def test_period_doubling_between_4_and_5_degrees():
     slopes = np.radians(np.arange(3.0, 5.01, 0.25))
     c = continue_in_slope(M, slopes, find_gait(M, slopes[0]).state)

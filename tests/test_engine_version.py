@@ -29,6 +29,7 @@ def _rewrite_hint(golden, key):
                     f".venv/bin/python tests/engine_fingerprint.py --write")
 
 
+@pytest.mark.slow
 def test_kneed_engine_behaviour_matches_its_version(golden):
     _rewrite_hint(golden, "kneed_engine")
     inputs = {k: v["x0"] for k, v in golden["kneed"].items()}

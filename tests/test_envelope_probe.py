@@ -36,6 +36,7 @@ def test_probe_matches_the_published_stable_range(prober, c, ok):
         assert f"{deg:.3g} deg" in r.reason, r.reason
 
 
+@pytest.mark.slow
 def test_a_side_ending_at_the_physical_bound_without_failure_does_not_limit():
     """A parameter that cannot go lower (e.g. I_H ≥ 0) near its bound: the walker still
     walks at the bound, so the margin is the distance above (0.0151 − 0.008 here)."""
