@@ -49,6 +49,7 @@ def _console_errors(stderr: str) -> list[str]:
             or "Failed to load resource" in l]
 
 
+@pytest.mark.slow
 def test_report_renders_in_chromium(tmp_path, monkeypatch):
     monkeypatch.setenv("PDW_CACHE_DIR", str(REPO / ".cache" / "pdw"))
     bom = tmp_path / "bom"
