@@ -4,8 +4,8 @@ optional modules), and the code and docs cite the thesis and the repository, not
 tickets and briefs they were written from.
 
 The checks parse the sources with ``ast`` (nothing is imported) and print every violation
-as ``path:line: message``. The first test of each check runs it on a small synthetic tree,
-so a checker that silently finds nothing fails too.
+as ``path:line: message``. One test first runs every checker on a small synthetic tree
+with known violations, so a checker that silently finds nothing fails too.
 """
 
 from __future__ import annotations
@@ -20,7 +20,8 @@ import pytest
 
 REPO = Path(__file__).resolve().parents[1]
 
-# The code under the rules: the pipeline packages and the part generators.
+# The code under the import rules: the pipeline packages and the part generators (tests
+# may reach into any stage, and import lazily, to test it).
 SOURCE_DIRS = ("pipeline", "parts")
 
 # A module may import from its own stage and from any stage of a lower rank. Stages of
@@ -39,9 +40,11 @@ STAGE_RANK = {
 }
 
 # (importing stage, imported stage) pairs of siblings that are allowed, with the reason.
-# Empty: stability, strength and sim3d each depend only on design and dynamics; whatever
-# combines their results (the envelope gate with the stress verdict, the report) lives in
-# report or cli.
+# Empty: stability, strength and sim3d each depend only on the stages below them, and what
+# combines their results (the gate with the stress verdict, the report) lives in report or
+# cli. The one sibling import found, sim3d.compare3d taking the maps' version constant for
+# its cache key, is a constant to move down (next to the engine versions), not a reason
+# for sim3d to depend on stability.
 ALLOWED_SIBLING_IMPORTS: dict[tuple[str, str], str] = {}
 
 # Imported inside functions on purpose: slow to import or needed by one command only.
