@@ -53,11 +53,11 @@ def _best_ms(f, n=40, repeat=9):
 
 def _stride_times(spec, slope):
     """(stride, replay, recording) [ms] at the fast engine's fixed point at ``slope``."""
-    from pipeline.stability.maps import _solve
+    from pipeline.stability.maps import solve_gait
     from pipeline.dynamics.gait import local_stride_map, stride_map
 
     model = spec.model()
-    g = _solve(model, slope, spec.guess(slope))
+    g = solve_gait(model, slope, spec.guess(slope))
     if not g.walks:
         return None
     x = np.asarray(g.state)
@@ -128,7 +128,8 @@ def main() -> int:
     print(f"full map set: {len(reqs)} maps, {full} cells; at the sample rate on {a.jobs} "
           f"processes: {full / (rate * a.jobs) / 60:.1f} min")
     if a.map or a.all:
-        from pipeline.stability.maps import compute_maps, make_executor
+        from pipeline.core.executors import make_executor
+        from pipeline.stability.maps import compute_maps
         names = None if a.all else [a.param]
         qs = requests_from_targets(spec, targets, opts, names)
         t0 = time.perf_counter()

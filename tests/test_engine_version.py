@@ -48,7 +48,8 @@ def test_map_classification_matches_its_version(golden):
     _rewrite_hint(golden, "maps")
     _rewrite_hint(golden, "kneed_engine")
     diff = F.compare_map_column(golden["map_column"], F.map_column())
-    assert not diff, BUMP.format(what="MAPS_VERSION in pipeline/stability/maps.py") + "\n".join(diff)
+    assert not diff, BUMP.format(what="MAPS_VERSION in pipeline/stability/maps/__init__.py") + \
+        "\n".join(diff)
 
 
 def test_guard_sees_a_change_of_the_error_control(golden):

@@ -10,7 +10,8 @@ import pytest
 from pipeline.stability.envelope import (CheckReport, Criterion, MarginJob, ProbeResult, bisect_margin,
                                locked_leg_alignment, margin_from_mask, required_columns_ok,
                                run_margin_job)
-from pipeline.stability.maps import MapOptions, SimplestSpec
+from pipeline.stability.maps import MapOptions
+from simplest_spec import SimplestSpec
 from pipeline.model import thesis_leg
 
 VALUES = np.round(np.arange(0.0, 1.0001, 0.1), 10)   # 0, 0.1, ..., 1.0

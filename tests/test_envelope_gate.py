@@ -72,7 +72,13 @@ def test_maps_cli_tiny_grid_writes_png_json_and_caches(tmp_path, capsys, monkeyp
     t = re.sub(r"I_H:  \{unit: kg\*m\^2, nominal: 0.0, range: \[0.0, 1.0\], step: 0.05\}",
                "I_H:  {unit: kg*m^2, nominal: 0.0, range: [0.0, 1.0], step: 0.5}", t)
     (bom / "targets.yaml").write_text(t)
-    monkeypatch.setenv("PDW_MAPS_CACHE_DIR", str(tmp_path / "mapcache"))
+    # an empty store for the maps, sharing the repository's parts cache
+    parts = Path(os.environ["PDW_CACHE_DIR"]) / "parts"
+    parts.mkdir(parents=True, exist_ok=True)
+    store = tmp_path / "store"
+    store.mkdir()
+    (store / "parts").symlink_to(parts, target_is_directory=True)
+    monkeypatch.setenv("PDW_CACHE_DIR", str(store))
     out = tmp_path / "maps"
     args = ["maps", "--bom", str(bom), "--only", "I_H", "--jobs", "1", "--steps", "3",
             "--out", str(out)]

@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from pipeline.stability.envelope import Prober
-from pipeline.stability.maps import MapOptions, SimplestSpec, classify_slopes
+from pipeline.stability.maps import MapOptions, classify_slopes
+from simplest_spec import SimplestSpec
 from pipeline.dynamics.outcomes import Outcome, StepResult
 
 SLOPES = (0.004, 0.008)

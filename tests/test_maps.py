@@ -5,14 +5,20 @@ shift / scale the slope, so the expected walking region of every cell is known."
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from pipeline.dynamics.outcomes import CELL_OUTCOMES, Outcome
-from pipeline.stability.maps import (CellResult, MapCache, MapOptions, MapRequest, Method,
-                           ParameterAxis, SimplestSpec, axis_values, classify_slopes,
-                           compute_maps, map_key, maps_document, parameter_axis)
+from pipeline.model import thesis_nominal
+from pipeline.stability.maps import (CellResult, KneedSpec, Legs, MapCache, MapOptions,
+                                     MapRequest, Method, ParameterAxis, axis_values,
+                                     classify_slopes, compute_maps, map_key, maps_document,
+                                     parameter_axis, predict_jacobian, requests_from_targets)
+from simplest_spec import OffsetSimplest, SimplestSpec
+
+COMMITTED_MAPS = Path(__file__).resolve().parents[1] / "generated" / "maps" / "maps.json"
 
 GARCIA_MAX = 0.0151
 OPTS = MapOptions(confirm_steps=6)
@@ -99,7 +105,7 @@ def test_cache_hit_and_one_map_recomputed(tmp_path):
             MapRequest(_axis("slope_scale", (1.0,), 1.0), slopes, (0.009,))]
     first = compute_maps(spec, reqs, OPTS, cache=cache)
     assert not any(r.cached for r in first.values())
-    assert len(list(tmp_path.glob("*.json"))) == 2
+    assert len(list((tmp_path / "maps").glob("*.json"))) == 2
     second = compute_maps(spec, reqs, OPTS, cache=cache)
     assert all(r.cached for r in second.values())
     for n in first:
@@ -123,9 +129,7 @@ def test_maps_json_document(offset_map):
 
 def test_unreached_cells_are_classified_by_a_walk():
     """With no seed at all, every cell is classified (walk from the guess, then Newton)."""
-    from pipeline.stability.maps import _OffsetSimplest
-
-    model = _OffsetSimplest(0.0)
+    model = OffsetSimplest(0.0)
     slopes = (-0.01, 0.009)
     gaits, cells = classify_slopes(model, slopes, [], SimplestSpec().guess, OPTS)
     assert cells[1].walks and gaits[1] is not None
@@ -142,9 +146,6 @@ def test_axis_values_and_design_centring():
 
 
 def test_kneed_axis_centred_on_design_and_shifted_at_zero():
-    from pipeline.stability.maps import KneedSpec, Legs
-    from pipeline.model import thesis_nominal
-
     w = thesis_nominal().with_values({"outer.m_U": 0.40, "inner.m_U": 0.44, "I_H": 0.01})
     spec = KneedSpec(w)
     ax = parameter_axis(spec, "m_U", (0.32, 0.52), 0.005, 0.42, MapOptions(), 0.0)
@@ -168,8 +169,6 @@ def test_cell_roundtrip():
 def test_newton_start_jacobian_is_linear_in_the_slope():
     """predict_jacobian extrapolates the last two cells' Jacobians linearly in the slope
     (exact on J(s) = J0 + s J1) and falls back to the neighbour's with fewer than two."""
-    from pipeline.stability.maps import predict_jacobian
-
     J0 = np.array([[0.3, 0.1], [-0.2, 0.5]])
     J1 = np.array([[1.0, -2.0], [0.5, 3.0]])
     cells = [(-0.02, J0 - 0.02 * J1), (-0.03, J0 - 0.03 * J1)]
@@ -179,3 +178,31 @@ def test_newton_start_jacobian_is_linear_in_the_slope():
     assert predict_jacobian([], -0.045, None) is None
     # a cell whose multipliers failed carries no Jacobian
     assert predict_jacobian([(-0.02, None), cells[1]], -0.045, fb) is fb
+
+
+def test_cache_lives_in_the_pipeline_store(tmp_path, monkeypatch):
+    """The default map cache is ``Store("maps")`` under ``$PDW_CACHE_DIR``; ``None``
+    holds nothing."""
+    monkeypatch.setenv("PDW_CACHE_DIR", str(tmp_path))
+    cache = MapCache()
+    cache.put("abc", {"cache_key": "abc"})
+    assert json.loads((tmp_path / "maps" / "abc.json").read_text()) == {"cache_key": "abc"}
+    assert cache.get("abc") == {"cache_key": "abc"} and cache.get("other") is None
+    (tmp_path / "maps" / "torn.json").write_text('{"cache_key": ')
+    assert cache.get("torn") is None
+    empty = MapCache(None)
+    empty.put("abc", {"cache_key": "abc"})
+    assert empty.get("abc") is None
+
+
+def test_committed_maps_match_the_default_design(built):
+    """Every map in the committed ``generated/maps/maps.json`` carries the key computed now
+    for the default design with ``pdw maps``'s default options: ``pdw check`` reuses a
+    committed map only when they match, so a change of the key (or of the design without
+    recomputing the maps) fails here."""
+    committed = json.loads(COMMITTED_MAPS.read_text())["maps"]
+    spec, opts = KneedSpec(built.derivation.walker), MapOptions()
+    reqs = requests_from_targets(spec, built.bom.targets, opts)
+    assert sorted(committed) == sorted(r.axis.name for r in reqs)
+    for r in reqs:
+        assert committed[r.axis.name]["cache_key"] == map_key(spec, r, opts), r.axis.name

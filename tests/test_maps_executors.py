@@ -1,10 +1,11 @@
 """The local process pool and the Dask executor (on a LocalCluster) give the same labels
-as the inline executor."""
+as the inline executor; ``make_executor`` picks them by name."""
 
 import pytest
 
-from pipeline.stability.maps import (InlineExecutor, LocalExecutor, MapOptions, MapRequest, ParameterAxis,
-                           SimplestSpec, compute_maps)
+from pipeline.core.executors import DaskExecutor, InlineExecutor, LocalExecutor, make_executor
+from pipeline.stability.maps import MapOptions, MapRequest, ParameterAxis, compute_maps
+from simplest_spec import SimplestSpec
 
 OPTS = MapOptions(confirm_steps=4)
 AXIS = ParameterAxis("slope_offset", "rad", (-0.002, 0.0, 0.002), 0.0, 0.0, 0.004,
@@ -32,8 +33,28 @@ def test_local_process_pool_same_labels(inline_labels):
 
 
 def test_dask_local_cluster_same_labels(inline_labels):
-    pytest.importorskip("distributed")
-    from pipeline.stability.maps import DaskExecutor
-
     with DaskExecutor(None, jobs=2) as ex:
         assert _labels(ex) == inline_labels
+
+
+def _fails(x):
+    raise ArithmeticError(f"job {x} failed")
+
+
+def test_inline_executor_runs_at_submission_and_reraises():
+    ex = InlineExecutor()
+    ok, bad = ex.submit(abs, -3), ex.submit(_fails, 7)
+    done, pending = ex.wait_first({ok, bad})
+    assert done == {ok, bad} and not pending
+    assert ok.result() == 3
+    with pytest.raises(ArithmeticError, match="job 7 failed"):
+        bad.result()
+
+
+def test_make_executor_by_name():
+    assert isinstance(make_executor("local", 1), InlineExecutor)
+    with make_executor("local", 2) as ex:
+        assert isinstance(ex, LocalExecutor)
+        assert ex.submit(abs, -2).result() == 2
+    with pytest.raises(ValueError, match="unknown executor 'threads'"):
+        make_executor("threads", 2)

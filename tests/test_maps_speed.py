@@ -4,7 +4,7 @@
 * the confirming walk's early exit (``walks(..., fixed_point=...)``): it stops only when
   the state is back within the tolerance of the fixed point, after the number of strides
   the largest multiplier predicts;
-* ``maps._solve`` (Newton once, multipliers only for reported cells) equals ``find_gait``;
+* ``maps.solve_gait`` (Newton once, multipliers only for reported cells) equals ``find_gait``;
 * labels with and without the early exit are identical;
 * the committed outputs are byte-deterministic (JSON rounding, PNG metadata).
 """
@@ -15,10 +15,12 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.stability.maps import (MapOptions, MapRequest, ParameterAxis, SimplestSpec,
-                           _solve, compute_maps, dumps_maps_json, maps_document, round_floats)
 from pipeline.dynamics.gait import find_gait, walks
 from pipeline.dynamics.simplest import SimplestWalker
+from pipeline.stability.maps import (MapOptions, MapRequest, ParameterAxis, compute_maps,
+                                     dumps_maps_json, maps_document, round_floats, solve_gait)
+from pipeline.stability.plots import map_figure_bytes
+from simplest_spec import SimplestSpec
 
 GAMMA = 0.009          # stable long-period gait, max|λ| ≈ 0.4 (published: 0.0151 loses it)
 UNSTABLE_GAMMA = 0.018  # past the period doubling
@@ -64,14 +66,14 @@ def test_early_exit_never_fires_on_an_unstable_gait():
 def test_solve_equals_find_gait(gait):
     m, g = gait
     guess = g.state * (1 + 2e-2)
-    a = _solve(m, GAMMA, guess)
+    a = solve_gait(m, GAMMA, guess)
     b = find_gait(m, GAMMA, guess, settle_steps=0, try_period_two=False, central=False)
     assert a.outcome is b.outcome
     assert np.array_equal(a.state, b.state)
     assert np.array_equal(a.eigenvalues, b.eigenvalues)
     assert a.step_length == b.step_length and a.speed == b.speed
     # and both fail the same way where there is no gait (uphill)
-    c, d = _solve(m, -0.005, guess), find_gait(m, -0.005, guess, settle_steps=0,
+    c, d = solve_gait(m, -0.005, guess), find_gait(m, -0.005, guess, settle_steps=0,
                                                 try_period_two=False)
     assert not c.walks and not d.walks
 
@@ -121,8 +123,6 @@ def test_maps_json_is_rounded_sorted_and_stable():
 
 
 def test_png_is_byte_deterministic(tmp_path):
-    from pipeline.stability.plots import map_figure_bytes
-
     r = _map(MapOptions(confirm_steps=6))
     a, b = map_figure_bytes(r, (0.004, 0.012)), map_figure_bytes(r, (0.004, 0.012))
     assert a[:8] == b"\x89PNG\r\n\x1a\n" and a == b

@@ -22,7 +22,6 @@ REPO = Path(__file__).resolve().parents[1]
 def workspace(tmp_path, monkeypatch):
     """A copy of bom/ and an empty generated/ in tmp_path; the repo's part cache."""
     monkeypatch.setenv("PDW_CACHE_DIR", str(REPO / ".cache" / "pdw"))
-    monkeypatch.setenv("PDW_MAPS_CACHE_DIR", str(tmp_path / "no-maps-cache"))
     bom = tmp_path / "bom"
     shutil.copytree(REPO / "bom", bom)
     out = tmp_path / "generated"

@@ -38,11 +38,11 @@ def _design(bom_dir: Path, sets):
 
 
 def _cache_dir(args):
-    from pipeline.stability.maps import MapCache, default_cache_dir
+    from pipeline.stability.maps import MapCache
 
     if getattr(args, "no_cache", False):
         return MapCache(None)
-    return MapCache(default_cache_dir(REPO_ROOT))
+    return MapCache()
 
 
 def _map_sources(args):
@@ -70,7 +70,7 @@ def _options(args):
 
 
 def _executor(args):
-    from pipeline.stability.maps import make_executor
+    from pipeline.core.executors import make_executor
 
     jobs = args.jobs or os.cpu_count() or 1
     if jobs < 1:
@@ -98,7 +98,8 @@ def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
                         "linear; 0: always walk all steps)")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
     p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
-    p.add_argument("--no-cache", action="store_true", help="neither read nor write .cache/maps")
+    p.add_argument("--no-cache", action="store_true",
+                   help="neither read nor write the map cache (.cache/pdw/maps)")
 
 
 def register(sub) -> None:

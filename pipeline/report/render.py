@@ -696,7 +696,7 @@ def _previous_values(out_dir: Path) -> tuple[dict | None, str]:
 def collect(opts: ReportOptions, previous: tuple[dict | None, str] | None = None) -> Report:
     """Gather every section's data and figures (see the module docstring)."""
     from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, compute
-    from pipeline.stability.maps import default_cache_dir
+    from pipeline.core.store import default_root
     from pipeline.report.plots import (leg_alignment_figure, margins_figure, mass_share_figure,
                                       segment_figure)
 
@@ -737,7 +737,7 @@ def collect(opts: ReportOptions, previous: tuple[dict | None, str] | None = None
                          for leg, l in legs.items()]
     figs["alignment"] = leg_alignment_figure(legs)
     # 5: stability
-    cache_dir = opts.maps_cache_dir if opts.maps_cache_dir is not None else default_cache_dir(REPO_ROOT)
+    cache_dir = opts.maps_cache_dir if opts.maps_cache_dir is not None else default_root()
     maps = maps_section(walker, targets, maps_dir, cache_dir)
     from pipeline.stability.plots import map_figure_bytes
     for it in maps["items"]:

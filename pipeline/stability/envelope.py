@@ -23,10 +23,12 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from pipeline.core.executors import InlineExecutor
 from pipeline.dynamics.outcomes import Outcome
-from pipeline.stability.maps import (MAP_PARAMETERS, CellResult, KneedSpec, MapCache, MapOptions,
-                           MapResult, classify_slopes, map_key, requests_from_targets, run_seed,
-                           SeedJob, seed_order)
+from pipeline.stability.maps import (LOWER_BOUND, MAP_PARAMETERS, CellResult, KneedSpec, MapCache,
+                                     MapOptions, MapResult, SeedJob, classify_slopes, fixed_point,
+                                     incline_slopes, jacobian_of, map_key, requests_from_targets,
+                                     run_seed, seed_order)
 from pipeline.model import PlanarLeg, PlanarWalker
 
 
@@ -221,8 +223,6 @@ class Prober:
         to first order); a step whose Newton fails is halved, up to ``max_halvings``
         times. Returns (gait, cell), or None if the continuation does not reach ``value``.
         """
-        from pipeline.stability.maps import _fixed_point, _jacobian_of
-
         x = next((s for i, s in self.known[near] if i == j), None)
         if x is None:
             return None
@@ -234,17 +234,17 @@ class Prober:
         while abs(value - v) > 1e-12 * max(1.0, abs(value)):
             step = h if abs(h) < abs(value - v) else value - v
             guess = x if x_prev is None else x + (x - x_prev) * (step / h_prev)
-            g = _fixed_point(self._model(v + step), s, guess, J)
+            g = fixed_point(self._model(v + step), s, guess, J)
             if g.state is None:
                 if x_prev is not None:   # the secant may overshoot: try the plain guess
-                    g = _fixed_point(self._model(v + step), s, x, J)
+                    g = fixed_point(self._model(v + step), s, x, J)
                 if g.state is None:
                     h = 0.5 * step
                     if abs(h) < h_min:
                         return None   # the branch ends (or turns) before ``value``
                     continue
             x_prev, h_prev, x, v = x, step, g.state, v + step
-            J = _jacobian_of(g)
+            J = jacobian_of(g)
             h = step * 1.5 if abs(step * 1.5) <= abs(total / self.substeps) else total / self.substeps
         gs, cs = classify_slopes(self._model(value), (s,), [(0, x)], self.spec.guess,
                                  self.options)
@@ -460,8 +460,6 @@ class CheckReport:
 def required_slopes(targets, step_deg: float | None = None) -> tuple[float, ...]:
     """Map inclines inside ``walk_incline_deg`` [rad]; thinned to every ``step_deg`` (the
     interval's ends always kept) when given."""
-    from pipeline.stability.maps import incline_slopes
-
     lo, hi = sorted(targets.walk_incline_rad)
     s = [x for x in incline_slopes(targets) if lo - 1e-12 <= x <= hi + 1e-12]
     if not s:
@@ -487,8 +485,6 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                  stress: Criterion | None = None, progress: bool = False) -> CheckReport:
     """Run the gate (see ``pdw check``): walking on the required inclines, every swept
     parameter's margin, the stress verdict (when given), and the efficiency report."""
-    from pipeline.stability.maps import InlineExecutor, _LOWER_BOUND
-
     t0 = time.perf_counter()
     spec = KneedSpec(walker, engine=engine)
     cache = cache or MapCache(None)
@@ -531,7 +527,7 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                                   t.margin, "design", "the design does not walk"))
         else:
             job = MarginJob(spec, a.name, a.unit, a.design, a.width, t.margin, thin,
-                            thin_seeds, options, _LOWER_BOUND.get(a.name), a.step / 4)
+                            thin_seeds, options, LOWER_BOUND.get(a.name), a.step / 4)
             # the two directions are independent jobs (twice the parallelism)
             for direction in (-1, 1):
                 jobs[executor.submit(_margin_side_task, (job, direction))] = job

@@ -9,12 +9,18 @@ shaded.
 
 from __future__ import annotations
 
-import math
+import io
 from pathlib import Path
 
-import numpy as np
+import matplotlib
 
-from pipeline.stability.maps import MapResult
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.colors import ListedColormap  # noqa: E402
+
+from pipeline.core.atomic import write_bytes  # noqa: E402
+from pipeline.stability.maps import MapResult  # noqa: E402
 
 
 def _edges(v: np.ndarray) -> np.ndarray:
@@ -27,13 +33,6 @@ def _edges(v: np.ndarray) -> np.ndarray:
 def map_figure_bytes(result: MapResult, walk_incline_deg: tuple[float, float] | None = None,
                      title: str | None = None) -> bytes:
     """The map's PNG as bytes (deterministic metadata)."""
-    import io
-
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import ListedColormap
-
     a = result.axis
     x = np.asarray(a.values, dtype=float)
     y = np.degrees(np.asarray(result.slopes, dtype=float))
@@ -85,8 +84,7 @@ def map_figure_bytes(result: MapResult, walk_incline_deg: tuple[float, float] | 
 
 def write_map_png(result: MapResult, path: Path | str,
                   walk_incline_deg: tuple[float, float] | None = None) -> Path:
-    from pipeline.core.atomic import write_bytes
-
+    """Write the map's PNG to ``path``; returns the path."""
     path = Path(path)
     write_bytes(path, map_figure_bytes(result, walk_incline_deg))
     return path
