@@ -76,7 +76,7 @@ class DaskExecutor(Executor):
 
     def __init__(self, address: str | None = None, jobs: int | None = None):
         try:
-            from distributed import Client, LocalCluster  # optional dependency
+            from distributed import Client, LocalCluster  # heavy: only when used
         except ImportError as e:  # pragma: no cover
             raise RuntimeError("the dask executor needs `dask[distributed]`") from e
         self.cluster = None
@@ -92,7 +92,7 @@ class DaskExecutor(Executor):
         return self.client.submit(fn, arg, pure=False)
 
     def wait_first(self, futures):
-        from distributed import wait  # optional dependency
+        from distributed import wait  # heavy: only when used
 
         r = wait(list(futures), return_when="FIRST_COMPLETED")
         return set(r.done), set(r.not_done)

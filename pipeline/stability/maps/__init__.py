@@ -49,9 +49,7 @@ of the parameter, the walker parameters, the grid, the options and the behaviour
 (``KneedSpec.version``: the engine's, and ``MAPS_VERSION``).
 """
 
-# Behaviour version of the cell classification (this package and the Newton, continuation
-# and walks of pipeline.dynamics.gait): bump it when a cell's result changes.
-MAPS_VERSION = 6
+MAPS_VERSION = 6  # behaviour version of the cells' classification: bump when a cell changes
 
 from pipeline.dynamics.outcomes import Outcome  # noqa: E402
 from pipeline.stability.maps.axes import (LOWER_BOUND, MAP_PARAMETERS, MapRequest,  # noqa: E402
