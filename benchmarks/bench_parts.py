@@ -33,7 +33,7 @@ def per_part_times(bom_dir: Path) -> list[tuple[float, float, str, int]]:
         t0 = time.perf_counter()
         solid = build_part(p.generator, p.params)
         t1 = time.perf_counter()
-        mp.fdm_props(solid, p.material.density_kg_m3, mp.FdmSettings.from_print(p.print))
+        mp.fdm_props(solid, p.material.density_kg_m3, p.print)
         t2 = time.perf_counter()
         rows.append((t1 - t0, t2 - t1, name, solid.num_tri()))
     return sorted(rows, key=lambda r: -(r[0] + r[1]))
@@ -48,7 +48,7 @@ def compare_minkowski(bom_dir: Path, name: str) -> None:
     from pipeline.design import massprops as mp
 
     p = load_bom(bom_dir).printed[name]
-    s = mp.FdmSettings.from_print(p.print)
+    s = p.print
     rho = p.material.density_kg_m3
     solid = build_part(p.generator, p.params)
     t0 = time.perf_counter()

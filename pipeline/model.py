@@ -3,7 +3,7 @@
 Everything here is SI (kg, m, s, rad). A planar walker has two planar legs, ``outer``
 (the outer pair of physical legs, thighs joined by the CF rod, shanks belt-coupled) and
 ``inner`` (the rigidly joined inner pair), and a hip. The symbols follow the thesis
-(FACTS section 2 and Table 3-2):
+(its Table 3-2):
 
 Per leg (``PlanarLeg``), in the segment's own frame, sagittal plane:
   m_U   thigh mass [kg]
@@ -30,15 +30,44 @@ axis [kg m^2], g gravity [m/s^2].
 
 Parameter names as used by ``--set`` and ``generated/params.yaml``: ``outer.m_U`` sets one
 leg, ``m_U`` sets both, ``M``, ``I_H`` and ``g`` set the hip and gravity.
+
+Where the thesis's numbers live. Table 3-2 (the nominal value, sweep range and sweep step
+of each parameter it lists) is written once, in ``bom/targets.yaml`` (its ``parameters``),
+and read from there by :func:`table_3_2`; nothing here repeats it. It stays in that file
+because the file is the design input that uses it (the stability maps sweep its ranges,
+``generated/params.yaml`` measures the design against its nominal values) and because the
+file's bytes are part of the BOM hash written into ``generated/``, so moving the table out
+would change every output. This module holds what the table does not give: each
+parameter's unit and meaning (:data:`SPECS`), and our values of the parameters the thesis
+does not tabulate (l_UX, foot_arc, knee_stop, g). Table 3-1 (the thesis's initial state)
+is used only as the dynamics' first guess and is written once, as :data:`TABLE_3_1`.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, fields, replace
+from types import MappingProxyType
 from typing import Iterable, Mapping
 
+from pipeline.core.errors import ValidationError
+from pipeline.core.store import REPO_ROOT
+from pipeline.core.units import GRAVITY_M_S2
+from pipeline.core.validate import YamlMap, unknown_name
+from pipeline.core.yamlsrc import load_yaml_source
+
 LEG_NAMES = ("outer", "inner")
+
+# Table 3-2 (module docstring): the file, and the parameters it lists.
+TABLE_3_2_FILE = REPO_ROOT / "bom" / "targets.yaml"
+TABLE_3_2 = ("m_U", "I_U", "L_U", "l_U", "m_B", "I_B", "L_B", "l_B", "l_BX", "k", "d", "I_H",
+             "M", "R", "eps")
+TABLE_3_2_KEYS = ("unit", "nominal", "range", "step")  # of one row
+
+# The knee angle at which the stop engages: ours (the thesis's knee locks at 0), one degree
+# of hyperextension designed into the printed stop [rad].
+KNEE_STOP_RAD = math.radians(1.0)
 
 
 class ParameterError(ValueError):
@@ -46,40 +75,76 @@ class ParameterError(ValueError):
 
 
 @dataclass(frozen=True)
+class TableRow:
+    """One row of Table 3-2, in the parameter's SI unit: the nominal value, and the sweep
+    range and step of its stability map (both None when the thesis does not sweep it)."""
+
+    nominal: float
+    range: tuple[float, float] | None
+    step: float | None
+
+
+@dataclass(frozen=True)
 class ParamSpec:
-    """Metadata of one planar parameter: unit, description, thesis nominal, map sweep."""
+    """One planar parameter: name, SI unit, meaning, and where its nominal value is.
+
+    A parameter of Table 3-2 (``own_nominal`` and ``nominal_of`` both None) has the
+    nominal, range and step of :func:`table_3_2`. Any other has ``own_nominal`` (our
+    value) or the nominal of the parameter named ``nominal_of``, and no range or step.
+    """
 
     name: str
     unit: str
     description: str
-    nominal: float
-    range: tuple[float, float] | None = None
-    step: float | None = None
+    own_nominal: float | None = None
+    nominal_of: str | None = None
+
+    @property
+    def tabulated(self) -> bool:
+        """Whether Table 3-2 lists this parameter."""
+        return self.own_nominal is None and self.nominal_of is None
+
+    @property
+    def nominal(self) -> float:
+        if self.nominal_of is not None:
+            return SPECS[self.nominal_of].nominal
+        if self.own_nominal is not None:
+            return self.own_nominal
+        return table_3_2()[self.name].nominal
+
+    @property
+    def range(self) -> tuple[float, float] | None:
+        return table_3_2()[self.name].range if self.tabulated else None
+
+    @property
+    def step(self) -> float | None:
+        return table_3_2()[self.name].step if self.tabulated else None
 
 
-# Table 3-2 of the thesis (FACTS section 2); knee_stop and l_UX are ours (FACTS section 7).
 LEG_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec("m_U", "kg", "thigh mass", 0.42, (0.32, 0.52), 0.005),
-    ParamSpec("I_U", "kg*m^2", "thigh inertia about its CoM", 0.0028, (0.0015, 0.0078), 0.00025),
-    ParamSpec("L_U", "m", "thigh length", 0.2760, (0.226, 0.326), 0.0025),
-    ParamSpec("l_U", "m", "thigh CoM offset along axis from hip", 0.12, (0.10, 0.14), 0.001),
-    ParamSpec("l_UX", "m", "thigh CoM offset across axis (forward)", 0.0),
-    ParamSpec("m_B", "kg", "shank+foot mass", 0.26, (0.1804, 0.3404), 0.004),
-    ParamSpec("I_B", "kg*m^2", "shank+foot inertia about its CoM", 0.0032, (0.0012, 0.0052), 0.0001),
-    ParamSpec("L_B", "m", "shank length knee to foot-circle point", 0.3240, (0.274, 0.374), 0.0025),
-    ParamSpec("l_B", "m", "shank CoM offset along axis from knee", 0.1411, (0.1211, 0.1611), 0.001),
-    ParamSpec("l_BX", "m", "shank CoM offset across axis (forward)", 0.0227, (0.0167, 0.0287), 0.0003),
-    ParamSpec("R", "m", "foot radius", 0.12),
-    ParamSpec("eps", "rad", "foot angle", 0.3662),
-    ParamSpec("foot_arc", "rad", "half-angle of the printed foot arc (thesis: assumed eps)", 0.3662),
-    ParamSpec("k", "N*m/rad", "knee-stop stiffness", 880.0, (490.0, 1270.0), 19.5),
-    ParamSpec("d", "N*m*s/rad", "knee-stop damping", 26.0, (16.0, 36.0), 0.5),
-    ParamSpec("knee_stop", "rad", "knee hyperextension at the stop", math.radians(1.0)),
+    ParamSpec("m_U", "kg", "thigh mass"),
+    ParamSpec("I_U", "kg*m^2", "thigh inertia about its CoM"),
+    ParamSpec("L_U", "m", "thigh length"),
+    ParamSpec("l_U", "m", "thigh CoM offset along axis from hip"),
+    # the thesis's thigh CoM is on the thigh axis
+    ParamSpec("l_UX", "m", "thigh CoM offset across axis (forward)", own_nominal=0.0),
+    ParamSpec("m_B", "kg", "shank+foot mass"),
+    ParamSpec("I_B", "kg*m^2", "shank+foot inertia about its CoM"),
+    ParamSpec("L_B", "m", "shank length knee to foot-circle point"),
+    ParamSpec("l_B", "m", "shank CoM offset along axis from knee"),
+    ParamSpec("l_BX", "m", "shank CoM offset across axis (forward)"),
+    ParamSpec("R", "m", "foot radius"),
+    ParamSpec("eps", "rad", "foot angle"),
+    ParamSpec("foot_arc", "rad", "half-angle of the printed foot arc (thesis: assumed eps)",
+              nominal_of="eps"),
+    ParamSpec("k", "N*m/rad", "knee-stop stiffness"),
+    ParamSpec("d", "N*m*s/rad", "knee-stop damping"),
+    ParamSpec("knee_stop", "rad", "knee hyperextension at the stop", own_nominal=KNEE_STOP_RAD),
 )
 HIP_SPECS: tuple[ParamSpec, ...] = (
-    ParamSpec("M", "kg", "hip mass", 2.839),
-    ParamSpec("I_H", "kg*m^2", "hip inertia about the hip axis", 0.0, (0.0, 1.0), 0.05),
-    ParamSpec("g", "m/s^2", "gravity", 9.81),
+    ParamSpec("M", "kg", "hip mass"),
+    ParamSpec("I_H", "kg*m^2", "hip inertia about the hip axis"),
+    ParamSpec("g", "m/s^2", "gravity", own_nominal=GRAVITY_M_S2),
 )
 SPECS: dict[str, ParamSpec] = {s.name: s for s in LEG_SPECS + HIP_SPECS}
 
@@ -90,6 +155,74 @@ TABLE_3_1 = {
     "psi_U": (-0.3141, 1.9556),
     "psi_K": (0.0057, -5.0567),
 }
+
+
+def read_table_row(m: YamlMap, spec: ParamSpec) -> TableRow | None:
+    """The Table 3-2 row of ``spec`` from its mapping ``m`` (keys :data:`TABLE_3_2_KEYS`:
+    ``unit`` must be the parameter's SI unit; ``range`` [low, high] around ``nominal``, or
+    absent/null when not swept; ``step`` > 0, required with a range and not wider than it).
+    None after recording the problems in ``m``'s file."""
+    unit = m.text("unit")
+    if unit is not None and unit != spec.unit:
+        m.reject("unit", unit, f"{spec.name} is in {spec.unit!r} (pipeline/model.py)")
+        unit = None
+    nominal = m.number("nominal")
+    good = unit is not None and nominal is not None
+    rng = None
+    if m.has("range") and m.d["range"] is not None:
+        rng = m.vector("range", n=2)
+        if rng is None:
+            good = False
+        elif not rng[0] < rng[1]:
+            m.reject("range", list(rng), "must be [low, high] with low < high")
+            good = False
+        elif nominal is not None and not rng[0] <= nominal <= rng[1]:
+            m.reject("nominal", nominal, f"must lie in its range {list(rng)}")
+            good = False
+    step_given = m.has("step") and m.d["step"] is not None
+    step = m.number("step", required=False, positive=True, nullable=True)
+    if step_given and step is None:
+        good = False
+    if rng is not None and not step_given:
+        if m.has("step"):
+            m.reject("step", None, "a parameter with a range needs a step > 0")
+        else:
+            m.get("step")  # reports the missing key
+        good = False
+    if rng is not None and step is not None and step > rng[1] - rng[0]:
+        m.reject("step", step, f"must not exceed the range width {rng[1] - rng[0]:.6g}")
+        good = False
+    return TableRow(nominal, rng, step) if good else None
+
+
+@functools.cache
+def table_3_2() -> Mapping[str, TableRow]:
+    """Table 3-2 as :data:`TABLE_3_2_FILE` gives it: parameter name → :class:`TableRow`.
+
+    Raises
+    ------
+    ValidationError
+        with ``"<file>:<line>: <key path>: <problem>"`` per problem of a row it reads
+        (the file's other keys are the BOM loader's to check).
+    """
+    src = load_yaml_source(TABLE_3_2_FILE)
+    rows: dict[str, TableRow] = {}
+    if not src.problems:
+        top = YamlMap(src, (), src.data, (), what="a mapping with the key parameters",
+                      free_keys=True)
+        entries = top.entries("parameters", "parameter") if top.ok else {}
+        for name in TABLE_3_2 if entries else ():
+            if name not in entries:
+                src.problem(("parameters",), f"missing parameter {name!r} (Table 3-2)")
+                continue
+            m = YamlMap(src, ("parameters", name), entries[name], TABLE_3_2_KEYS,
+                        what="a parameter mapping", free_keys=True)
+            row = read_table_row(m, SPECS[name]) if m.ok else None
+            if row is not None:
+                rows[name] = row
+    if src.problems:
+        raise ValidationError(src.problems)
+    return MappingProxyType(rows)
 
 
 @dataclass(frozen=True)
@@ -109,7 +242,7 @@ class PlanarLeg:
     eps: float
     k: float
     d: float
-    knee_stop: float = math.radians(1.0)
+    knee_stop: float = KNEE_STOP_RAD
     l_UX: float = 0.0
     foot_arc: float = 0.0
 
@@ -144,7 +277,7 @@ class PlanarWalker:
     inner: PlanarLeg
     M: float
     I_H: float = 0.0
-    g: float = 9.81
+    g: float = GRAVITY_M_S2
 
     def __post_init__(self) -> None:
         if not (math.isfinite(self.M) and self.M >= 0):
@@ -235,7 +368,7 @@ class PlanarWalker:
                 for leg in LEG_NAMES
             }
             hip = data["hip"]
-            g = val(data.get("g", 9.81))
+            g = val(data.get("g", GRAVITY_M_S2))
             return cls(outer=legs["outer"], inner=legs["inner"], M=val(hip["M"]),
                        I_H=val(hip.get("I_H", 0.0)), g=g)
         except (KeyError, TypeError) as e:
@@ -243,14 +376,7 @@ class PlanarWalker:
 
 
 def _unknown(name: str) -> str:
-    import difflib
-
-    allowed = sorted(param_names())
-    hint = difflib.get_close_matches(name, allowed, n=1)
-    msg = f"unknown parameter {name!r}"
-    if hint:
-        msg += f" (did you mean {hint[0]!r}?)"
-    return msg + f"; allowed: {', '.join(allowed)}"
+    return unknown_name("parameter", name, sorted(param_names()))
 
 
 def param_names() -> list[str]:
@@ -265,13 +391,15 @@ def thesis_leg() -> PlanarLeg:
 
 
 def thesis_nominal() -> PlanarWalker:
-    """Table 3-2 nominal walker: equal legs, M = 2.839 kg, I_H = 0, g = 9.81."""
+    """Table 3-2 nominal walker: equal legs, the table's M and I_H, g = 9.81 m/s^2."""
     leg = thesis_leg()
     return PlanarWalker(outer=leg, inner=leg, M=SPECS["M"].nominal, I_H=SPECS["I_H"].nominal,
                         g=SPECS["g"].nominal)
 
 
 __all__ = [
-    "HIP_SPECS", "LEG_NAMES", "LEG_SPECS", "ParamSpec", "ParameterError", "PlanarLeg",
-    "PlanarWalker", "SPECS", "TABLE_3_1", "param_names", "thesis_leg", "thesis_nominal",
+    "HIP_SPECS", "KNEE_STOP_RAD", "LEG_NAMES", "LEG_SPECS", "ParamSpec", "ParameterError",
+    "PlanarLeg", "PlanarWalker", "SPECS", "TABLE_3_1", "TABLE_3_2", "TABLE_3_2_FILE",
+    "TABLE_3_2_KEYS", "TableRow", "param_names", "read_table_row", "table_3_2", "thesis_leg",
+    "thesis_nominal",
 ]

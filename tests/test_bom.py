@@ -338,7 +338,7 @@ def test_many_problems_collected(tmp_path):
     probs = _problems(d)
     assert len(probs) == 3
     assert any("parts.hip_weight.mass_g" in p for p in probs)
-    assert any("materials.tpu.poisson" in p and "[0.0, 0.5]" in p for p in probs)
+    assert any("materials.tpu.poisson" in p and "0.7 (float) is outside [0, 0.5]" in p for p in probs)
     assert any("stress_safty_factor" in p and "did you mean 'stress_safety_factor'" in p for p in probs)
 
 

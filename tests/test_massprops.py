@@ -7,11 +7,12 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
-from pipeline.design.massprops import (FdmSettings, MassProps, box, cylinder, fdm_props, point_mass,
-                                solid_props, total, tube)
+from pipeline.core.units import MM
+from pipeline.design.bom import PrintSettings
+from pipeline.design.massprops import (MassProps, box, cylinder, fdm_props, point_mass,
+                                       solid_props, total, tube)
 
 RHO = 1270.0  # kg/m^3 (PETG-like)
-MM = 1e-3
 
 
 def regular_prism_closed_form(n: int, r_m: float, length_m: float, rho: float):
@@ -145,8 +146,8 @@ def test_frames_must_match():
 
 
 # -- FDM --------------------------------------------------------------------------------
-SETTINGS = FdmSettings(perimeters=2, line_width_m=0.45e-3, layer_height_m=0.2e-3,
-                       top_layers=4, bottom_layers=3, infill_fraction=0.2)
+SETTINGS = PrintSettings(perimeters=2, line_width_m=0.45e-3, layer_height_m=0.2e-3,
+                         top_layers=4, bottom_layers=3, infill_fraction=0.2)
 
 
 def test_fdm_box_matches_closed_form():
@@ -174,9 +175,9 @@ def test_fdm_mass_between_shell_and_solid_and_full_infill_is_solid():
     # the infill share is exactly what is missing from the solid
     assert r.solid.mass_kg - r.props.mass_kg == pytest.approx(0.8 * RHO * r.infill_volume_m3,
                                                               rel=1e-9)
-    full = fdm_props(part, RHO, FdmSettings(2, 0.45e-3, 0.2e-3, 4, 3, 1.0))
+    full = fdm_props(part, RHO, PrintSettings(2, 0.45e-3, 0.2e-3, 4, 3, 1.0))
     assert full.props.isclose(r.solid, rtol=1e-12)
-    empty = fdm_props(part, RHO, FdmSettings(2, 0.45e-3, 0.2e-3, 4, 3, 0.0))
+    empty = fdm_props(part, RHO, PrintSettings(2, 0.45e-3, 0.2e-3, 4, 3, 0.0))
     assert empty.props.isclose(r.shell, rtol=1e-9, atol=1e-15)
 
 
@@ -202,7 +203,7 @@ def test_fdm_calibration_scales_density():
 
 def test_bad_settings_rejected():
     with pytest.raises(ValueError):
-        FdmSettings(2, 0.45e-3, 0.2e-3, 4, 3, 1.5)
+        PrintSettings(2, 0.45e-3, 0.2e-3, 4, 3, 1.5)
     with pytest.raises(ValueError):
         MassProps(-1.0, np.zeros(3), np.zeros((3, 3)))
     with pytest.raises(ValueError):

@@ -168,7 +168,7 @@ def inertia_of_stl(path: Path, density_kg_m3: float):
 
 
 def cmd_inertia(args) -> int:
-    from pipeline.design.massprops import round_sig
+    from pipeline.core.numbers import round_sig
 
     p = inertia_of_stl(args.stl, args.density)
     if args.json:

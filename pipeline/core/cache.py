@@ -1,14 +1,17 @@
-"""Content-addressed cache of built printed parts (STL bytes and mass properties).
+"""Cache keys (content digests) and the cache of built printed parts.
 
-An entry's key is the sha256 of everything its result depends on: the generator's name
-and parameters, the source code of the generator's module and of the shared (non-generator)
-modules of ``parts/``, ``pipeline/design/massprops.py``, the material density, print settings and
-weighed mass, and the manifold3d/trimesh versions. So a re-run with nothing changed
-rebuilds nothing, and a change to any of those rebuilds exactly the parts it affects.
+A key is the sha256 of everything its result depends on (:func:`digest` of a plain-data
+description). A printed part's key (``pipeline.design.build.part_cache_key``) covers the
+generator's name and parameters, the source code of the generator's module and of the
+shared (non-generator) modules of its package (:func:`generator_sources`),
+``pipeline/design/massprops.py``, the material density, print settings and weighed mass,
+and the manifold3d/trimesh/numpy versions (:func:`library_versions`). So a re-run with
+nothing changed rebuilds nothing, and a change to any of those rebuilds exactly the parts
+it affects.
 
-The cache lives in ``.cache/pdw/parts/`` next to the BOM directory (the repository root for
-the default ``bom/``; ``.cache/`` is gitignored) or in ``$PDW_CACHE_DIR``. Deleting it is
-always safe.
+:class:`PartCache` keeps the built parts in the ``parts`` kind of the one store
+(:class:`pipeline.core.store.Store`: ``$PDW_CACHE_DIR`` or ``.cache/pdw/`` in the
+repository). Deleting it is always safe.
 """
 
 from __future__ import annotations
@@ -16,25 +19,19 @@ from __future__ import annotations
 import dataclasses
 import enum
 import hashlib
+import importlib.metadata
 import inspect
-import json
 import math
-import os
+import sys
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from pipeline.core.atomic import dumps_json, write_bytes
+from pipeline.core.atomic import dumps_json
+from pipeline.core.store import Store
 
 CACHE_VERSION = 1  # bump when pipeline/design/build.py:make_part changes what it computes
-
-
-def default_cache_dir(bom_dir: Path) -> Path:
-    """``$PDW_CACHE_DIR`` or ``<parent of bom_dir>/.cache/pdw``."""
-    env = os.environ.get("PDW_CACHE_DIR")
-    if env:
-        return Path(env)
-    return Path(bom_dir).resolve().parent / ".cache" / "pdw"
+PART_KIND = "parts"
 
 
 def jsonable(obj: Any) -> Any:
@@ -76,14 +73,13 @@ def module_file(obj: Any) -> str:
 def generator_sources(generator: Any, all_generators: dict) -> dict[str, str]:
     """Digests of the sources a generator's output depends on.
 
-    Its own module, plus every module of ``parts/`` that is not another generator's module
-    (shared helpers: registry, regions, mesh, common code).
+    Its own module, plus every module of its package (``parts/``) that is not another
+    generator's module (shared helpers: registry, regions, mesh, common code).
     """
-    import parts
-
     own = module_file(generator.build)
     others = {module_file(g.build) for g in all_generators.values()} - {own}
-    pkg = Path(parts.__file__).resolve().parent
+    package = sys.modules[generator.build.__module__.partition(".")[0]]
+    pkg = Path(package.__file__).resolve().parent
     out = {Path(own).name: file_digest(own)}
     for p in sorted(pkg.rglob("*.py")):
         if str(p) not in others and str(p) != own:
@@ -92,43 +88,38 @@ def generator_sources(generator: Any, all_generators: dict) -> dict[str, str]:
 
 
 def library_versions() -> dict[str, str]:
-    import manifold3d
-    import numpy
-    import trimesh
-
-    return {"manifold3d": getattr(manifold3d, "__version__", "?"), "trimesh": trimesh.__version__,
-            "numpy": numpy.__version__}
+    """Installed versions of the libraries a built part depends on."""
+    return {name: importlib.metadata.version(name) for name in ("manifold3d", "trimesh", "numpy")}
 
 
 class PartCache:
-    """``<dir>/parts/<key>.stl`` and ``<key>.json`` (full-precision mass properties)."""
+    """Built printed parts: ``<key>.stl`` and ``<key>.json`` (full-precision mass
+    properties and the STL's sha256) in the ``parts`` kind of the store.
 
-    def __init__(self, root: Path | None):
-        self.root = None if root is None else Path(root) / "parts"
+    Parameters
+    ----------
+    root : Path, True or None
+        The store's root (:class:`pipeline.core.store.Store`): ``True`` for the default,
+        ``None`` or ``False`` for no cache.
+    """
+
+    def __init__(self, root: Path | str | bool | None = True):
+        self.store = Store(PART_KIND, root)
 
     def get(self, key: str) -> tuple[bytes, dict] | None:
-        if self.root is None:
-            return None
-        stl, meta = self.root / f"{key}.stl", self.root / f"{key}.json"
-        try:
-            data = json.loads(meta.read_text())
-            blob = stl.read_bytes()
-        except (OSError, ValueError):
+        """(STL bytes, metadata) of ``key``, or None (missing, torn or corrupted)."""
+        data = self.store.get_json(key)
+        blob = self.store.get_bytes(key, "stl")
+        if not isinstance(data, dict) or blob is None:
             return None
         if data.get("stl_sha256") != hashlib.sha256(blob).hexdigest():
             return None  # torn or corrupted entry: rebuild
         return blob, data
 
     def put(self, key: str, stl: bytes, data: dict) -> None:
-        if self.root is None:
-            return
-        data = dict(data, stl_sha256=hashlib.sha256(stl).hexdigest())
-        try:
-            write_bytes(self.root / f"{key}.stl", stl)
-            write_bytes(self.root / f"{key}.json", dumps_json(data).encode())
-        except OSError:
-            pass  # a cache that cannot be written is not an error
+        self.store.put_bytes(key, "stl", stl)
+        self.store.put_json(key, dict(data, stl_sha256=hashlib.sha256(stl).hexdigest()))
 
 
-__all__ = ["CACHE_VERSION", "PartCache", "default_cache_dir", "digest", "file_digest",
+__all__ = ["CACHE_VERSION", "PART_KIND", "PartCache", "digest", "file_digest",
            "generator_sources", "jsonable", "library_versions"]

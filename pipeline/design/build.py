@@ -31,8 +31,9 @@ import numpy as np
 from pipeline.design import massprops as mp
 from pipeline.core.atomic import Staging, dumps_json, dumps_yaml
 from pipeline.design.bom import Bom, PrintedPart, SegmentName, load_bom
-from pipeline.core.cache import (CACHE_VERSION, PartCache, default_cache_dir, digest, file_digest,
+from pipeline.core.cache import (CACHE_VERSION, PartCache, digest, file_digest,
                             generator_sources, jsonable, library_versions)
+from pipeline.core.numbers import round_sig
 from pipeline.model import HIP_SPECS, LEG_NAMES, LEG_SPECS, SPECS, PlanarWalker
 from pipeline.design.planar import PlanarDerivation, planar_walker
 from pipeline.design.segments import SegmentProps, bought_props, compose_segments, part_frame
@@ -94,7 +95,7 @@ def part_cache_key(part: PrintedPart) -> str:
         "sources": generator_sources(gen, GENERATORS),
         "massprops_source": file_digest(mp.__file__),
         "density_kg_m3": part.material.density_kg_m3,
-        "print": jsonable(mp.FdmSettings.from_print(part.print)),
+        "print": jsonable(part.print),
         "weighed_mass_kg": part.weighed_mass_kg,
         "libraries": library_versions(),
     })
@@ -112,7 +113,7 @@ def make_part(part: PrintedPart) -> tuple[bytes, mp.FdmResult]:
     from parts.registry import build_part
 
     solid = build_part(part.generator, part.params)
-    fdm = mp.fdm_props(solid, part.material.density_kg_m3, mp.FdmSettings.from_print(part.print),
+    fdm = mp.fdm_props(solid, part.material.density_kg_m3, part.print,
                        part.weighed_mass_kg, part_frame(part.name))
     return stl_of(solid), fdm
 
@@ -160,7 +161,7 @@ def _progress(total: int, enabled: bool):
 
 # -- the report files -------------------------------------------------------------------
 def _r(x: float) -> float:
-    return mp.round_sig(x, SIG)
+    return round_sig(x, SIG)
 
 
 def massprops_document(bom: Bom, built: Mapping[str, BuiltPart],
@@ -344,8 +345,7 @@ class Design:
         changed = [n for n, p in bom.printed.items()
                    if n not in self.bom.printed or self.bom.printed[n] != p]
         if changed or set(bom.printed) != set(self.bom.printed):
-            fresh = build_parts(bom, PartCache(default_cache_dir(bom_dir_of(bom))),
-                                progress=False)
+            fresh = build_parts(bom, PartCache(), progress=False)
             parts = {n: (parts[n] if n in parts and n not in changed else fresh[n])
                      for n in sorted(bom.printed)}
         props = {n: b.fdm.props for n, b in parts.items()}
@@ -385,9 +385,7 @@ def compute(bom_dir: Path, cache_dir: Path | None | bool = True, jobs: int = 1,
     """
     bom_dir = Path(bom_dir)
     bom = load_bom(bom_dir)
-    if cache_dir is True:
-        cache_dir = default_cache_dir(bom_dir)
-    cache = PartCache(cache_dir or None)
+    cache = PartCache(cache_dir)
     built = build_parts(bom, cache, jobs=jobs, progress=progress)
     segments = compose_segments(bom, {n: b.fdm.props for n, b in built.items()})
     return Design(bom, built, segments, planar_walker(bom, segments))

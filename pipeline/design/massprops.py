@@ -32,9 +32,12 @@ import math
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
+import manifold3d as m3d
 import numpy as np
 
-MM = 1e-3  # metres per millimetre
+from pipeline.core.numbers import round_sig
+from pipeline.core.units import MM
+from pipeline.design.bom.types import PrintSettings
 
 
 def _frozen_array(a, shape: tuple[int, ...], name: str) -> np.ndarray:
@@ -216,15 +219,6 @@ def total(items: Iterable[MassProps], frame: str) -> MassProps:
     return out
 
 
-def round_sig(x: float, sig: int = 9) -> float:
-    """``x`` rounded to ``sig`` significant digits (0.0 stays 0.0; -0.0 becomes 0.0)."""
-    x = float(x)
-    if x == 0 or not math.isfinite(x):
-        return 0.0 if x == 0 else x
-    out = float(f"{x:.{sig - 1}e}")
-    return 0.0 if out == 0 else out
-
-
 def round_vec(v, sig: int = 9, floor: float = 1e-12) -> list[float]:
     """A vector as a list, |x| < ``floor`` written as 0, the rest to ``sig`` digits."""
     return [0.0 if abs(float(x)) < floor else round_sig(x, sig) for x in np.ravel(v)]
@@ -280,7 +274,7 @@ def mesh_props(vertices_mm: np.ndarray, faces: np.ndarray, density_kg_m3: float,
 
     Uses ``trimesh``'s exact polyhedral integrals on the mesh converted to metres.
     """
-    import trimesh
+    import trimesh  # imported here: over a second, and only the parts build needs it
 
     if not density_kg_m3 > 0:
         raise ValueError(f"density must be > 0 kg/m^3, got {density_kg_m3!r}")
@@ -303,40 +297,6 @@ def solid_props(solid, density_kg_m3: float, frame: str = "part") -> MassProps:
 
 
 # -- FDM printed parts ------------------------------------------------------------------
-@dataclass(frozen=True)
-class FdmSettings:
-    """Print settings that set the density distribution (lengths in metres).
-
-    ``infill_fraction`` in [0, 1]; ``perimeters``, ``top_layers``, ``bottom_layers`` >= 0.
-    """
-
-    perimeters: int
-    line_width_m: float
-    layer_height_m: float
-    top_layers: int
-    bottom_layers: int
-    infill_fraction: float
-
-    def __post_init__(self) -> None:
-        if not (0.0 <= self.infill_fraction <= 1.0):
-            raise ValueError(f"infill_fraction must be in [0, 1], got {self.infill_fraction}")
-        if not (self.line_width_m > 0 and self.layer_height_m > 0):
-            raise ValueError("line_width_m and layer_height_m must be > 0")
-        if min(self.perimeters, self.top_layers, self.bottom_layers) < 0:
-            raise ValueError("perimeters, top_layers and bottom_layers must be >= 0")
-
-    @property
-    def wall_m(self) -> float:
-        """Horizontal wall thickness t_w = perimeters × line width [m]."""
-        return self.perimeters * self.line_width_m
-
-    @classmethod
-    def from_print(cls, p) -> "FdmSettings":
-        """From any object with the ``PrintSettings`` attribute names of the BOM."""
-        return cls(int(p.perimeters), float(p.line_width_m), float(p.layer_height_m),
-                   int(p.top_layers), int(p.bottom_layers), float(p.infill_fraction))
-
-
 @dataclass(frozen=True, eq=False)
 class FdmResult:
     """Mass properties of a printed part and the pieces they were made of.
@@ -403,8 +363,6 @@ def _window_intersections(sections: list, below: int, above: int) -> list:
     idempotent, so two overlapping windows cover any length) to keep the number of
     boolean operations ~log2(window) per layer.
     """
-    import manifold3d as m3d
-
     n = len(sections)
     length = below + above + 1
     if length == 1:
@@ -428,14 +386,12 @@ def _window_intersections(sections: list, below: int, above: int) -> list:
     return out
 
 
-def infill_region_moments(solid, settings: FdmSettings) -> tuple[float, np.ndarray, np.ndarray, int]:
+def infill_region_moments(solid, settings: PrintSettings) -> tuple[float, np.ndarray, np.ndarray, int]:
     """Raw volume moments (metres, unit density) of the region printed as infill.
 
     ``solid`` is a ``manifold3d.Manifold`` in mm lying on the bed (print direction z; the
     bed is its lowest z). Returns ``(V, first (3,), second (3, 3), number_of_layers)``.
     """
-    import manifold3d as m3d
-
     bb = solid.bounding_box()
     z0, z1 = bb[2], bb[5]
     h_mm = settings.layer_height_m / MM
@@ -457,7 +413,7 @@ def infill_region_moments(solid, settings: FdmSettings) -> tuple[float, np.ndarr
     return v, first, second, n
 
 
-def fdm_props(solid, density_kg_m3: float, settings: FdmSettings,
+def fdm_props(solid, density_kg_m3: float, settings: PrintSettings,
               weighed_mass_kg: float | None = None, frame: str = "part") -> FdmResult:
     """Mass properties of an FDM print of ``solid`` (mm, print direction z).
 
@@ -492,8 +448,7 @@ def fdm_props(solid, density_kg_m3: float, settings: FdmSettings,
 
 
 __all__ = [
-    "FdmResult", "FdmSettings", "MassProps", "box", "cylinder", "fdm_props",
-    "infill_region_moments", "manifold_arrays_mm", "mesh_props", "point_mass", "round_sig",
-    "round_vec",
-    "solid_props", "total", "tube",
+    "FdmResult", "MassProps", "box", "cylinder", "fdm_props", "infill_region_moments",
+    "manifold_arrays_mm", "mesh_props", "point_mass", "round_vec", "solid_props", "total",
+    "tube",
 ]

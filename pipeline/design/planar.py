@@ -1,4 +1,4 @@
-"""Planar walker parameters (FACTS section 2, pipeline/model.py) from segment mass properties.
+"""Planar walker parameters (:mod:`pipeline.model`) from the segments' mass properties.
 
 Each planar leg is a physical pair: ``outer`` = OUTER_THIGH + OUTER_SHANK, ``inner`` =
 INNER_THIGH + INNER_SHANK; the two legs are kept separate. From a segment (segment frame,
@@ -33,10 +33,11 @@ from typing import Mapping
 
 import numpy as np
 
-from pipeline.design.bom import Bom, KneeStop, SegmentName
 from pipeline.core.errors import ValidationError
-from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker
+from pipeline.core.units import GRAVITY_M_S2
+from pipeline.design.bom import Bom, FootGeometry, KneeStop, SegmentName
 from pipeline.design.segments import SegmentProps
+from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker
 
 LEG_SEGMENTS: dict[str, tuple[SegmentName, SegmentName]] = {
     "outer": (SegmentName.OUTER_THIGH, SegmentName.OUTER_SHANK),
@@ -56,7 +57,7 @@ class LegConvention(enum.Enum):
         return 1.0 if self is LegConvention.PAIR else 0.5
 
 
-DEFAULT_CONVENTION = LegConvention.PAIR  # contract (docs/CONTRACT_ISSUE2.md)
+DEFAULT_CONVENTION = LegConvention.PAIR  # the module docstring says why
 
 
 @dataclass(frozen=True)
@@ -77,8 +78,8 @@ def segment_planar(seg: SegmentProps) -> SegmentPlanar:
                          float(p.com_m[0]), float(p.com_m[2]))
 
 
-def planar_leg(thigh: SegmentProps, shank: SegmentProps, foot, knee: KneeStop,
-               mass_scale: float = 1.0) -> PlanarLeg:
+def planar_leg(thigh: SegmentProps, shank: SegmentProps, foot: FootGeometry | None,
+               knee: KneeStop, mass_scale: float = 1.0) -> PlanarLeg:
     """One planar leg from its thigh and shank segments, the shank's foot and the knee stop.
 
     ``mass_scale`` multiplies masses and inertias (:class:`LegConvention`).
@@ -117,8 +118,8 @@ class PlanarDerivation:
     convention: LegConvention = DEFAULT_CONVENTION
 
 
-def planar_walker(bom: Bom, segments: Mapping[SegmentName, SegmentProps], g: float = 9.81,
-                  convention: LegConvention = DEFAULT_CONVENTION) -> PlanarDerivation:
+def planar_walker(bom: Bom, segments: Mapping[SegmentName, SegmentProps],
+                  g: float = GRAVITY_M_S2, convention: LegConvention = DEFAULT_CONVENTION) -> PlanarDerivation:
     """The :class:`pipeline.model.PlanarWalker` of a composed BOM (legs kept separate)."""
     f = convention.mass_scale
     missing = [n.value for n in SegmentName if n not in segments]
@@ -137,5 +138,5 @@ def planar_walker(bom: Bom, segments: Mapping[SegmentName, SegmentProps], g: flo
     return PlanarDerivation(walker, np.array(hip.com_m), mass, convention)
 
 
-__all__ = ["DEFAULT_CONVENTION", "LEG_SEGMENTS", "LegConvention", "PlanarDerivation", "SegmentPlanar", "planar_leg", "planar_walker",
-           "segment_planar"]
+__all__ = ["DEFAULT_CONVENTION", "LEG_SEGMENTS", "LegConvention", "PlanarDerivation",
+           "SegmentPlanar", "planar_leg", "planar_walker", "segment_planar"]

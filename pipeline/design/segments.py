@@ -1,6 +1,6 @@
 """Compose each BOM segment's placed parts into the segment's mass properties.
 
-Frames (docs/CONTRACT_ISSUE2.md): a segment frame has its origin on the proximal joint
+Frames (:mod:`pipeline.design.bom.types`): a segment frame has its origin on the proximal joint
 axis, x forward, y along the segment pointing distally, z = x × y (the joint axis). A
 placement maps part → segment: ``p_segment = R p_part + position``. A mirrored copy
 (``mirror_z``) is the reflection of the placed part through the segment's z = 0 plane:
@@ -18,8 +18,8 @@ from typing import Mapping
 
 import numpy as np
 
-from pipeline.design.bom import (Bom, BoughtPart, PartKind, PrimitiveKind, Segment, SegmentName)
 from pipeline.core.errors import ValidationError
+from pipeline.design.bom import Bom, BoughtPart, PartKind, PrimitiveKind, Segment, SegmentName
 from pipeline.design.massprops import MassProps, box, cylinder, point_mass, total, tube
 
 MIRROR_Z = np.diag([1.0, 1.0, -1.0])

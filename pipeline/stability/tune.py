@@ -27,11 +27,11 @@ from typing import Callable, Mapping, Sequence
 
 import numpy as np
 
+from pipeline.core.units import MM
 from pipeline.design.bom import Bom, SegmentName
 from pipeline.model import HIP_SPECS, LEG_NAMES, PlanarWalker
 
 ROUND_MM = 0.1  # positions are written to 0.1 mm
-MM = 1e-3
 
 
 class Objective(str, enum.Enum):

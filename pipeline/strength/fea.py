@@ -28,8 +28,7 @@ from typing import Any, Sequence, Union
 import numpy as np
 
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
-
-MM = 1e-3  # metres per millimetre
+from pipeline.core.units import MM
 
 
 class FeaError(PdwError):

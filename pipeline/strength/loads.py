@@ -12,7 +12,6 @@ names and unit vectors (part frame) and SI positions (m).
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,10 +21,11 @@ import numpy as np
 
 from pipeline.strength import fea
 from pipeline.core.errors import ValidationError
-from pipeline.core.yamlsrc import YamlSource, load_yaml_source
+from pipeline.core.units import MM
+from pipeline.core.validate import Validator, did_you_mean
+from pipeline.core.yamlsrc import load_yaml_source
 
 LOADS_FILE = "loads.yaml"
-MM = 1e-3
 
 _SETTINGS_DEFAULTS: dict[str, Any] = {
     "printed_strength_knockdown": 0.6, "tpu_allowable_strain": 0.10, "refine_levels": 2,
@@ -118,58 +118,7 @@ class LoadCases:
     raw: bytes
 
 
-# --------------------------------------------------------------------------- helpers
-def _did_you_mean(name: str, known) -> str:
-    m = difflib.get_close_matches(str(name), sorted(known), n=1, cutoff=0.5)
-    return f"; did you mean {m[0]!r}?" if m else ""
-
-
-class _Ctx:
-    def __init__(self, src: YamlSource):
-        self.src = src
-
-    def bad(self, path, msg):
-        self.src.problem(path, msg)
-
-    def mapping(self, path, value, allowed) -> dict | None:
-        if not isinstance(value, dict):
-            self.bad(path, f"must be a mapping, found {type(value).__name__}")
-            return None
-        for k in value:
-            if k not in allowed:
-                self.bad(path + (k,), f"unknown key{_did_you_mean(k, allowed)} (allowed: "
-                         f"{', '.join(allowed)})")
-        return value
-
-    def number(self, path, value, lo=-math.inf, hi=math.inf, lo_open=False, hi_open=False):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            self.bad(path, f"{value!r} is not a number")
-            return None
-        ok = (value > lo if lo_open else value >= lo) and (value < hi if hi_open else value <= hi)
-        if not ok:
-            lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-            self.bad(path, f"{value!r} is outside {lb}{lo:g}, {hi:g}{rb}")
-            return None
-        return float(value)
-
-    def share(self, path, value):
-        return self.number(path, value, 0.0, 1.0, lo_open=True)
-
-    def vector(self, path, value):
-        if (not isinstance(value, list) or len(value) != 3
-                or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                           and math.isfinite(v) for v in value)):
-            self.bad(path, f"{value!r} must be three numbers")
-            return None
-        v = np.asarray(value, dtype=float)
-        n = np.linalg.norm(v)
-        if n == 0:
-            self.bad(path, "the zero vector has no direction")
-            return None
-        return tuple(float(x) for x in v / n)
-
-
-def _settings(ctx: _Ctx, body) -> Settings:
+def _settings(ctx: Validator, body) -> Settings:
     vals = dict(_SETTINGS_DEFAULTS)
     if body is not None:
         body = ctx.mapping(("settings",), body, tuple(_SETTINGS_DEFAULTS)) or {}
@@ -197,7 +146,7 @@ def _settings(ctx: _Ctx, body) -> Settings:
     return Settings(**vals)
 
 
-def _table(ctx: _Ctx, path, body) -> TableRow | None:
+def _table(ctx: Validator, path, body) -> TableRow | None:
     body = ctx.mapping(path, body, _TABLE_KEYS)
     if body is None:
         return None
@@ -238,7 +187,7 @@ def merged_selector(regions: list, tolerance_mm: float) -> fea.FacetSelector:
                                 float(r0.radius_mm), float(0.5 * (hi - lo)), tolerance_mm)
 
 
-def _selector(ctx: _Ctx, path, names, regions: Mapping, settings: Settings, part: str,
+def _selector(ctx: Validator, path, names, regions: Mapping, settings: Settings, part: str,
               radius_mm: float | None = None):
     """Selector of a list of region names (or one plane ``AXIS=min|max``)."""
     if isinstance(names, str):
@@ -255,7 +204,7 @@ def _selector(ctx: _Ctx, path, names, regions: Mapping, settings: Settings, part
     found = []
     for i, n in enumerate(names):
         if n not in regions:
-            ctx.bad(path + (i,), f"part {part!r} has no region {n!r}{_did_you_mean(n, regions)}")
+            ctx.bad(path + (i,), f"part {part!r} has no region {n!r}{did_you_mean(n, regions)}")
         else:
             found.append(regions[n])
     if len(found) != len(names):
@@ -272,7 +221,7 @@ def _selector(ctx: _Ctx, path, names, regions: Mapping, settings: Settings, part
         return None, ()
 
 
-def _fea_case(ctx: _Ctx, name, body, bom, settings, generators) -> FeaCase | None:
+def _fea_case(ctx: Validator, name, body, bom, settings, generators) -> FeaCase | None:
     path = ("fea", name)
     body = ctx.mapping(path, body, _FEA_KEYS)
     if body is None:
@@ -285,7 +234,7 @@ def _fea_case(ctx: _Ctx, name, body, bom, settings, generators) -> FeaCase | Non
     part = body["part"]
     if not isinstance(part, str) or part not in bom.printed:
         ctx.bad(path + ("part",), f"{part!r} is not a printed part of printed.yaml"
-                f"{_did_you_mean(part, bom.printed)}")
+                f"{did_you_mean(part, bom.printed)}")
         return None
     pp = bom.printed[part]
     regions = generators[pp.generator].regions(pp.params)
@@ -299,19 +248,19 @@ def _fea_case(ctx: _Ctx, name, body, bom, settings, generators) -> FeaCase | Non
         radius = ctx.number(lp + ("radius_mm",), load["radius_mm"], 0.0, lo_open=True)
     loaded, loaded_names = _selector(ctx, lp + ("at",), load.get("at"), regions, settings, part,
                                      radius)
-    share = ctx.share(lp + ("share",), load.get("share", 1.0))
+    share = ctx.number(lp + ("share",), load.get("share", 1.0), 0.0, 1.0, lo_open=True)
     direction = None
     if ("direction" in load) == ("toward" in load):
         ctx.bad(lp, "give exactly one of `direction` (vector) and `toward` (region name)")
     elif "direction" in load:
-        direction = ctx.vector(lp + ("direction",), load["direction"])
+        direction = ctx.unit_vector(lp + ("direction",), load["direction"])
     else:
         tw = load["toward"]
         if not isinstance(tw, str) or tw not in regions:
-            ctx.bad(lp + ("toward",), f"part {part!r} has no region {tw!r}{_did_you_mean(tw, regions)}")
+            ctx.bad(lp + ("toward",), f"part {part!r} has no region {tw!r}{did_you_mean(tw, regions)}")
         elif loaded is not None and loaded_names:
             start = np.mean([regions[n].centre_mm for n in loaded_names], axis=0)
-            direction = ctx.vector(lp + ("toward",), list(np.asarray(regions[tw].centre_mm) - start))
+            direction = ctx.unit_vector(lp + ("toward",), list(np.asarray(regions[tw].centre_mm) - start))
     if None in (table, fixed, loaded, share, direction):
         return None
     return FeaCase(name, table, part, fixed, loaded, direction, share, fixed_names, loaded_names)
@@ -327,7 +276,7 @@ def _placement(bom, part: str, segment: str | None):
     return None
 
 
-def _beam_point(ctx: _Ctx, path, body, bom, generators, with_share: bool) -> BeamPoint | None:
+def _beam_point(ctx: Validator, path, body, bom, generators, with_share: bool) -> BeamPoint | None:
     body = ctx.mapping(path, body, _REF_KEYS)
     if body is None:
         return None
@@ -335,14 +284,14 @@ def _beam_point(ctx: _Ctx, path, body, bom, generators, with_share: bool) -> Bea
     segment, mirror = body.get("segment"), body.get("mirror", False)
     if not isinstance(part, str) or not (part in bom.printed or part in bom.bought):
         ctx.bad(path + ("part",), f"{part!r} is not a part of the BOM"
-                f"{_did_you_mean(part, list(bom.printed) + list(bom.bought))}")
+                f"{did_you_mean(part, list(bom.printed) + list(bom.bought))}")
         return None
     if not isinstance(mirror, bool):
         ctx.bad(path + ("mirror",), f"{mirror!r} must be true or false")
         return None
     segs = [s.value for s in bom.segments]
     if segment is not None and segment not in segs:
-        ctx.bad(path + ("segment",), f"unknown segment {segment!r}{_did_you_mean(segment, segs)}")
+        ctx.bad(path + ("segment",), f"unknown segment {segment!r}{did_you_mean(segment, segs)}")
         return None
     pl = _placement(bom, part, segment)
     if pl is None:
@@ -356,13 +305,13 @@ def _beam_point(ctx: _Ctx, path, body, bom, generators, with_share: bool) -> Bea
                  if part in bom.printed else {})
         if region not in known:
             ctx.bad(path + ("region",), f"part {part!r} has no region {region!r}"
-                    f"{_did_you_mean(region, list(known) + [ORIGIN])}")
+                    f"{did_you_mean(region, list(known) + [ORIGIN])}")
             return None
         local = np.asarray(known[region].centre_mm, dtype=float) * MM
     z = float((pl.rotation_matrix @ local + pl.position)[2])
     share = 0.0
     if with_share:
-        share = ctx.share(path + ("share",), body.get("share"))
+        share = ctx.number(path + ("share",), body.get("share"), 0.0, 1.0, lo_open=True)
         if share is None:
             return None
     elif "share" in body:
@@ -371,7 +320,7 @@ def _beam_point(ctx: _Ctx, path, body, bom, generators, with_share: bool) -> Bea
     return BeamPoint(label, -z if mirror else z, share)
 
 
-def _beam_case(ctx: _Ctx, name, body, bom, generators) -> BeamCase | None:
+def _beam_case(ctx: Validator, name, body, bom, generators) -> BeamCase | None:
     path = ("beams", name)
     body = ctx.mapping(path, body, _BEAM_KEYS)
     if body is None:
@@ -382,7 +331,7 @@ def _beam_case(ctx: _Ctx, name, body, bom, generators) -> BeamCase | None:
     table = _table(ctx, path + ("table",), body["table"])
     shaft = body["shaft"]
     if not isinstance(shaft, str) or shaft not in bom.bought:
-        ctx.bad(path + ("shaft",), f"{shaft!r} is not a bought part{_did_you_mean(shaft, bom.bought)}")
+        ctx.bad(path + ("shaft",), f"{shaft!r} is not a bought part{did_you_mean(shaft, bom.bought)}")
         return None
     kind = bom.bought[shaft].geometry.kind.value
     if kind not in ("cylinder", "tube") or bom.bought[shaft].material is None:
@@ -429,7 +378,7 @@ def load_cases(bom_dir: Path | str, bom, generators: Mapping | None = None) -> L
     beam_cases: list = []
     settings = Settings(**_SETTINGS_DEFAULTS)
     if not src.problems:
-        ctx = _Ctx(src)
+        ctx = Validator(src)
         data = ctx.mapping((), src.data if src.data is not None else {}, _TOP_KEYS) or {}
         settings = _settings(ctx, data.get("settings"))
         for key, fn in (("fea", _fea_case), ("beams", _beam_case)):

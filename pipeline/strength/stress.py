@@ -31,10 +31,10 @@ from typing import Sequence
 
 import numpy as np
 
+from pipeline.core.units import GRAVITY_M_S2
 from pipeline.strength import beams, fea
 from pipeline.strength.loads import BeamCase, FeaCase, LoadCases, Settings, load_cases
 
-G = 9.81  # m/s², as pipeline.model
 SIG = 4   # significant digits in stress.json
 STRESS_JSON = "stress.json"
 PLOT_DIR = "stress"
@@ -49,7 +49,7 @@ def total_mass_kg(bom_dir: Path) -> float:
     return float(sum(s.props.mass_kg for s in r.segments.values()))
 
 
-def fall_load_n(factor: float, mass_kg: float, g: float = G) -> float:
+def fall_load_n(factor: float, mass_kg: float, g: float = GRAVITY_M_S2) -> float:
     """Peak fall load F = factor × m × g, N."""
     return factor * mass_kg * g
 
@@ -392,7 +392,7 @@ def report_document(rep: StressReport, plots: int = 0) -> dict:
              "required_safety_factor": r.required, "passed": r.passed, "detail": r.detail}
             for r in rep.rows]
     return rnd({"fall_load_n": rep.load_n, "total_mass_kg": rep.total_mass_kg,
-                "fall_load_factor": rep.factor, "g_m_s2": G,
+                "fall_load_factor": rep.factor, "g_m_s2": GRAVITY_M_S2,
                 "required_safety_factor": rep.required, "passed": rep.passed,
                 "failed": [r.case for r in rep.failed],
                 "weakest": {"case": rep.weakest.case, "safety_factor": rep.weakest.safety_factor},
@@ -417,8 +417,8 @@ def table(rep: StressReport) -> str:
     w = [max(len(x[i]) for x in lines) for i in range(len(head))]
     out = ["  ".join(x[i].ljust(w[i]) for i in range(len(head))).rstrip() for x in lines]
     out.insert(1, "  ".join("-" * n for n in w))
-    out.append(f"fall load F = {rep.factor:g} x {rep.total_mass_kg:.3f} kg x {G} m/s^2 = "
-               f"{rep.load_n:.1f} N; required safety factor {rep.required:g}; "
+    out.append(f"fall load F = {rep.factor:g} x {rep.total_mass_kg:.3f} kg x {GRAVITY_M_S2} "
+               f"m/s^2 = {rep.load_n:.1f} N; required safety factor {rep.required:g}; "
                + ("all pass" if rep.passed else "FAILED: " + ", ".join(r.case for r in rep.failed)))
     return "\n".join(out)
 

@@ -1,0 +1,388 @@
+"""The typed, frozen view of the BOM: every class a loader of ``bom/*.yaml`` returns.
+
+Units: SI (m, kg, Pa, rad) everywhere, converted once at load; the exceptions say so in
+their names (incline angles of the targets in degrees, ``*_deg``, with ``*_rad``
+properties; a printed part's ``params`` are its generator's own dataclass, in mm).
+
+Frames: a segment frame has its origin on the proximal joint axis, x forward, y along the
+segment pointing distally, z = x × y (the robot's left, the joint axis). A placement maps
+the part frame into the segment frame: ``p_segment = rotation @ p_part + position_m``. A
+primitive's axis is its local z and it is centred at its local origin.
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, ClassVar, Mapping, Union
+
+import numpy as np
+
+Vec3 = tuple[float, float, float]
+Mat3 = tuple[Vec3, Vec3, Vec3]
+IDENTITY: Mat3 = ((1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0))
+
+
+# --------------------------------------------------------------------------- enums
+class MassSource(enum.Enum):
+    """Where a bought part's mass comes from."""
+
+    MEASURED = "measured"
+    CATALOGUE = "catalogue"
+    ESTIMATE = "estimate"
+
+
+class PrimitiveKind(enum.Enum):
+    """Simple solid used for a bought part's inertia (uniform density, axis = local z)."""
+
+    POINT = "point"
+    CYLINDER = "cylinder"
+    TUBE = "tube"
+    BOX = "box"
+
+
+class SegmentName(enum.Enum):
+    """Rigid segments of the planar-equivalent robot (each leg segment = a physical pair)."""
+
+    HIP = "hip"
+    OUTER_THIGH = "outer_thigh"
+    OUTER_SHANK = "outer_shank"
+    INNER_THIGH = "inner_thigh"
+    INNER_SHANK = "inner_shank"
+
+
+SHANKS = (SegmentName.OUTER_SHANK, SegmentName.INNER_SHANK)
+
+
+class PartKind(enum.Enum):
+    """Which list a placed part comes from."""
+
+    BOUGHT = "bought"
+    PRINTED = "printed"
+
+
+# --------------------------------------------------------------------------- materials
+@dataclass(frozen=True)
+class Material:
+    """An isotropic material (SI). ``yield_strength_pa`` is None for polymers/composites
+    where only a tensile strength is quoted. ``source``: the datasheet/typical-value citation."""
+
+    name: str
+    density_kg_m3: float
+    youngs_modulus_pa: float
+    poisson: float
+    tensile_strength_pa: float
+    yield_strength_pa: float | None
+    source: str
+
+    @property
+    def strength_pa(self) -> float:
+        """Allowable reference stress: yield if given, else tensile strength [Pa]."""
+        return self.yield_strength_pa if self.yield_strength_pa is not None else self.tensile_strength_pa
+
+
+# --------------------------------------------------------------------------- primitives
+@dataclass(frozen=True)
+class PointPrimitive:
+    """A point mass at the local origin (no own inertia)."""
+
+    kind: ClassVar[PrimitiveKind] = PrimitiveKind.POINT
+
+    @property
+    def volume_m3(self) -> float:
+        return 0.0
+
+
+@dataclass(frozen=True)
+class CylinderPrimitive:
+    """Solid cylinder, axis local z, centred at the origin [m]."""
+
+    diameter_m: float
+    length_m: float
+    kind: ClassVar[PrimitiveKind] = PrimitiveKind.CYLINDER
+
+    @property
+    def volume_m3(self) -> float:
+        return math.pi / 4 * self.diameter_m ** 2 * self.length_m
+
+
+@dataclass(frozen=True)
+class TubePrimitive:
+    """Hollow cylinder (ring, collar, bearing, hub, tube), axis local z, centred [m]."""
+
+    outer_diameter_m: float
+    inner_diameter_m: float
+    length_m: float
+    kind: ClassVar[PrimitiveKind] = PrimitiveKind.TUBE
+
+    @property
+    def volume_m3(self) -> float:
+        return math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2) * self.length_m
+
+
+@dataclass(frozen=True)
+class BoxPrimitive:
+    """Solid box with edge lengths ``size_m`` = (x, y, z) along the local axes, centred [m]."""
+
+    size_m: Vec3
+    kind: ClassVar[PrimitiveKind] = PrimitiveKind.BOX
+
+    @property
+    def volume_m3(self) -> float:
+        return self.size_m[0] * self.size_m[1] * self.size_m[2]
+
+
+Primitive = Union[PointPrimitive, CylinderPrimitive, TubePrimitive, BoxPrimitive]
+
+
+# --------------------------------------------------------------------------- parts
+@dataclass(frozen=True)
+class BoughtPart:
+    """A bought (off-the-shelf) part: ``quantity`` units for the whole robot, of which
+    ``spare`` are not placed; ``mass_kg`` per unit; ``geometry`` gives its inertia
+    (uniform density over the primitive, mass = ``mass_kg``)."""
+
+    name: str
+    description: str
+    quantity: int
+    mass_kg: float
+    mass_source: MassSource
+    source_note: str
+    material: Material | None
+    geometry: Primitive
+    spare: int = 0
+
+
+@dataclass(frozen=True)
+class PrintSettings:
+    """The FDM print settings that set a printed part's density distribution.
+
+    Lengths in m; ``infill_fraction`` in [0, 1]; ``perimeters``, ``top_layers`` and
+    ``bottom_layers`` >= 0 (counts of lines and layers printed at full density).
+    """
+
+    perimeters: int
+    line_width_m: float
+    layer_height_m: float
+    top_layers: int
+    bottom_layers: int
+    infill_fraction: float
+
+    def __post_init__(self) -> None:
+        if not (0.0 <= self.infill_fraction <= 1.0):
+            raise ValueError(f"infill_fraction must be in [0, 1], got {self.infill_fraction}")
+        if not (self.line_width_m > 0 and self.layer_height_m > 0):
+            raise ValueError("line_width_m and layer_height_m must be > 0")
+        if min(self.perimeters, self.top_layers, self.bottom_layers) < 0:
+            raise ValueError("perimeters, top_layers and bottom_layers must be >= 0")
+
+    @property
+    def wall_m(self) -> float:
+        """Horizontal wall thickness t_w = perimeters × line width [m]."""
+        return self.perimeters * self.line_width_m
+
+
+@dataclass(frozen=True)
+class PrintedPart:
+    """A printed part family: ``generator`` names ``parts.registry.GENERATORS[...]``;
+    ``params`` is that generator's params dataclass instance (mm, part frame, z = print
+    direction); ``weighed_mass_kg`` None until weighed; ``spare`` copies are not placed."""
+
+    name: str
+    description: str
+    generator: str
+    params: Any
+    material: Material
+    print: PrintSettings
+    quantity: int
+    weighed_mass_kg: float | None = None
+    spare: int = 0
+
+
+# --------------------------------------------------------------------------- assembly
+@dataclass(frozen=True)
+class Adjustable:
+    """A position that may be moved along ``direction`` (unit vector, segment frame): the
+    coordinate ``dot(position_m, direction)`` must lie in [min_m, max_m]."""
+
+    direction: Vec3
+    min_m: float
+    max_m: float
+
+
+@dataclass(frozen=True)
+class Placement:
+    """``quantity`` copies of ``part`` (all at the same pose) in a segment frame.
+    ``rotation`` maps part → segment (row-major 3×3 tuple; :attr:`rotation_matrix` gives an
+    ndarray). ``mirror_z``: also place the same number of copies reflected through the
+    segment's z = 0 plane (position (x, y, -z), rotation diag(1,1,-1) @ R @ diag(1,1,-1),
+    the reflected solid). ``copies`` = total units this line uses."""
+
+    part: str
+    part_kind: PartKind
+    quantity: int
+    position_m: Vec3
+    rotation: Mat3
+    mirror_z: bool
+    adjustable: Adjustable | None
+    label: str
+
+    @property
+    def copies(self) -> int:
+        return self.quantity * (2 if self.mirror_z else 1)
+
+    @property
+    def rotation_matrix(self) -> np.ndarray:
+        """Rotation segment ← part, shape (3, 3)."""
+        return np.array(self.rotation, dtype=float)
+
+    @property
+    def position(self) -> np.ndarray:
+        """Position of the part origin in the segment frame [m], shape (3,)."""
+        return np.array(self.position_m, dtype=float)
+
+    def poses(self) -> tuple[tuple[np.ndarray, np.ndarray, bool], ...]:
+        """Each distinct pose as (position (3,), rotation (3, 3), mirrored); ``quantity``
+        copies sit at each. The mirrored pose is the reflection through z = 0."""
+        p, r = self.position, self.rotation_matrix
+        out = [(p, r, False)]
+        if self.mirror_z:
+            m = np.diag([1.0, 1.0, -1.0])
+            out.append((m @ p, m @ r @ m, True))
+        return tuple(out)
+
+
+@dataclass(frozen=True)
+class FootGeometry:
+    """Circular foot of a shank: the shank end (L_B from the knee along y) lies on the
+    circle of ``radius_m``, ``eps_rad`` behind its lowest point (the thesis's foot, R and
+    ε of Table 3-2). ``arc_half_rad``: the printed contact arc spans ±arc_half_rad about
+    the foot axis (the shank direction through the circle centre), taken from the
+    segment's foot part (``arc_half_angle_rad`` of the ``foot`` generator); None when no
+    foot part is placed."""
+
+    radius_m: float
+    eps_rad: float
+    arc_half_rad: float | None = None
+
+    def centre_m(self, length_m: float) -> Vec3:
+        """Foot-circle centre in the shank frame [m]: (R sin ε, L_B − R cos ε, 0)."""
+        return (self.radius_m * math.sin(self.eps_rad),
+                length_m - self.radius_m * math.cos(self.eps_rad), 0.0)
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One rigid segment. ``length_m``: proximal joint to distal joint (shank: knee to the
+    shank end on the foot circle; None for the hip). ``lateral_m``: z of each physical
+    leg's mid-plane in this segment (informative, for the 3D model)."""
+
+    name: SegmentName
+    length_m: float | None
+    placements: tuple[Placement, ...]
+    foot: FootGeometry | None = None
+    lateral_m: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class KneeStop:
+    """One-sided compliant knee stop (both planar knees)."""
+
+    stiffness_nm_per_rad: float
+    damping_nms_per_rad: float
+    hyperextension_rad: float
+
+
+# --------------------------------------------------------------------------- targets
+@dataclass(frozen=True)
+class ParameterTarget:
+    """A planar parameter (name and SI unit of pipeline/model.py): thesis nominal, map
+    range and step (None if not swept) and the margin the design must keep from the edge
+    of its stable interval (same unit)."""
+
+    name: str
+    unit: str
+    nominal: float
+    range: tuple[float, float] | None
+    step: float | None
+    margin: float
+
+
+@dataclass(frozen=True)
+class InclineAxis:
+    """Incline axis of the stability maps [deg] (negative = downhill): start, stop, step."""
+
+    start_deg: float
+    stop_deg: float
+    step_deg: float
+
+    def values_deg(self) -> np.ndarray:
+        """All incline values [deg], shape (n,), start and stop included."""
+        n = int(round((self.stop_deg - self.start_deg) / self.step_deg))
+        return self.start_deg + self.step_deg * np.arange(n + 1)
+
+    def values_rad(self) -> np.ndarray:
+        """Same in rad, shape (n,)."""
+        return np.radians(self.values_deg())
+
+
+@dataclass(frozen=True)
+class Targets:
+    """Design targets: Table 3-2 parameters, the incline interval the robot must walk
+    (``walk_incline_deg`` = (gentlest, steepest), both ≤ 0), the maps' incline axis, the
+    fall-load factor (peak load = factor × weight), the required stress safety factor
+    (strength / peak stress), the total-mass target, and the parameters whose design
+    value must lie inside their range (``in_range_required``; Table 3-2's ranges are the
+    thesis's sweep ranges, not requirements, so none by default)."""
+
+    parameters: Mapping[str, ParameterTarget]
+    walk_incline_deg: tuple[float, float]
+    map_incline: InclineAxis
+    fall_load_factor: float
+    stress_safety_factor: float
+    total_mass_kg: float
+    in_range_required: tuple[str, ...] = ()
+
+    @property
+    def walk_incline_rad(self) -> tuple[float, float]:
+        return (math.radians(self.walk_incline_deg[0]), math.radians(self.walk_incline_deg[1]))
+
+
+# --------------------------------------------------------------------------- whole BOM
+@dataclass(frozen=True, eq=False)
+class Bom:
+    """The whole robot. ``hash``: sha256 (hex) of the raw bytes of the five files, in
+    :data:`pipeline.design.bom.BOM_FILES` order, for caching. Mappings are read-only."""
+
+    materials: Mapping[str, Material]
+    bought: Mapping[str, BoughtPart]
+    printed: Mapping[str, PrintedPart]
+    segments: Mapping[SegmentName, Segment]
+    knee_stop: KneeStop
+    targets: Targets
+    source_files: tuple[Path, ...]
+    hash: str
+
+    def part(self, name: str) -> BoughtPart | PrintedPart:
+        """The bought or printed part called ``name`` (KeyError if none)."""
+        if name in self.bought:
+            return self.bought[name]
+        return self.printed[name]
+
+    def placed_copies(self) -> dict[str, int]:
+        """Units placed per part name (all segments)."""
+        out: dict[str, int] = {}
+        for seg in self.segments.values():
+            for p in seg.placements:
+                out[p.part] = out.get(p.part, 0) + p.copies
+        return out
+
+
+__all__ = [
+    "Adjustable", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive", "FootGeometry",
+    "IDENTITY", "InclineAxis", "KneeStop", "Mat3", "MassSource", "Material", "ParameterTarget",
+    "PartKind", "Placement", "PointPrimitive", "Primitive", "PrimitiveKind", "PrintSettings",
+    "PrintedPart", "SHANKS", "Segment", "SegmentName", "Targets", "TubePrimitive", "Vec3",
+]
