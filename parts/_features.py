@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
+
+import numpy as np
 
 from . import fits
 from ._geom import Manifold, cylinder, hex_prism, hub_screw_offsets, nut_trap_af, nut_trap_t
@@ -101,11 +104,6 @@ def tilted_about_z(cut: Cut, x: float, y: float, tilt_deg: float) -> Cut:
     """
     if tilt_deg == 0.0:
         return cut
-    import math
-    from dataclasses import replace
-
-    import numpy as np
-
     t = math.radians(-tilt_deg)
     c, s = math.cos(t), math.sin(t)
     rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])

@@ -1,4 +1,4 @@
-"""Named regions of a printed part (bores, seats, faces, points) for load cases (issue 5).
+"""Named regions of a printed part (bores, seats, faces, points) for the fall-load cases.
 
 All coordinates are millimetres in the part's own frame (the frame its generator builds in,
 z = print direction). A region is pure data: it does not touch the solid.

@@ -23,7 +23,7 @@ class Generator:
     name: str                                      # e.g. "foot"
     params_type: type                              # frozen dataclass: float (mm), int, bool, Enum
     build: Callable[[Any], m3d.Manifold]           # pure, mm, z = print direction
-    regions: Callable[[Any], dict[str, Region]]    # named regions (issue 5)
+    regions: Callable[[Any], dict[str, Region]]    # named regions (bom/loads.yaml)
     description: str
     suspect_params: tuple[str, ...] = ()           # named when the built solid is invalid
 

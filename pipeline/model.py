@@ -271,7 +271,8 @@ class PlanarLeg:
 
 @dataclass(frozen=True)
 class PlanarWalker:
-    """Both planar legs and the hip. ``outer`` is the thesis's right leg (θ), ``inner`` the left (ψ)."""
+    """Both planar legs and the hip. ``outer`` is the thesis's right leg (θ), ``inner`` the
+    left (ψ)."""
 
     outer: PlanarLeg
     inner: PlanarLeg

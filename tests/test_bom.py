@@ -1,5 +1,5 @@
-"""Tests of pipeline/design/bom.py: the default bom/ loads, SI conversion, quantity accounting and
-one clear message (file, line, key) per bad input."""
+"""Tests of pipeline.design.bom: the default bom/ loads, SI conversion, quantity accounting
+and one clear message (file, line, key) per bad input."""
 
 from __future__ import annotations
 
@@ -10,10 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.design.bom import (BoxPrimitive, CylinderPrimitive, MassSource, PartKind, PointPrimitive,
-                          SegmentName, TubePrimitive, load_bom, rotation_from_axis,
-                          rotation_from_euler_deg)
+from parts.registry import GENERATORS
 from pipeline.core.errors import ValidationError
+from pipeline.design.bom import (BoxPrimitive, CylinderPrimitive, MassSource, PartKind,
+                                 PointPrimitive, SegmentName, TubePrimitive, load_bom,
+                                 rotation_from_axis, rotation_from_euler_deg)
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -32,8 +33,8 @@ def test_default_bom_loads(bom):
     assert bom.knee_stop.hyperextension_rad == pytest.approx(math.pi / 180)
 
 
-# FACTS section 6 quantities, typed in independently of bom/*.yaml
-FACTS_QUANTITIES = {
+# The thesis's parts list (its bill of materials), typed in independently of bom/*.yaml
+THESIS_QUANTITIES = {
     "shaft_4x50": 2, "shaft_4x100": 2, "shaft_6x200": 8, "shaft_6x300": 5, "cf_tube_12p7x300": 1,
     "collar_4mm": 10, "collar_6mm": 24, "hub_6mm": 24, "bearing_604zz": 8, "bearing_mf126zz": 12,
     "pulley_gt2_16t_4mm": 1, "pulley_gt2_16t_6mm": 5, "idler_gt2_16t_smooth": 8,
@@ -51,8 +52,8 @@ FACTS_QUANTITIES = {
 }
 
 
-def test_facts_quantities(bom):
-    for name, q in FACTS_QUANTITIES.items():
+def test_thesis_quantities(bom):
+    for name, q in THESIS_QUANTITIES.items():
         assert bom.part(name).quantity == q, name
     # one BNO055 per foot (4) and per thigh (2 outer + 1 inner)
     assert bom.bought["imu_bno055"].quantity == 7
@@ -112,7 +113,6 @@ def test_si_conversion(bom):
 
 
 def test_printed_params_are_generator_dataclasses(bom):
-    from parts.registry import GENERATORS
     for part in bom.printed.values():
         assert isinstance(part.params, GENERATORS[part.generator].params_type), part.name
     assert bom.printed["foot_inner"].params.variant.value == "inner"
@@ -364,12 +364,10 @@ def test_missing_file(tmp_path):
 
 
 def test_foot_arc_comes_from_the_foot_part(bom):
-    from pipeline.design.bom import SegmentName as S
-
-    for seg in (S.OUTER_SHANK, S.INNER_SHANK):
+    for seg in (SegmentName.OUTER_SHANK, SegmentName.INNER_SHANK):
         foot = bom.segments[seg].foot
-        assert foot.arc_half_rad == bom.printed["foot_outer" if seg is S.OUTER_SHANK
-                                                else "foot_inner"].params.arc_half_angle_rad
+        part = "foot_outer" if seg is SegmentName.OUTER_SHANK else "foot_inner"
+        assert foot.arc_half_rad == bom.printed[part].params.arc_half_angle_rad
         assert foot.arc_half_rad > foot.eps_rad
 
 

@@ -3,6 +3,7 @@ ValidationError (never another exception), and each problem names a file and a l
 
 from __future__ import annotations
 
+import copy
 import os
 import re
 import shutil
@@ -13,8 +14,8 @@ import yaml
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from pipeline.design.bom import BOM_FILES, Bom, load_bom
 from pipeline.core.errors import ValidationError
+from pipeline.design.bom import BOM_FILES, Bom, load_bom
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 TEXTS = {n: (BOM / n).read_text() for n in BOM_FILES}
@@ -73,7 +74,6 @@ def _replace(node, path, value):
 @FUZZ
 @given(st.data())
 def test_random_subtree_replacement(data):
-    import copy
     name = data.draw(st.sampled_from(BOM_FILES))
     tree = copy.deepcopy(DATA[name])
     paths = list(_paths(tree))

@@ -8,7 +8,9 @@ import manifold3d as m3d
 import numpy as np
 import pytest
 
-from parts import foot, knee_joint_thigh, sole, spacer
+import parts.registry as reg
+from parts import foot, imu_counterweight, knee_joint_thigh, knee_stop, sole, spacer
+from parts.mesh import to_trimesh
 from parts.registry import GENERATORS, Generator, build_part, part_regions
 from parts.regions import Fit, RegionKind
 from pipeline.core.errors import GeometryError
@@ -47,7 +49,6 @@ def test_registry_has_every_family():
 
 @pytest.mark.parametrize("name,params", ALL, ids=IDS)
 def test_builds_valid_single_watertight_solid(name, params):
-    from parts.mesh import to_trimesh
     m = build_part(name, params)
     assert m.status() == m3d.Error.NoError
     assert len(m.decompose()) == 1
@@ -143,7 +144,7 @@ def test_foot_shank_end_and_contact_arc_follow_R_and_eps():
     x, y, _ = regs["foot.shank_end"].centre_mm
     assert math.hypot(x, y) == pytest.approx(120.0)
     assert math.atan2(-x, y) == pytest.approx(0.3662)       # eps behind the lowest point
-    assert -x == pytest.approx(43.0, abs=0.1)                # FACTS 7: R sin eps ≈ 43 mm
+    assert -x == pytest.approx(43.0, abs=0.1)                # R sin eps ≈ 43 mm
     # the solid reaches the seat radius on the arc but not beyond the lip radius
     bb = build_part("foot", p).bounding_box()
     rl = foot.lip_radius(p)
@@ -166,7 +167,6 @@ def test_knee_stop_face_is_rotated_by_hyperextension():
 
 
 def test_knee_stop_and_counterweight_closed_forms():
-    from parts import imu_counterweight, knee_stop
     k = knee_stop.KneeStopParams()
     assert build_part("knee_stop", k).volume() == pytest.approx(k.length_mm * k.width_mm * k.thickness_mm)
     c = imu_counterweight.ImuCounterweightParams(segments=1024)
@@ -207,7 +207,6 @@ def test_build_part_rejects_unknown_name_and_wrong_params_type():
 
 
 def _fake(monkeypatch, solid):
-    import parts.registry as reg
     g = dataclasses.replace(reg.GENERATORS["knee_stop"], build=lambda p: solid,
                             suspect_params=("length_mm",))
     monkeypatch.setitem(reg.GENERATORS, "knee_stop", g)

@@ -1,7 +1,10 @@
 """parts.mesh: deterministic binary STL and trimesh round trip."""
 
+import hashlib
 import io
 import struct
+import subprocess
+import sys
 
 import pytest
 import trimesh
@@ -30,12 +33,9 @@ def test_stl_round_trip_keeps_volume(name):
 
 
 def test_stl_bytes_identical_across_processes():
-    import subprocess
-    import sys
     code = ("import hashlib,sys; from parts.mesh import stl_bytes; from parts.registry import build_part;"
             "sys.stdout.write(hashlib.sha256(stl_bytes(build_part('knee_joint_thigh'))).hexdigest())")
     runs = [subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
             for _ in range(2)]
-    import hashlib
     here = hashlib.sha256(stl_bytes(build_part("knee_joint_thigh"))).hexdigest()
     assert runs[0] == runs[1] == here

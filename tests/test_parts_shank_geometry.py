@@ -9,7 +9,7 @@ import pytest
 
 from parts import foot, knee_joint_shank
 from parts._layout import LegVariant
-from parts.registry import build_part, part_regions
+from parts.registry import build_part, generator, part_regions
 from pipeline.core.errors import GeometryError
 
 
@@ -66,6 +66,5 @@ def test_inner_knee_core_window_removes_its_box_volume():
     ("foot", {"shaft_offset_x_mm": 34.0, "shaft_tilt_deg": 7.0}, "imu_pocket_x_mm"),  # hits the hub
 ])
 def test_bad_shank_geometry_names_the_parameter(name, kw, param):
-    from parts.registry import generator
     with pytest.raises(GeometryError, match=param):
         build_part(name, generator(name).params_type(**kw))

@@ -6,11 +6,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.design.bom import (IDENTITY, Bom, BoughtPart, BoxPrimitive, CylinderPrimitive, FootGeometry,
-                          KneeStop, MassSource, PartKind, Placement, PointPrimitive, Segment,
-                          SegmentName, Targets, TubePrimitive, InclineAxis)
+from pipeline.core.errors import ValidationError
+from pipeline.design.bom import (IDENTITY, Bom, BoughtPart, BoxPrimitive, CylinderPrimitive,
+                                 FootGeometry, InclineAxis, KneeStop, MassSource, PartKind,
+                                 Placement, PointPrimitive, Segment, SegmentName, Targets,
+                                 TubePrimitive)
 from pipeline.design.massprops import box, tube
-from pipeline.design.planar import planar_walker
+from pipeline.design.planar import LegConvention, planar_walker
 from pipeline.design.segments import bought_props, compose_segment, compose_segments, robot_mass_kg
 
 ROT_Z_TO_Y = ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0), (0.0, -1.0, 0.0))  # part z → segment y
@@ -124,8 +126,6 @@ def test_planar_parameters_from_segments():
 
 
 def test_missing_segment_and_massless_segment_are_errors():
-    from pipeline.core.errors import ValidationError
-
     bom = _bom()
     segs = compose_segments(bom, {})
     del segs[SegmentName.INNER_SHANK]
@@ -134,8 +134,6 @@ def test_missing_segment_and_massless_segment_are_errors():
 
 
 def test_physical_leg_convention_halves_masses_only():
-    from pipeline.design.planar import LegConvention
-
     bom = _bom()
     segs = compose_segments(bom, {})
     pair = planar_walker(bom, segs).walker

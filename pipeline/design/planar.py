@@ -119,7 +119,8 @@ class PlanarDerivation:
 
 
 def planar_walker(bom: Bom, segments: Mapping[SegmentName, SegmentProps],
-                  g: float = GRAVITY_M_S2, convention: LegConvention = DEFAULT_CONVENTION) -> PlanarDerivation:
+                  g: float = GRAVITY_M_S2,
+                  convention: LegConvention = DEFAULT_CONVENTION) -> PlanarDerivation:
     """The :class:`pipeline.model.PlanarWalker` of a composed BOM (legs kept separate)."""
     f = convention.mass_scale
     missing = [n.value for n in SegmentName if n not in segments]

@@ -27,7 +27,8 @@ def range_violations(walker: PlanarWalker, targets: Targets) -> list[str]:
     for name in targets.in_range_required:
         t = targets.parameters[name]
         lo, hi = t.range
-        keys = [f"{leg}.{name}" for leg in LEG_NAMES] if f"{LEG_NAMES[0]}.{name}" in flat else [name]
+        legs = [f"{leg}.{name}" for leg in LEG_NAMES]
+        keys = legs if legs[0] in flat else [name]
         for key in keys:
             value = flat[key]
             if not lo <= value <= hi:

@@ -183,7 +183,8 @@ def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
             if present:
                 f = YamlMap(src, s.sub("foot"), fb, ("radius_mm", "eps_rad"), what="a foot mapping")
                 if f.ok:
-                    r, e = f.number("radius_mm", positive=True), f.number("eps_rad", lo=-1.5, hi=1.5)
+                    r = f.number("radius_mm", positive=True)
+                    e = f.number("eps_rad", lo=-1.5, hi=1.5)
                     if None not in (r, e):
                         foot = FootGeometry(r * MM, e)
         elif s.has("foot"):
@@ -210,9 +211,11 @@ def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
                         continue
                     placements.append(p)
                     counts[p.part] = counts.get(p.part, 0) + p.copies
-        if (seg_name is not SegmentName.HIP and length is None) or (seg_name in SHANKS and foot is None):
+        if ((seg_name is not SegmentName.HIP and length is None)
+                or (seg_name in SHANKS and foot is None)):
             continue
-        segments[seg_name] = Segment(name=seg_name, length_m=None if length is None else length * MM,
+        segments[seg_name] = Segment(name=seg_name,
+                                     length_m=None if length is None else length * MM,
                                      placements=tuple(placements), foot=foot, lateral_m=lateral)
     return segments, knee, counts, skip, placed_lines
 

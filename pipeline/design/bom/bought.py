@@ -76,7 +76,8 @@ def load_bought(src: YamlSource, materials: dict[str, Material],
         present, raw = m.get("mass_g")
         if present and raw == FROM_DENSITY:
             if source is not None and source is not MassSource.ESTIMATE:
-                m.reject("mass_source", source.value, f"must be 'estimate' when mass_g is {FROM_DENSITY}")
+                m.reject("mass_source", source.value,
+                         f"must be 'estimate' when mass_g is {FROM_DENSITY}")
             elif m.has("material") and m.d["material"] is None:
                 m.reject("mass_g", raw, f"{FROM_DENSITY} needs a material (material is null)")
             elif geometry is not None and geometry.volume_m3 <= 0:

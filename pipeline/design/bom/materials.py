@@ -49,7 +49,8 @@ def material_ref(m: YamlMap, key: str, materials: dict[str, Material], declared:
     if name is None and nullable:
         return True, None
     if not isinstance(name, str) or not name:
-        m.reject(key, name, "must name a material of materials.yaml" + (" or be null" if nullable else ""))
+        m.reject(key, name, "must name a material of materials.yaml"
+                 + (" or be null" if nullable else ""))
         return False, None
     if name in materials:
         return True, materials[name]

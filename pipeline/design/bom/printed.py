@@ -140,9 +140,11 @@ def load_printed(src: YamlSource, materials: dict[str, Material], declared_mater
         description = m.text("description")
         quantity = m.integer("quantity", minimum=1)
         spare = m.integer("spare", required=False, default=0, minimum=0)
-        mat_ok, material = material_ref(m, "material", materials, declared_materials, nullable=False)
+        mat_ok, material = material_ref(m, "material", materials, declared_materials,
+                                        nullable=False)
         weighed = m.number("weighed_mass_g", required=False, positive=True, nullable=True)
-        weighed_ok = weighed is not None or not m.has("weighed_mass_g") or m.d["weighed_mass_g"] is None
+        weighed_ok = (weighed is not None or not m.has("weighed_mass_g")
+                      or m.d["weighed_mass_g"] is None)
         gen_name = m.text("generator")
         params = None
         if gen_name is not None:

@@ -108,13 +108,15 @@ def load_targets(src: YamlSource) -> Targets | None:
             if None not in (st, sp, dt):
                 n = (sp - st) / dt if dt != 0 else -1
                 if dt == 0 or n < 1 or abs(n - round(n)) > 1e-6 * max(1.0, abs(n)):
-                    a.reject("step", dt, f"must go from start {st} to stop {sp} in a whole number of steps")
+                    a.reject("step", dt, f"must go from start {st} to stop {sp} in a whole "
+                             "number of steps")
                 else:
                     axis = InclineAxis(st, sp, dt)
     if axis is not None and walk is not None:
         lo, hi = min(axis.start_deg, axis.stop_deg), max(axis.start_deg, axis.stop_deg)
         if not (lo <= walk[1] and walk[0] <= hi):
-            top.reject("walk_incline_deg", list(walk), f"must lie inside the map axis [{lo}, {hi}] deg")
+            top.reject("walk_incline_deg", list(walk),
+                       f"must lie inside the map axis [{lo}, {hi}] deg")
             walk = None
     fall = top.number("fall_load_factor", positive=True)
     sf = top.number("stress_safety_factor", lo=1.0, hi=100.0)

@@ -80,7 +80,9 @@ class Material:
     @property
     def strength_pa(self) -> float:
         """Allowable reference stress: yield if given, else tensile strength [Pa]."""
-        return self.yield_strength_pa if self.yield_strength_pa is not None else self.tensile_strength_pa
+        if self.yield_strength_pa is not None:
+            return self.yield_strength_pa
+        return self.tensile_strength_pa
 
 
 # --------------------------------------------------------------------------- primitives
@@ -119,7 +121,8 @@ class TubePrimitive:
 
     @property
     def volume_m3(self) -> float:
-        return math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2) * self.length_m
+        return (math.pi / 4 * (self.outer_diameter_m ** 2 - self.inner_diameter_m ** 2)
+                * self.length_m)
 
 
 @dataclass(frozen=True)
