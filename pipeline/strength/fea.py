@@ -28,7 +28,8 @@ from typing import Any, Sequence, Union
 import numpy as np
 
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
-from pipeline.core.units import MM
+
+MM = 1e-3  # metres per millimetre
 
 
 class FeaError(PdwError):
