@@ -15,10 +15,11 @@ import math
 import numpy as np
 import pytest
 
+from pipeline.core.numbers import round_floats
 from pipeline.dynamics.gait import find_gait, walks
 from pipeline.dynamics.simplest import SimplestWalker
 from pipeline.stability.maps import (MapOptions, MapRequest, ParameterAxis, compute_maps,
-                                     dumps_maps_json, maps_document, round_floats, solve_gait)
+                                     dumps_maps_json, maps_document, solve_gait)
 from pipeline.stability.plots import map_figure_bytes
 from simplest_spec import SimplestSpec
 

@@ -61,7 +61,7 @@ from pipeline.stability.maps.classify import (COLUMN_HALVINGS, NEWTON, NEWTON_TO
                                               confirm_gait, fixed_point, jacobian_of,
                                               predict_jacobian, solve_gait, thesis_cell)
 from pipeline.stability.maps.document import (MapResult, dumps_maps_json,  # noqa: E402
-                                              maps_document, round_floats)
+                                              maps_document)
 from pipeline.stability.maps.jobs import (ColumnJob, ColumnOut, SeedJob, SpineJob,  # noqa: E402
                                           run_column, run_seed, run_spine)
 from pipeline.stability.maps.options import Centre, Legs, MapOptions, Method  # noqa: E402
@@ -77,5 +77,5 @@ __all__ = ["COLUMN_HALVINGS", "CellResult", "Centre", "ColumnJob", "ColumnOut",
            "NEWTON_TOL_REPLAY", "Outcome", "ParameterAxis", "SeedJob", "SpineJob",
            "axis_values", "classify_slopes", "compute_maps", "confirm_gait", "dumps_maps_json",
            "fixed_point", "incline_slopes", "jacobian_of", "map_key", "maps_document",
-           "parameter_axis", "predict_jacobian", "requests_from_targets", "round_floats",
+           "parameter_axis", "predict_jacobian", "requests_from_targets",
            "run_column", "run_seed", "run_spine", "seed_order", "solve_gait", "thesis_cell"]

@@ -13,6 +13,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from pipeline.core.cache import jsonable
+from pipeline.core.numbers import round_floats
 from pipeline.dynamics.outcomes import Outcome
 from pipeline.stability.maps.axes import ParameterAxis
 from pipeline.stability.maps.classify import CellResult
@@ -110,18 +111,6 @@ def maps_document(results: Mapping[str, MapResult], targets=None) -> dict:
     return doc
 
 
-def round_floats(obj: Any, digits: int = 9) -> Any:
-    """``obj`` with every float rounded to ``digits`` significant digits (deterministic
-    output independent of last-bit noise); other values unchanged."""
-    if isinstance(obj, float):
-        return float(f"{obj:.{digits}g}") if math.isfinite(obj) else obj
-    if isinstance(obj, dict):
-        return {k: round_floats(v, digits) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [round_floats(v, digits) for v in obj]
-    return obj
-
-
 def dumps_maps_json(doc: Mapping) -> str:
     """Deterministic JSON of ``maps_document``: floats to 9 significant digits, sorted keys,
     lists of scalars on one line (one map column per line), trailing newline."""
@@ -131,4 +120,4 @@ def dumps_maps_json(doc: Mapping) -> str:
     return text + "\n"
 
 
-__all__ = ["MapResult", "dumps_maps_json", "maps_document", "round_floats"]
+__all__ = ["MapResult", "dumps_maps_json", "maps_document"]
