@@ -1,4 +1,4 @@
-"""Beam-theory shaft formulas against hand-worked numbers (issue 5)."""
+"""Beam-theory shaft formulas against hand-worked numbers."""
 
 import math
 
@@ -9,7 +9,7 @@ from pipeline.core.errors import PdwError, ValidationError
 
 
 def test_axial_110n_on_6mm_shaft_is_3_89_mpa():
-    # FACTS §4: 110 N axial on a Ø6 shaft ≈ 3.9 MPa. A = π·3² = 28.274 mm².
+    # 110 N axial on a Ø6 shaft: F / A ≈ 3.9 MPa. A = π·3² = 28.274 mm².
     s = beams.axial_stress_pa(110.0, beams.solid_shaft(6e-3))
     assert s / 1e6 == pytest.approx(110.0 / 28.2743, rel=1e-4)
     assert round(s / 1e6, 2) == 3.89

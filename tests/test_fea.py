@@ -1,4 +1,4 @@
-"""FEA against closed forms (issue 5): bar in tension, Euler–Bernoulli cantilever."""
+"""FEA against closed forms: bar in tension, Euler–Bernoulli cantilever."""
 
 import numpy as np
 import pytest

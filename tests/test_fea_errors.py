@@ -1,4 +1,4 @@
-"""Bad FEA input raises PdwError subclasses with a clear message (issue 5)."""
+"""Bad FEA input raises PdwError subclasses with a clear message."""
 
 import numpy as np
 import pytest

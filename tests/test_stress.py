@@ -1,8 +1,10 @@
-"""Fall-load stress check (issue 5): beam hand computations, the load-case file's
-validation, the fall load from the BOM, and the gate failing with the part's name.
+"""Fall-load stress check: beam hand computations, the load-case file's validation, the
+fall load from the design, the unit-load cache (a mass-only edit re-solves nothing), and
+the gate failing with the part's name.
 
-Cheap: the FEA cases used here are the tiny TPU knee stop and one small knee piece; the
-cache lives in tmp_path ($PDW_CACHE_DIR)."""
+Cheap: the FEA cases used here are the tiny TPU knee stop and one small knee piece; one
+cache ($PDW_CACHE_DIR, parts and unit-load solutions) serves the whole module, so each is
+solved once."""
 
 from __future__ import annotations
 
@@ -14,31 +16,42 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.strength import beams, stress
-from pipeline.design.bom import load_bom
+from pipeline.cli import main
+from pipeline.cli.maps import stress_criterion
 from pipeline.core.errors import ValidationError
+from pipeline.design.bom import load_bom
+from pipeline.design.build import compute
+from pipeline.strength import beams, fea, stress
 from pipeline.strength.loads import BeamCase, BeamPoint, TableRow, load_cases
 
 REPO = Path(__file__).resolve().parents[1]
 BOM = REPO / "bom"
 
 
-@pytest.fixture(autouse=True)
-def _cache(tmp_path, monkeypatch):
-    monkeypatch.setenv("PDW_CACHE_DIR", str(tmp_path / "cache"))
+@pytest.fixture(scope="module", autouse=True)
+def _cache(tmp_path_factory):
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("PDW_CACHE_DIR", str(tmp_path_factory.mktemp("stress-cache")))
+        yield
 
 
-def copy_bom(tmp_path: Path, loads_text: str | None = None, targets_sub=None) -> Path:
+def copy_bom(tmp_path: Path, loads_text: str | None = None, targets_sub=None,
+             bought_sub=None) -> Path:
     d = tmp_path / "bom"
     shutil.copytree(BOM, d)
     if loads_text is not None:
         (d / "loads.yaml").write_text(loads_text)
-    if targets_sub is not None:
-        t = (d / "targets.yaml").read_text()
-        new = re.sub(targets_sub[0], targets_sub[1], t, flags=re.M)
-        assert new != t
-        (d / "targets.yaml").write_text(new)
+    for name, sub in (("targets.yaml", targets_sub), ("bought.yaml", bought_sub)):
+        if sub is not None:
+            t = (d / name).read_text()
+            new = re.sub(sub[0], sub[1], t, flags=re.M)
+            assert new != t
+            (d / name).write_text(new)
     return d
+
+
+def design_of(bom_dir: Path):
+    return compute(bom_dir, progress=False)
 
 
 SMALL = """\
@@ -109,7 +122,7 @@ def test_hip_shaft_case_matches_hand_computation():
 
 def test_hip_case_positions_come_from_the_assembly():
     bom = load_bom(BOM)
-    cases = {c.name: c for c in load_cases(BOM, bom).beams}
+    cases = {c.name: c for c in load_cases(bom).beams}
     hip = cases["hip_shaft_inner_flying"]
     seg = bom.segments[next(s for s in bom.segments if s.value == "hip")]
     weight = next(p for p in seg.placements if p.part == "hip_weight")
@@ -123,35 +136,91 @@ def test_axial_shaft_stress_is_f_over_a():
     case = BeamCase("s", TableRow("outer shank", "shaft", None), "shaft_6x300", 1.0, (), ())
     res = stress.analyse_beam(case, bom, 110.0)
     assert res.stress.von_mises_pa == pytest.approx(110.0 / (math.pi / 4 * 0.006 ** 2))
-    assert res.stress.von_mises_pa / 1e6 == pytest.approx(3.89, abs=0.01)  # FACTS section 4
+    assert res.stress.von_mises_pa / 1e6 == pytest.approx(3.89, abs=0.01)  # F / A at 110 N
+
+
+def test_beam_at_a_load_is_the_unit_load_result_scaled():
+    bom = load_bom(BOM)
+    case = {c.name: c for c in load_cases(bom).beams}["hip_shaft_inner_flying"]
+    unit = stress.unit_beam(case, bom)
+    at = stress.analyse_beam(case, bom, 123.4)
+    assert at.stress.von_mises_pa == pytest.approx(123.4 * unit.stress.von_mises_pa, rel=1e-12)
+    assert at.loads.max_moment_nm == pytest.approx(123.4 * unit.loads.max_moment_nm, rel=1e-12)
+    assert at.stress.safety_factor == pytest.approx(
+        unit.stress.strength_pa / (123.4 * unit.stress.von_mises_pa), rel=1e-12)
+    # and equal to the beam solved directly at that load
+    direct, _ = stress.two_support_beam([s.z_m for s in case.supports],
+                                        [(p.z_m, p.share * 123.4) for p in case.loads])
+    assert at.loads.max_moment_nm == pytest.approx(direct.max_moment_nm, rel=1e-12)
+    assert at.loads.max_shear_n == pytest.approx(direct.max_shear_n, rel=1e-12)
 
 
 # ----------------------------------------------------------------------------- fall load
-def test_fall_load_is_factor_times_bom_mass_times_g(tmp_path):
-    from pipeline.design.build import compute
+@pytest.fixture(scope="module")
+def small_bom(tmp_path_factory) -> Path:
+    """bom/ with the SMALL load cases (one TPU FEA case, two shafts)."""
+    return copy_bom(tmp_path_factory.mktemp("small"), SMALL)
 
-    d = copy_bom(tmp_path, SMALL)
-    rep = stress.run(d, jobs=1)
-    segs = compute(d, progress=False).segments
-    mass = sum(s.props.mass_kg for s in segs.values())
-    bom = load_bom(d)
-    assert rep.total_mass_kg == pytest.approx(mass)
-    assert rep.load_n == pytest.approx(bom.targets.fall_load_factor * mass * 9.81)
-    assert stress.fall_load_n(3, 3.7) == pytest.approx(108.891)  # the thesis's ≈ 110 N
+
+@pytest.fixture(scope="module")
+def small_design(small_bom):
+    return design_of(small_bom)
+
+
+@pytest.fixture(scope="module")
+def small_report(small_design):
+    return stress.run(small_design, jobs=1)
+
+
+def test_fall_load_is_factor_times_design_mass_times_g(small_design, small_report):
+    rep = small_report
+    mass = sum(s.props.mass_kg for s in small_design.segments.values())
+    factor = small_design.bom.targets.fall_load_factor
+    assert rep.total_mass_kg == pytest.approx(mass, rel=1e-12)
+    assert rep.g_m_s2 == small_design.walker.g == 9.81
+    assert rep.load_n == pytest.approx(factor * mass * 9.81, rel=1e-12)
+    assert rep.load_n == small_design.fall_load_n
     axial = next(r for r in rep.rows if r.case == "outer_shank_shaft")
     assert axial.value == pytest.approx(rep.load_n / (math.pi / 4 * 36e-6) / 1e6)
+    knee_stop = next(o for o in rep.outcomes if o.case.name == "knee_stop")
+    assert knee_stop.force_n == pytest.approx((0.0, 0.0, -rep.load_n))
+
+
+def test_mass_only_edit_reuses_the_unit_load_solutions(tmp_path, monkeypatch, small_report):
+    """hip weight × 1.1: a new fall load, no new FEA solve, every stress × F'/F."""
+    d = copy_bom(tmp_path, SMALL, bought_sub=(r"^(  hip_weight:(?:\n    .*)*?\n    mass_g: )797$",
+                                              r"\g<1>876.7"))
+    heavier = design_of(d)
+
+    def no_solve(*args, **kwargs):
+        raise AssertionError("a mass-only edit must not solve an FEA case again")
+
+    monkeypatch.setattr(fea, "tetrahedralise", no_solve)
+    monkeypatch.setattr(fea, "solve_mesh", no_solve)
+    rep = stress.run(heavier, jobs=2)
+    ratio = rep.load_n / small_report.load_n
+    assert ratio > 1.01
+    assert rep.load_n == pytest.approx(heavier.bom.targets.fall_load_factor
+                                       * heavier.total_mass_kg * 9.81, rel=1e-12)
+    before = {r.case: r for r in small_report.rows}
+    for r in rep.rows:
+        b = before[r.case]
+        assert r.value == pytest.approx(b.value * ratio, rel=1e-12), r.case
+        assert r.safety_factor == pytest.approx(b.safety_factor / ratio, rel=1e-12), r.case
+    ks, ks0 = rep.outcomes[0], small_report.outcomes[0]
+    assert ks.final.max_displacement_m == pytest.approx(ks0.final.max_displacement_m * ratio,
+                                                        rel=1e-12)
+    assert ks.relative_change == ks0.relative_change and ks.converged == ks0.converged
 
 
 # ----------------------------------------------------------------------------- gate
 def test_gate_fails_naming_the_weak_part(tmp_path):
     d = copy_bom(tmp_path, SMALL, (r"^stress_safety_factor:\s*[0-9.]+", "stress_safety_factor: 50"))
-    value, limit, passed, detail = stress.gate_criterion(d)
+    value, limit, passed, detail = stress.gate_criterion(design_of(d))
     assert passed is False
     assert "hip_shaft_inner_flying" in detail and "knee_stop" in detail
     assert "outer_shank_shaft" not in detail     # SF ≈ 138 > 50
     assert limit == ">= 50"
-
-    from pipeline.cli.maps import stress_criterion
 
     crit = stress_criterion(d)
     assert crit.passed is False and "hip_shaft_inner_flying" in crit.detail
@@ -159,13 +228,11 @@ def test_gate_fails_naming_the_weak_part(tmp_path):
 
 def test_gate_fails_when_the_load_factor_is_raised_100x(tmp_path):
     d = copy_bom(tmp_path, SMALL, (r"^fall_load_factor:\s*[0-9.]+", "fall_load_factor: 300"))
-    _, _, passed, detail = stress.gate_criterion(d)
+    _, _, passed, detail = stress.gate_criterion(design_of(d))
     assert passed is False and "hip_shaft_inner_flying" in detail
 
 
 def test_cli_writes_deterministic_json_and_exits_1_on_failure(tmp_path, capsys):
-    from pipeline.cli import main
-
     d = copy_bom(tmp_path, SMALL)
     out = tmp_path / "out"
     assert main(["stress", "--bom", str(d), "--out", str(out), "--jobs", "1"]) == 0
@@ -188,7 +255,7 @@ def _line_of(text: str, needle: str) -> int:
 def _problems(tmp_path, text) -> list[str]:
     d = copy_bom(tmp_path, text)
     with pytest.raises(ValidationError) as e:
-        load_cases(d, load_bom(d))
+        load_cases(load_bom(d))
     return e.value.problems
 
 
@@ -231,9 +298,9 @@ def test_unknown_printed_part_and_key(tmp_path):
 
 def test_default_load_file_is_valid_and_covers_table_4_1():
     bom = load_bom(BOM)
-    lc = load_cases(BOM, bom)
+    lc = load_cases(bom)
     thesis = sorted(c.table.thesis_mpa for c in (*lc.fea, *lc.beams) if c.table.thesis_mpa)
-    # Table 4-1 (FACTS section 4): all 14 rows
+    # Table 4-1: all 14 rows
     assert thesis == sorted([0.834, 1.692, 0.975, 1.670, 3.409, 11.742, 11.221, 1.494, 0.885,
                              0.933, 24.177, 10.515, 99.81, 178.073])
 
@@ -249,7 +316,7 @@ fea:
     load: {at: [shank.bottom_face], direction: [0, -1, 0], share: 1.0}
 """
     d = copy_bom(tmp_path, text)
-    rep = stress.run(d, jobs=1)
+    rep = stress.run(design_of(d), jobs=1)
     row = rep.rows[0]
     assert row.detail["converged"] is (row.detail["relative_change"] < 1e-9)
     if not row.detail["converged"]:

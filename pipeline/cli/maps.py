@@ -188,7 +188,7 @@ def cmd_maps(args) -> int:
 
 # ----------------------------------------------------------------------------- check
 def stress_criterion(bom_dir: Path):
-    """The stress verdict from ``pipeline.strength.stress.gate_criterion(bom_dir)`` when that exists:
+    """The stress verdict from ``pipeline.strength.stress.gate_criterion(design)`` when that exists:
     it returns (value, limit, passed, detail)."""
     from pipeline.stability.envelope import Criterion
 
@@ -201,7 +201,9 @@ def stress_criterion(bom_dir: Path):
     fn = getattr(st, "gate_criterion", None)
     if fn is None:
         return None
-    value, limit, passed, detail = fn(Path(bom_dir))
+    from pipeline.design.build import compute
+
+    value, limit, passed, detail = fn(compute(Path(bom_dir), progress=False))
     return Criterion("stress (fall load)", str(value), str(limit), bool(passed), str(detail))
 
 

@@ -1,12 +1,17 @@
-"""``pdw fea`` (one STL, one load case) and ``pdw stress`` (the fall-load checks, issue 5)."""
+"""``pdw fea`` (one STL, one load case) and ``pdw stress`` (the fall-load checks)."""
 
 from __future__ import annotations
 
-import argparse
 import json
 from pathlib import Path
 
+import trimesh
+
+from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.design.bom import load_bom
+from pipeline.design.build import compute
+from pipeline.strength import fea, stress
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DEFAULT_BOM = REPO_ROOT / "bom"
@@ -55,16 +60,16 @@ def register(subparsers) -> None:
 
 
 def run_stress(args) -> int:
-    from pipeline.strength import stress
-    from pipeline.core.atomic import dumps_json
-
     if args.jobs < 1:
         raise PdwError(f"--jobs {args.jobs}: must be >= 1")
-    rep = stress.run(args.bom, use_cache=not args.no_cache, jobs=args.jobs)
+    if not Path(args.bom).is_dir():
+        raise PdwError(f"BOM directory {args.bom} does not exist")
+    design = compute(Path(args.bom), progress=False)
+    rep = stress.run(design, use_cache=not args.no_cache, jobs=args.jobs)
     if not args.no_write:
-        stress.write_outputs(rep, args.out, stress.settings_of(args.bom).plots)
+        stress.write_outputs(rep, args.out, rep.settings.plots)
     if args.json:
-        print(dumps_json(stress.report_document(rep, stress.settings_of(args.bom).plots)), end="")
+        print(dumps_json(stress.report_document(rep, rep.settings.plots)), end="")
     else:
         print(stress.table(rep))
         if not args.no_write:
@@ -73,23 +78,14 @@ def run_stress(args) -> int:
 
 
 def material_from_args(args):
-    """ElasticMaterial from ``--material NAME`` (via pipeline.design.bom) or ``--youngs-modulus-mpa``."""
-    from pipeline.strength import fea
-
+    """ElasticMaterial from ``--material NAME`` (bom/materials.yaml) or ``--youngs-modulus-mpa``."""
     if args.material is None:
         if args.poisson is None:
             raise PdwError("--youngs-modulus-mpa needs --poisson")
         return fea.ElasticMaterial(args.youngs_modulus_mpa * 1e6, args.poisson, "cli")
     if args.poisson is not None:
         raise PdwError("--poisson goes with --youngs-modulus-mpa, not with --material")
-    try:
-        from pipeline.design import bom as bom_mod
-    except ModuleNotFoundError as e:
-        if e.name != "pipeline.design.bom":
-            raise
-        raise PdwError("--material needs pipeline.design.bom (bom/materials.yaml), which is not available;"
-                       " pass --youngs-modulus-mpa E --poisson NU instead") from None
-    bom = bom_mod.load_bom(args.bom)
+    bom = load_bom(args.bom)
     if args.material not in bom.materials:
         raise PdwError(f"material {args.material!r} is not in {args.bom / 'materials.yaml'}"
                        f" (known: {', '.join(sorted(bom.materials))})")
@@ -98,10 +94,6 @@ def material_from_args(args):
 
 
 def run_fea(args) -> int:
-    import trimesh
-
-    from pipeline.strength import fea
-
     material = material_from_args(args)
     if not args.file.is_file():
         raise PdwError(f"{args.file}: no such file")

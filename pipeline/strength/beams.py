@@ -1,4 +1,4 @@
-"""Shafts and tubes by beam theory (issue 5): axial, bending and shear stresses, von Mises,
+"""Shafts and tubes by beam theory: axial, bending and shear stresses, von Mises,
 safety factor. SI throughout (m, N, Pa).
 
 Euler–Bernoulli bending of straight prismatic beams with circular sections:
@@ -10,6 +10,10 @@ Euler–Bernoulli bending of straight prismatic beams with circular sections:
   4V/3A, a thin tube 2V/A;
 - combined σ_vm = sqrt(σ² + 3τ²), taking σ = |σ_a| + |σ_b| and the largest τ together: an
   upper bound (bending peaks at the fibre, shear at the neutral axis), i.e. conservative.
+
+Every load, internal force and stress here is proportional to the applied load (σ_vm is
+homogeneous of degree one), so a case solved at unit load scales to any load:
+:meth:`BeamLoads.scaled`, :meth:`ShaftStress.scaled` (safety factor = strength / (σ_vm,unit · F)).
 """
 
 from __future__ import annotations
@@ -110,6 +114,18 @@ class BeamLoads:
     max_moment_nm: float
     max_shear_n: float
 
+    def scaled(self, factor: float) -> "BeamLoads":
+        """The internal loads with every applied load × ``factor`` (>= 0)."""
+        s = _scale(factor)
+        return BeamLoads(self.max_moment_nm * s, self.max_shear_n * s)
+
+
+def _scale(factor: float) -> float:
+    s = float(factor)
+    if not (math.isfinite(s) and s >= 0):
+        raise ValidationError([f"load scale {factor!r} is not allowed (must be finite, >= 0)"])
+    return s
+
 
 def simply_supported_point_load(span_m: float, load_n: float, position_m: float) -> BeamLoads:
     """Point load P at distance a from the left support of a simply supported span L.
@@ -155,6 +171,14 @@ class ShaftStress:
     von_mises_pa: float
     strength_pa: float
     safety_factor: float
+
+    def scaled(self, factor: float) -> "ShaftStress":
+        """The stresses with every load × ``factor`` (>= 0); safety factor = strength /
+        (σ_vm · factor)."""
+        s = _scale(factor)
+        vm = self.von_mises_pa * s
+        return ShaftStress(self.axial_pa * s, self.bending_pa * s, self.shear_pa * s, vm,
+                           self.strength_pa, self.strength_pa / vm if vm > 0 else math.inf)
 
 
 def shaft_stress(section: CircularSection, strength_pa: float, axial_n: float = 0.0,

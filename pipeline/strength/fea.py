@@ -1,4 +1,4 @@
-"""Linear-elastic static FEA of a printed part (issue 5).
+"""Linear-elastic static FEA of a printed part.
 
 A closed triangle surface in millimetres (a ``trimesh.Trimesh`` or a ``manifold3d.Manifold``)
 is tetrahedralised with TetGen, converted to metres, and solved for small-strain linear
@@ -14,6 +14,18 @@ elasticity with scikit-fem quadratic tetrahedra (``ElementVector(ElementTetP2())
 Facet selectors pick boundary facets: a bounding plane (``x=min``), a ball, a cylinder
 (bores), a face with a normal, or a part region (``parts.regions.Region``).
 
+Linearity in the load: the problem is linear (small strains, a clamp, a traction that is
+the force divided by a fixed area), so the solution at a force ``s · d`` (``|d|`` = 1 N) is
+``s`` times the solution at ``d``. Displacements, strains and stress tensors scale by ``s``;
+so do every von Mises stress and equivalent strain (homogeneous of degree one), their
+maxima and 99th percentiles (a percentile of ``s · x`` is ``s`` times that of ``x``), the
+largest principal strain and the work-conjugate load displacement (``s > 0``). A
+refinement study's relative change is a ratio of two such values: it does not depend on
+``s``. :func:`analyse_cached` therefore solves and caches at unit load
+(:meth:`LoadCase.unit`, key without the magnitude, :mod:`pipeline.strength.stresscache`) and
+returns :meth:`FeaResult.scaled` by the magnitude; it equals :func:`analyse` at the full
+load to round-off.
+
 Units: mm only at the boundary (inputs named ``*_mm``); everything inside is SI.
 """
 
@@ -26,8 +38,12 @@ from enum import Enum
 from typing import Any, Sequence, Union
 
 import numpy as np
+import scipy.sparse.linalg as spl
+import trimesh
 
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
+from pipeline.core.store import Store
+from pipeline.strength import stresscache
 
 MM = 1e-3  # metres per millimetre
 
@@ -205,6 +221,18 @@ class LoadCase:
         f = np.asarray(self.force_n, dtype=float)
         if f.shape != (3,) or not np.all(np.isfinite(f)):
             raise ValidationError([f"force {self.force_n!r} N must be three finite numbers"])
+        if not np.any(f):
+            raise ValidationError([f"force {self.force_n!r} N is zero: it has no direction"])
+
+    @property
+    def magnitude_n(self) -> float:
+        """|force_n|, N."""
+        return float(np.linalg.norm(np.asarray(self.force_n, dtype=float)))
+
+    def unit(self) -> "LoadCase":
+        """This case at unit load: the same regions, ``force_n / |force_n|`` (1 N total)."""
+        m = self.magnitude_n
+        return LoadCase(self.fixed, self.loaded, tuple(float(x) / m for x in self.force_n))
 
 
 @dataclass(frozen=True)
@@ -277,6 +305,23 @@ class FeaFields:
     nodes_m: np.ndarray
     displacement_m: np.ndarray
 
+    def scaled(self, factor: float) -> "FeaFields":
+        """The fields of the load × ``factor`` (>= 0): stresses and displacements × factor."""
+        s = check_scale(factor)
+        return dataclasses.replace(
+            self, von_mises_mean_pa=self.von_mises_mean_pa * s,
+            von_mises_max_pa=self.von_mises_max_pa * s,
+            von_mises_vertex_max_pa=self.von_mises_vertex_max_pa * s,
+            stress_mean_pa=self.stress_mean_pa * s, displacement_m=self.displacement_m * s)
+
+
+def check_scale(factor: float) -> float:
+    """``factor`` as a float; ValueError unless finite and >= 0 (a load scale)."""
+    s = float(factor)
+    if not (math.isfinite(s) and s >= 0):
+        raise ValueError(f"load scale {factor!r} must be finite and >= 0")
+    return s
+
 
 @dataclass(frozen=True)
 class FeaResult:
@@ -334,6 +379,15 @@ class FeaResult:
     def from_summary(d: dict) -> "FeaResult":
         return FeaResult(**{k: d[k] for k in SUMMARY_KEYS})
 
+    def scaled(self, factor: float) -> "FeaResult":
+        """This solution with the load × ``factor`` (>= 0), by linearity (module docstring):
+        the :data:`LOAD_LINEAR_KEYS` (stresses, strains, displacements) × factor, the mesh
+        and the areas unchanged; ``fields`` scaled too when present."""
+        s = check_scale(factor)
+        return dataclasses.replace(
+            self, **{k: getattr(self, k) * s for k in LOAD_LINEAR_KEYS},
+            fields=None if self.fields is None else self.fields.scaled(s))
+
     def report_mm_mpa(self) -> dict[str, float | int]:
         """Scalars in the CLI's units (MPa, mm)."""
         return {
@@ -354,6 +408,10 @@ SUMMARY_KEYS = ("max_von_mises_pa", "p99_von_mises_pa", "p99_vertex_von_mises_pa
                 "max_displacement_m", "load_displacement_m",
                 "max_equivalent_strain", "max_principal_strain", "n_elements", "n_nodes",
                 "n_dofs", "max_volume_mm3", "fixed_area_m2", "loaded_area_m2", "volume_m3")
+# the results proportional to the load (the rest describe the mesh)
+LOAD_LINEAR_KEYS = ("max_von_mises_pa", "p99_von_mises_pa", "p99_vertex_von_mises_pa",
+                    "max_displacement_m", "load_displacement_m", "max_equivalent_strain",
+                    "max_principal_strain")
 
 
 class Measure(Enum):
@@ -422,8 +480,6 @@ def surface_mm(solid: Any) -> tuple[np.ndarray, np.ndarray]:
         raise GeometryError(f"surface arrays have shapes {v.shape}, {f.shape}; need (n, 3), (m, 3)")
     if not np.all(np.isfinite(v)):
         raise GeometryError("surface has non-finite vertex coordinates")
-    import trimesh
-
     tm = trimesh.Trimesh(v, f, process=True)
     if not tm.is_watertight:
         raise GeometryError(f"surface is not watertight ({len(tm.faces)} triangles); FEA needs a"
@@ -572,8 +628,6 @@ def _component_of_dofs(basis) -> np.ndarray:
 
 
 def _spd_solve(A, b) -> np.ndarray:
-    import scipy.sparse.linalg as spl
-
     lu = spl.splu(A.tocsc(), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                   options={"SymmetricMode": True})
     return lu.solve(b)
@@ -679,23 +733,64 @@ def analyse(solid: Any, material: ElasticMaterial, case: LoadCase,
     return solve_mesh(mesh, material, case, max_vol)
 
 
+def solve_unit_cached(vertices_mm: np.ndarray, faces: np.ndarray, material: ElasticMaterial,
+                      case: LoadCase, options: MeshOptions, store: Store,
+                      keep_fields: bool = False) -> tuple[FeaResult, dict | None]:
+    """The solution of ``case.unit()`` (1 N total along the case's force) on the surface
+    ``vertices_mm`` (mm), ``faces``: from ``store`` when there, else meshed, solved and put
+    there (key: :func:`pipeline.strength.stresscache.key_for`, which does not see the
+    magnitude).
+
+    Returns
+    -------
+    result : FeaResult
+        At unit load; ``fields`` is None when read from the store.
+    plot_fields : dict or None
+        With ``keep_fields``: the finest-mesh arrays the plots need, at unit load
+        (:data:`pipeline.strength.stresscache.FIELD_NAMES`: element centroids, m, part frame;
+        element vertex-maximum von Mises stress, Pa per N), cached beside the scalars.
+    """
+    unit = case.unit()
+    key = stresscache.key_for(vertices_mm, faces, material, unit, options)
+    hit = stresscache.get(store, key)
+    fields = stresscache.get_fields(store, key) if keep_fields else None
+    if hit is not None and (fields is not None or not keep_fields):
+        return FeaResult.from_summary(hit), fields
+    mesh, max_vol = tetrahedralise(vertices_mm, faces, options)
+    result = solve_mesh(mesh, material, unit, max_vol)
+    stresscache.put(store, key, result.summary())
+    if keep_fields:
+        fields = {"centroids_m": result.fields.centroids_m,
+                  "von_mises_pa": result.fields.von_mises_vertex_max_pa}
+        stresscache.put_fields(store, key, fields)
+    return result, fields
+
+
+def is_unit_cached(vertices_mm: np.ndarray, faces: np.ndarray, material: ElasticMaterial,
+                   case: LoadCase, options: MeshOptions, store: Store,
+                   keep_fields: bool = False) -> bool:
+    """Whether :func:`solve_unit_cached` would find its entry (and fields) in ``store``."""
+    key = stresscache.key_for(vertices_mm, faces, material, case.unit(), options)
+    return stresscache.has(store, key, keep_fields)
+
+
 def analyse_cached(solid: Any, material: ElasticMaterial, case: LoadCase,
                    options: MeshOptions = MeshOptions(), use_cache: bool = True) -> FeaResult:
-    """``analyse`` with results cached by a hash of geometry, material, load case and mesh
-    options (see ``pipeline.strength.stresscache``). A cached result has ``fields = None``."""
-    from pipeline.strength import stresscache
-
+    """``analyse`` through the unit-load cache: the unit-load solution
+    (:func:`solve_unit_cached`, store ``$PDW_CACHE_DIR/stress`` or none without
+    ``use_cache``) scaled by ``case.magnitude_n``. Equal to ``analyse`` to round-off (module
+    docstring); a result read from the cache has ``fields = None``."""
     v, f = surface_mm(solid)
-    key = stresscache.key_for(v, f, material, case, options)
-    if use_cache:
-        hit = stresscache.get(key)
-        if hit is not None:
-            return FeaResult.from_summary(hit)
-    mesh, max_vol = tetrahedralise(v, f, options)
-    result = solve_mesh(mesh, material, case, max_vol)
-    if use_cache:
-        stresscache.put(key, result.summary())
-    return result
+    store = stresscache.store(use_cache)
+    unit, _ = solve_unit_cached(v, f, material, case, options, store)
+    return unit.scaled(case.magnitude_n)
+
+
+def relative_change(previous: float, last: float) -> float:
+    """|last − previous| / |last| (0 when both are 0, inf when only ``last`` is)."""
+    if last != 0:
+        return abs(last - previous) / abs(last)
+    return 0.0 if previous == 0 else math.inf
 
 
 def refine(solid: Any, material: ElasticMaterial, case: LoadCase,
@@ -707,7 +802,9 @@ def refine(solid: Any, material: ElasticMaterial, case: LoadCase,
     between the last two.
 
     Stress peaks at re-entrant corners and at the edges of the clamp are singular and never
-    converge; the robust measure (P99) or the displacement are the ones to watch.
+    converge; the robust measure (P99) or the displacement are the ones to watch. Every
+    measure is proportional to the load, so the relative change and the verdict do not
+    depend on its magnitude (the solutions come from the unit-load cache).
     """
     if levels < 2:
         raise ValidationError([f"a refinement study needs >= 2 levels, got {levels}"])
@@ -721,7 +818,6 @@ def refine(solid: Any, material: ElasticMaterial, case: LoadCase,
     for level in range(levels):
         opts = dataclasses.replace(options, max_volume_mm3=v0 * factor ** level)
         results.append(analyse_cached((v, f), material, case, opts, use_cache=use_cache))
-    a = getattr(results[-2], measure.value)
-    b = getattr(results[-1], measure.value)
-    change = abs(b - a) / abs(b) if b != 0 else (0.0 if a == 0 else math.inf)
+    change = relative_change(getattr(results[-2], measure.value),
+                             getattr(results[-1], measure.value))
     return Convergence(tuple(results), measure, float(change), tolerance, bool(change < tolerance))

@@ -1,10 +1,12 @@
-"""The fall-load cases of ``bom/loads.yaml`` (issue 5): typed, validated, resolved to
+"""The fall-load cases of ``bom/loads.yaml``: typed, validated, resolved to
 ``pipeline.strength.fea`` selectors and beam positions.
 
-``load_cases(bom_dir, bom)`` reads the file with :mod:`pipeline.core.yamlsrc` and raises
+``load_cases(bom)`` reads ``loads.yaml`` beside the BOM's files (``bom.source_files``)
+with :mod:`pipeline.core.yamlsrc` and raises
 :class:`ValidationError` with ``"<file>:<line>: <key path>: <problem>"`` per problem
 (unknown part or region with a did-you-mean, share outside (0, 1], bad vectors, ...).
-The file's format is documented in its header comment.
+The file's format is documented in its header comment. Cases carry no load magnitude:
+``share`` of the fall load F, which the stress stage takes from the design.
 
 Units: the YAML gives mm (``*_mm``) and MPa (``*_mpa``); the dataclasses keep region
 names and unit vectors (part frame) and SI positions (m).
@@ -20,9 +22,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from pipeline.strength import fea
+from parts.registry import GENERATORS
 from pipeline.core.errors import ValidationError
 from pipeline.core.yamlsrc import YamlSource, load_yaml_source
+from pipeline.design.bom import Bom
+from pipeline.design.build import bom_dir_of
+from pipeline.strength import fea
 
 LOADS_FILE = "loads.yaml"
 MM = 1e-3
@@ -419,11 +424,17 @@ def _beam_case(ctx: _Ctx, name, body, bom, generators) -> BeamCase | None:
     return BeamCase(name, table, shaft, axial, tuple(supports), tuple(loads))
 
 
-def load_cases(bom_dir: Path | str, bom, generators: Mapping | None = None) -> LoadCases:
-    """Read and validate ``<bom_dir>/loads.yaml`` against ``bom`` (a ``pipeline.design.bom.Bom``)."""
+def loads_path(bom: Bom) -> Path:
+    """``loads.yaml`` of the folder the BOM's files were read from."""
+    return bom_dir_of(bom) / LOADS_FILE
+
+
+def load_cases(bom: Bom, generators: Mapping | None = None) -> LoadCases:
+    """Read and validate :func:`loads_path` against ``bom`` (regions from ``generators``,
+    default ``parts.registry.GENERATORS``). Raises ValidationError (file:line: key: problem)."""
     if generators is None:
-        from parts.registry import GENERATORS as generators
-    path = Path(bom_dir) / LOADS_FILE
+        generators = GENERATORS
+    path = loads_path(bom)
     src = load_yaml_source(path, display=str(path))
     fea_cases: list = []
     beam_cases: list = []

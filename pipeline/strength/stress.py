@@ -1,8 +1,17 @@
-"""Fall-load stress margins (issue 5): every case of ``bom/loads.yaml`` against its strength.
+"""Fall-load stress margins: every case of ``bom/loads.yaml`` against its strength.
 
-- Fall load ``F = fall_load_factor × total mass × g`` (factor from ``bom/targets.yaml``,
-  total mass from ``pipeline.design.build.compute(bom_dir)``: the sum of the five segments' masses,
-  so it follows the BOM, not the 3.7 kg of the thesis).
+- Fall load ``F = design.fall_load_n = fall_load_factor × total mass × g`` (factor from
+  ``bom/targets.yaml``, total mass the sum of the five segments' masses of the
+  :class:`pipeline.design.build.Design`, so it follows the BOM, not the 3.7 kg of the thesis;
+  g the design walker's).
+- Linear in F: every case is computed at unit load (1 N total along the case's direction)
+  and scaled by its ``share × F``. Stresses, strains, displacements, their peaks and 99th
+  percentiles are proportional to the load, so safety factor = strength / (σ_unit · F) and
+  a refinement study's relative change (a ratio) does not depend on F
+  (:mod:`pipeline.strength.fea`, :mod:`pipeline.strength.beams`). The unit-load FEA
+  solutions are cached per geometry, material, load case (direction, regions) and mesh
+  options, not the magnitude (:mod:`pipeline.strength.stresscache`): an edit that changes
+  only masses re-solves nothing.
 - Shafts (``beams:``): beam theory (:mod:`pipeline.strength.beams`): axial ``share × F`` plus
   transverse point loads on a shaft on two supports (overhangs allowed, statically
   determinate); σ_vm = sqrt((|σ_a| + σ_b)² + 3τ²) (conservative); safety factor = yield /
@@ -15,43 +24,37 @@
   strain. Linear elasticity with traction loads: stresses do not depend on E.
 - Verdict: every safety factor ≥ ``stress_safety_factor`` of the targets.
 
-FEA results are cached by :mod:`pipeline.strength.stresscache` (geometry + load case + mesh
-options); the element fields of the finest meshes (for the PNGs) are cached beside them as
-``.npz``. Units: SI inside; the report (JSON, table) is in MPa, mm and N.
+The element fields of the finest meshes (for the PNGs) are cached beside the scalars as
+``.npz``, at unit load too. Units: SI inside; the report (JSON, table) is in MPa, mm and N.
 """
 
 from __future__ import annotations
 
-import dataclasses
+import io
 import math
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Sequence
 
+import matplotlib
 import numpy as np
 
-from pipeline.strength import beams, fea
+from parts.registry import build_part
+from pipeline.core.atomic import Staging, dumps_json
+from pipeline.core.store import Store
+from pipeline.design.bom import Bom, BoughtPart, PrintedPart
+from pipeline.design.build import Design
+from pipeline.strength import beams, fea, stresscache
 from pipeline.strength.loads import BeamCase, FeaCase, LoadCases, Settings, load_cases
 
-G = 9.81  # m/s², as pipeline.model
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
 SIG = 4   # significant digits in stress.json
 STRESS_JSON = "stress.json"
 PLOT_DIR = "stress"
-
-
-# --------------------------------------------------------------------------- load
-def total_mass_kg(bom_dir: Path) -> float:
-    """Total robot mass, kg: sum of the segment masses of ``pipeline.design.build.compute``."""
-    from pipeline.design.build import compute
-
-    r = compute(Path(bom_dir), progress=False)
-    return float(sum(s.props.mass_kg for s in r.segments.values()))
-
-
-def fall_load_n(factor: float, mass_kg: float, g: float = G) -> float:
-    """Peak fall load F = factor × m × g, N."""
-    return factor * mass_kg * g
+UNIT_LOAD_N = 1.0  # the load every case is computed at, N
 
 
 # --------------------------------------------------------------------------- beams
@@ -88,8 +91,8 @@ def two_support_beam(supports_m: Sequence[float], loads: Sequence[tuple[float, f
     return beams.BeamLoads(m_max, v_max), (r1, r2)
 
 
-def section_of(part) -> beams.CircularSection:
-    """Circular section of a bought cylinder/tube part (``pipeline.design.bom.BoughtPart``)."""
+def section_of(part: BoughtPart) -> beams.CircularSection:
+    """Circular section of a bought cylinder/tube part."""
     g = part.geometry
     if g.kind.value == "cylinder":
         return beams.solid_shaft(g.diameter_m)
@@ -98,44 +101,40 @@ def section_of(part) -> beams.CircularSection:
 
 @dataclass(frozen=True)
 class BeamResult:
+    """A shaft case under a fall load: stresses (Pa), the largest internal loads (N·m, N;
+    None when axial only) and the axial force (N)."""
+
     case: BeamCase
     stress: beams.ShaftStress
     loads: beams.BeamLoads | None
     axial_n: float
 
+    def scaled(self, factor: float) -> "BeamResult":
+        """This case with the fall load × ``factor`` (>= 0): every load and stress × factor."""
+        return BeamResult(self.case, self.stress.scaled(factor),
+                          None if self.loads is None else self.loads.scaled(factor),
+                          self.axial_n * factor)
 
-def analyse_beam(case: BeamCase, bom, load_n: float) -> BeamResult:
+
+def unit_beam(case: BeamCase, bom: Bom) -> BeamResult:
+    """``case`` under a fall load of :data:`UNIT_LOAD_N` (1 N)."""
     part = bom.bought[case.shaft]
     section = section_of(part)
-    axial = case.axial_share * load_n
+    axial = case.axial_share * UNIT_LOAD_N
     bl = None
     if case.supports:
         bl, _ = two_support_beam([s.z_m for s in case.supports],
-                                 [(p.z_m, p.share * load_n) for p in case.loads])
+                                 [(p.z_m, p.share * UNIT_LOAD_N) for p in case.loads])
     st = beams.shaft_stress(section, part.material.strength_pa, axial_n=axial, loads=bl)
     return BeamResult(case, st, bl, axial)
 
 
+def analyse_beam(case: BeamCase, bom: Bom, load_n: float) -> BeamResult:
+    """``case`` under the fall load ``load_n`` (N): the unit-load result × ``load_n``."""
+    return unit_beam(case, bom).scaled(load_n / UNIT_LOAD_N)
+
+
 # --------------------------------------------------------------------------- FEA
-@dataclass(frozen=True)
-class FeaOutcome:
-    """Finest-mesh result of a case, its refinement study, the strength used."""
-
-    case: FeaCase
-    material: str
-    is_tpu: bool
-    results: tuple[fea.FeaResult, ...]
-    relative_change: float
-    converged: bool
-    strength_pa: float
-    force_n: tuple[float, float, float]
-    fields_path: str | None  # npz with centroids and von Mises of the finest mesh
-
-    @property
-    def final(self) -> fea.FeaResult:
-        return self.results[-1]
-
-
 def mesh_options(settings: Settings, volume_mm3: float, level: int) -> fea.MeshOptions:
     """Mesh options of refinement ``level`` (0 = coarsest)."""
     v0 = volume_mm3 / settings.target_elements
@@ -145,90 +144,172 @@ def mesh_options(settings: Settings, volume_mm3: float, level: int) -> fea.MeshO
                            preserve_surface=settings.preserve_surface)
 
 
-def _solve_with_fields(v, f, material, lc, opts, use_cache: bool):
-    """``fea.analyse_cached`` that also caches the element fields (npz) for the plots."""
-    from pipeline.strength import stresscache
+@dataclass(frozen=True, eq=False)
+class FeaJob:
+    """Everything the unit-load study of one FEA case depends on (picklable: it is what a
+    worker process receives). ``vertices_mm``/``faces``: the part's surface (mm, part frame)."""
 
-    key = stresscache.key_for(v, f, material, lc, opts)
-    npz = stresscache.cache_dir() / "fields" / f"{key}.npz"
-    if use_cache:
-        hit = stresscache.get(key)
-        if hit is not None and npz.is_file():
-            return fea.FeaResult.from_summary(hit), npz
-    mesh, max_vol = fea.tetrahedralise(v, f, opts)
-    res = fea.solve_mesh(mesh, material, lc, max_vol)
-    if use_cache:
-        stresscache.put(key, res.summary())
-        npz.parent.mkdir(parents=True, exist_ok=True)
-        tmp = npz.with_suffix(".tmp.npz")
-        np.savez_compressed(tmp, centroids_m=res.fields.centroids_m,
-                            von_mises_pa=res.fields.von_mises_vertex_max_pa)
-        tmp.replace(npz)
-        return res, npz
-    return res, None
+    case: FeaCase
+    vertices_mm: np.ndarray
+    faces: np.ndarray
+    material: fea.ElasticMaterial
+    is_tpu: bool
+    strength: float                    # Pa, or the allowable strain (TPU)
+    options: tuple[fea.MeshOptions, ...]  # coarse to fine
+    tolerance: float
+
+    @property
+    def load_case(self) -> fea.LoadCase:
+        """The case at unit load: its regions, 1 N along its direction (part frame)."""
+        return fea.LoadCase(self.case.fixed, self.case.loaded, self.case.direction).unit()
+
+    def cached(self, store: Store) -> bool:
+        """Whether every level (and the finest fields) is in ``store``."""
+        last = len(self.options) - 1
+        return all(fea.is_unit_cached(self.vertices_mm, self.faces, self.material,
+                                      self.load_case, o, store, keep_fields=(i == last))
+                   for i, o in enumerate(self.options))
 
 
-def analyse_fea(case: FeaCase, bom, settings: Settings, load_n: float,
-                use_cache: bool = True) -> FeaOutcome:
-    """Refinement study of one printed part under ``case.share × load_n``."""
-    from parts.registry import build_part
-
-    pp = bom.printed[case.part]
-    solid = build_part(pp.generator, pp.params)
-    v, f = fea.surface_mm(solid)
-    mat = fea.ElasticMaterial(pp.material.youngs_modulus_pa, pp.material.poisson, pp.material.name)
-    force = tuple(float(case.share * load_n * d) for d in case.direction)
-    lc = fea.LoadCase(case.fixed, case.loaded, force)
-    vol = fea.surface_volume_mm3(v, f)
-    results, npz = [], None
-    for level in range(settings.refine_levels):
-        opts = mesh_options(settings, vol, level)
-        if level == settings.refine_levels - 1:
-            r, npz = _solve_with_fields(v, f, mat, lc, opts, use_cache)
-        else:
-            r = fea.analyse_cached((v, f), mat, lc, opts, use_cache=use_cache)
-        results.append(r)
-    is_tpu = pp.material.name == "tpu"
-    key = "max_equivalent_strain" if is_tpu else "p99_vertex_von_mises_pa"
-    a, b = getattr(results[-2], key), getattr(results[-1], key)
-    change = abs(b - a) / abs(b) if b else 0.0
+def fea_job(case: FeaCase, part: PrintedPart, surface: tuple[np.ndarray, np.ndarray],
+            settings: Settings) -> FeaJob:
+    """The :class:`FeaJob` of ``case`` on ``part`` with its surface (mm)."""
+    v, f = surface
+    mat = fea.ElasticMaterial(part.material.youngs_modulus_pa, part.material.poisson,
+                              part.material.name)
+    is_tpu = part.material.name == "tpu"
     strength = (settings.tpu_allowable_strain if is_tpu
-                else pp.material.tensile_strength_pa * settings.printed_strength_knockdown)
-    return FeaOutcome(case, pp.material.name, is_tpu, tuple(results), float(change),
-                      bool(change < settings.convergence_tolerance), float(strength), force,
-                      str(npz) if npz else None)
-
-
-def _surface_size(bom, part: str) -> int:
-    from parts.registry import build_part
-
-    pp = bom.printed[part]
-    return int(build_part(pp.generator, pp.params).num_tri())
-
-
-def _all_cached(case: FeaCase, bom, settings: Settings, load_n: float) -> bool:
-    """True when every refinement level of ``case`` (and the finest fields) is cached."""
-    from parts.registry import build_part
-    from pipeline.strength import stresscache
-
-    pp = bom.printed[case.part]
-    v, f = fea.surface_mm(build_part(pp.generator, pp.params))
-    mat = fea.ElasticMaterial(pp.material.youngs_modulus_pa, pp.material.poisson, pp.material.name)
-    lc = fea.LoadCase(case.fixed, case.loaded,
-                      tuple(float(case.share * load_n * d) for d in case.direction))
+                else part.material.tensile_strength_pa * settings.printed_strength_knockdown)
     vol = fea.surface_volume_mm3(v, f)
-    for level in range(settings.refine_levels):
-        key = stresscache.key_for(v, f, mat, lc, mesh_options(settings, vol, level))
-        if stresscache.get(key) is None:
-            return False
-    return (stresscache.cache_dir() / "fields" / f"{key}.npz").is_file()
+    opts = tuple(mesh_options(settings, vol, level) for level in range(settings.refine_levels))
+    return FeaJob(case, v, f, mat, is_tpu, float(strength), opts,
+                  settings.convergence_tolerance)
 
 
-def _fea_job(args):
-    case, bom_dir, settings, load_n, use_cache = args
-    from pipeline.design.bom import load_bom
+@dataclass(frozen=True, eq=False)
+class UnitFeaStudy:
+    """The refinement study of one FEA case at unit load (1 N total along the case's
+    direction): what the cache holds, independent of the fall load.
 
-    return analyse_fea(case, load_bom(bom_dir), settings, load_n, use_cache)
+    Attributes
+    ----------
+    results : tuple[FeaResult, ...]
+        Coarse to fine, at 1 N (no per-element fields).
+    relative_change, converged
+        Of the watched measure (robust peak, or the peak equivalent strain for TPU)
+        between the last two levels; a ratio, so the same at any load.
+    centroids_m : ndarray (n, 3)
+        Finest mesh: element centroids, m, part frame.
+    von_mises_pa_per_n : ndarray (n,)
+        Finest mesh: each element's largest vertex von Mises stress at 1 N, Pa/N.
+    """
+
+    job: FeaJob
+    results: tuple[fea.FeaResult, ...]
+    relative_change: float
+    converged: bool
+    centroids_m: np.ndarray
+    von_mises_pa_per_n: np.ndarray
+
+    def at_load(self, load_n: float) -> "FeaOutcome":
+        """This case under the fall load ``load_n`` (N): every result × ``share × load_n``."""
+        c = self.job.case
+        magnitude = c.share * load_n
+        force = tuple(float(c.share * load_n * d) for d in c.direction)
+        return FeaOutcome(self, tuple(r.scaled(magnitude / UNIT_LOAD_N) for r in self.results),
+                          force, float(magnitude))
+
+
+def unit_study(job: FeaJob, store: Store) -> UnitFeaStudy:
+    """Solve (or read from ``store``) every level of ``job`` at unit load."""
+    results, plot = [], None
+    last = len(job.options) - 1
+    for level, opts in enumerate(job.options):
+        r, fields = fea.solve_unit_cached(job.vertices_mm, job.faces, job.material,
+                                          job.load_case, opts, store, keep_fields=(level == last))
+        results.append(replace(r, fields=None))
+        if level == last:
+            plot = fields
+    key = "max_equivalent_strain" if job.is_tpu else "p99_vertex_von_mises_pa"
+    change = fea.relative_change(getattr(results[-2], key), getattr(results[-1], key))
+    return UnitFeaStudy(job, tuple(results), float(change), bool(change < job.tolerance),
+                        plot["centroids_m"], plot["von_mises_pa"])
+
+
+def _unit_study_in_worker(args) -> UnitFeaStudy:
+    return unit_study(*args)
+
+
+def unit_studies(jobs_: Sequence[FeaJob], store: Store, processes: int = 2
+                 ) -> list[UnitFeaStudy]:
+    """:func:`unit_study` of every job (in order); the uncached ones in ``processes``
+    worker processes, biggest surfaces first (load balance)."""
+    pending = [j for j in jobs_ if not j.cached(store)]
+    done: dict[int, UnitFeaStudy] = {}
+    if processes > 1 and len(pending) > 1:
+        pending.sort(key=lambda j: -len(j.faces))
+        with ProcessPoolExecutor(min(processes, len(pending))) as ex:
+            for j, st in zip(pending, ex.map(_unit_study_in_worker,
+                                             [(j, store) for j in pending])):
+                done[id(j)] = st
+    return [done.get(id(j)) or unit_study(j, store) for j in jobs_]
+
+
+@dataclass(frozen=True, eq=False)
+class FeaOutcome:
+    """A case's unit-load study under the fall load: ``results`` (coarse to fine) = the unit
+    results × ``magnitude_n`` (= share × F, N); ``force_n``: the applied force (N, part
+    frame)."""
+
+    study: UnitFeaStudy
+    results: tuple[fea.FeaResult, ...]
+    force_n: tuple[float, float, float]
+    magnitude_n: float
+
+    @property
+    def case(self) -> FeaCase:
+        return self.study.job.case
+
+    @property
+    def material(self) -> str:
+        return self.study.job.material.name
+
+    @property
+    def is_tpu(self) -> bool:
+        return self.study.job.is_tpu
+
+    @property
+    def strength_pa(self) -> float:
+        """Strength (knocked down, Pa) or the allowable strain (TPU)."""
+        return self.study.job.strength
+
+    @property
+    def relative_change(self) -> float:
+        return self.study.relative_change
+
+    @property
+    def converged(self) -> bool:
+        return self.study.converged
+
+    @property
+    def final(self) -> fea.FeaResult:
+        return self.results[-1]
+
+    def von_mises_field(self) -> tuple[np.ndarray, np.ndarray]:
+        """Finest mesh: element centroids (m, part frame) and largest vertex von Mises
+        stress (Pa) under this load."""
+        return (self.study.centroids_m,
+                self.study.von_mises_pa_per_n * (self.magnitude_n / UNIT_LOAD_N))
+
+
+def part_surfaces(bom: Bom, cases: Sequence[FeaCase]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Surface (vertices mm, triangles) of every printed part the cases load."""
+    out = {}
+    for c in cases:
+        if c.part not in out:
+            pp = bom.printed[c.part]
+            out[c.part] = fea.surface_mm(build_part(pp.generator, pp.params))
+    return out
 
 
 # --------------------------------------------------------------------------- report
@@ -255,12 +336,18 @@ class Row:
 
 @dataclass(frozen=True)
 class StressReport:
+    """Every case of a design under its fall load ``load_n`` (N) = ``factor`` ×
+    ``total_mass_kg`` × ``g_m_s2``; ``required``: the safety factor every row needs;
+    ``settings``: those of ``loads.yaml``."""
+
     rows: tuple[Row, ...]
     load_n: float
     total_mass_kg: float
     factor: float
     required: float
     outcomes: tuple[FeaOutcome, ...]
+    g_m_s2: float
+    settings: Settings
 
     @property
     def failed(self) -> list[Row]:
@@ -319,36 +406,29 @@ def _fea_row(o: FeaOutcome, required: float) -> Row:
                o.strength_pa / 1e6, sf, required, detail)
 
 
-def run(bom_dir: Path | str, use_cache: bool = True, jobs: int = 2) -> StressReport:
-    """All stress cases of ``bom_dir`` (see the module docstring)."""
-    from pipeline.design.bom import load_bom
+def run(design: Design, use_cache: bool = True, jobs: int = 2) -> StressReport:
+    """All stress cases of ``design`` under its fall load (see the module docstring).
 
-    bom_dir = Path(bom_dir)
-    bom = load_bom(bom_dir)
-    cases: LoadCases = load_cases(bom_dir, bom)
+    ``loads.yaml`` is read (once) beside the design's BOM files; ``use_cache=False`` neither
+    reads nor writes the unit-load store; ``jobs``: worker processes for uncached FEA cases.
+    """
+    bom = design.bom
+    cases: LoadCases = load_cases(bom)
     t = bom.targets
-    mass = total_mass_kg(bom_dir)
-    load = fall_load_n(t.fall_load_factor, mass)
-    beam_rows = {b.name: _beam_row(analyse_beam(b, bom, load), t.stress_safety_factor)
-                 for b in cases.beams}
-    pending = [c for c in cases.fea if not (use_cache and _all_cached(c, bom, cases.settings, load))]
-    if jobs > 1 and len(pending) > 1:
-        # biggest parts first (load balance); results are put back in file order below
-        pending.sort(key=lambda c: -_surface_size(bom, c.part))
-        with ProcessPoolExecutor(min(jobs, len(pending))) as ex:
-            done = dict(zip([c.name for c in pending],
-                            ex.map(_fea_job, [(c, bom_dir, cases.settings, load, use_cache)
-                                              for c in pending])))
-        outcomes = [done.get(c.name) or analyse_fea(c, bom, cases.settings, load, use_cache)
-                    for c in cases.fea]
-    else:
-        outcomes = [analyse_fea(c, bom, cases.settings, load, use_cache) for c in cases.fea]
-    fea_rows = {o.case.name: _fea_row(o, t.stress_safety_factor) for o in outcomes}
+    load = design.fall_load_n
+    required = t.stress_safety_factor
+    beam_rows = {b.name: _beam_row(analyse_beam(b, bom, load), required) for b in cases.beams}
+    surfaces = part_surfaces(bom, cases.fea)
+    job_list = [fea_job(c, bom.printed[c.part], surfaces[c.part], cases.settings)
+                for c in cases.fea]
+    studies = unit_studies(job_list, stresscache.store(use_cache), jobs)
+    outcomes = [s.at_load(load) for s in studies]
+    fea_rows = {o.case.name: _fea_row(o, required) for o in outcomes}
     # Table 4-1 order: the file's order, FEA and beam rows interleaved by table part
     order = _table_order([*cases.fea, *cases.beams])
     rows = tuple((fea_rows | beam_rows)[n] for n in order)
-    return StressReport(rows, load, mass, t.fall_load_factor, t.stress_safety_factor,
-                        tuple(outcomes))
+    return StressReport(rows, load, design.total_mass_kg, t.fall_load_factor, required,
+                        tuple(outcomes), design.walker.g, cases.settings)
 
 
 _THESIS_ORDER = [("outer thigh", "upper"), ("outer thigh", "shaft"), ("outer thigh", "lower"),
@@ -372,7 +452,7 @@ def _table_order(cases) -> list[str]:
 def plotted_outcomes(rep: StressReport, n: int) -> list[FeaOutcome]:
     """The ``n`` stressed (non-TPU) FEA outcomes with the lowest safety factors."""
     sf = {r.case: r.safety_factor for r in rep.rows}
-    return sorted((o for o in rep.outcomes if not o.is_tpu and o.fields_path),
+    return sorted((o for o in rep.outcomes if not o.is_tpu),
                   key=lambda o: (sf[o.case.name], o.case.name))[:n]
 
 
@@ -392,7 +472,7 @@ def report_document(rep: StressReport, plots: int = 0) -> dict:
              "required_safety_factor": r.required, "passed": r.passed, "detail": r.detail}
             for r in rep.rows]
     return rnd({"fall_load_n": rep.load_n, "total_mass_kg": rep.total_mass_kg,
-                "fall_load_factor": rep.factor, "g_m_s2": G,
+                "fall_load_factor": rep.factor, "g_m_s2": rep.g_m_s2,
                 "required_safety_factor": rep.required, "passed": rep.passed,
                 "failed": [r.case for r in rep.failed],
                 "weakest": {"case": rep.weakest.case, "safety_factor": rep.weakest.safety_factor},
@@ -417,7 +497,7 @@ def table(rep: StressReport) -> str:
     w = [max(len(x[i]) for x in lines) for i in range(len(head))]
     out = ["  ".join(x[i].ljust(w[i]) for i in range(len(head))).rstrip() for x in lines]
     out.insert(1, "  ".join("-" * n for n in w))
-    out.append(f"fall load F = {rep.factor:g} x {rep.total_mass_kg:.3f} kg x {G} m/s^2 = "
+    out.append(f"fall load F = {rep.factor:g} x {rep.total_mass_kg:.3f} kg x {rep.g_m_s2} m/s^2 = "
                f"{rep.load_n:.1f} N; required safety factor {rep.required:g}; "
                + ("all pass" if rep.passed else "FAILED: " + ", ".join(r.case for r in rep.failed)))
     return "\n".join(out)
@@ -427,19 +507,12 @@ def plot_fields(rep: StressReport, n: int) -> dict[str, bytes]:
     """PNG (bytes) of the von Mises field of the ``n`` FEA parts with the lowest safety
     factor: element centroids projected on the part's main plane (the two axes of largest
     extent), coloured by the element's largest vertex von Mises stress (MPa)."""
-    import io
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     rows = {r.case: r for r in rep.rows}
     ranked = plotted_outcomes(rep, n)
     out = {}
     for o in ranked:
-        d = np.load(o.fields_path)
-        c_mm, vm = d["centroids_m"] * 1e3, d["von_mises_pa"] / 1e6
+        centroids_m, vm_pa = o.von_mises_field()
+        c_mm, vm = centroids_m * 1e3, vm_pa / 1e6
         ext = np.ptp(c_mm, axis=0)
         ax_i, ax_j = sorted(np.argsort(ext)[-2:])
         order = np.argsort(vm)  # high stresses drawn on top
@@ -463,8 +536,6 @@ def plot_fields(rep: StressReport, n: int) -> dict[str, bytes]:
 
 def write_outputs(rep: StressReport, out_dir: Path | str, plots: int) -> list[Path]:
     """stress.json and stress/<part>.png into ``out_dir`` (staged, atomic)."""
-    from pipeline.core.atomic import Staging, dumps_json
-
     st = Staging(Path(out_dir))
     st.put_text(STRESS_JSON, dumps_json(report_document(rep, plots)))
     pngs = plot_fields(rep, plots)
@@ -477,17 +548,11 @@ def write_outputs(rep: StressReport, out_dir: Path | str, plots: int) -> list[Pa
     return changed
 
 
-def settings_of(bom_dir: Path | str) -> Settings:
-    from pipeline.design.bom import load_bom
-
-    return load_cases(bom_dir, load_bom(bom_dir)).settings
-
-
 # --------------------------------------------------------------------------- gate
-def gate_criterion(bom_dir: Path) -> tuple[str, str, bool, str]:
-    """``pdw check``'s stress row: (value, limit, passed, detail). Value: the weakest
-    safety factor and its case; detail: the failing cases with their safety factors."""
-    rep = run(bom_dir)
+def gate_criterion(design: Design) -> tuple[str, str, bool, str]:
+    """``pdw check``'s stress row of ``design``: (value, limit, passed, detail). Value: the
+    weakest safety factor and its case; detail: the failing cases with their safety factors."""
+    rep = run(design)
     w = rep.weakest
     value = f"min SF {w.safety_factor:.2f} ({w.case}); F = {rep.load_n:.0f} N"
     limit = f">= {rep.required:g}"
@@ -495,6 +560,8 @@ def gate_criterion(bom_dir: Path) -> tuple[str, str, bool, str]:
     return value, limit, rep.passed, detail
 
 
-__all__ = ["BeamResult", "FeaOutcome", "Row", "StressReport", "analyse_beam", "analyse_fea",
-           "fall_load_n", "gate_criterion", "plot_fields", "report_document", "run", "table",
-           "total_mass_kg", "two_support_beam", "write_outputs"]
+__all__ = ["BeamResult", "FeaJob", "FeaOutcome", "Row", "StressReport", "UNIT_LOAD_N",
+           "UnitFeaStudy", "analyse_beam", "fea_job", "gate_criterion", "mesh_options",
+           "part_surfaces", "plot_fields", "plotted_outcomes", "report_document", "run",
+           "section_of", "table", "two_support_beam", "unit_beam", "unit_studies",
+           "unit_study", "write_outputs"]

@@ -1,0 +1,160 @@
+"""Edit → verdict: the time from a BOM edit to the stress verdict (and ``pdw check``'s).
+
+    .venv/bin/python benchmarks/bench_regate.py [--jobs N] [--check] [--geometry PART]
+
+bom/ is copied to a temporary folder, and a temporary cache root ($PDW_CACHE_DIR) is seeded
+with the parts and unit-load stress solutions of the current cache (those of the unmodified
+design are computed first, untimed, when the cache lacks them). Each edit then runs on a
+fresh copy of that seeded cache, so the cache knows the design before the edit and nothing
+of the edit ("cold for that change"):
+
+(a) mass only: the hip weight's ``mass_g`` in bought.yaml × 1.1. The fall load changes, no
+    geometry does: every FEA case is the cached unit-load solution × the new load.
+(b) geometry: one printed part's dimension × 1.1 (``--geometry``: the sole's width, default,
+    or the outer knee piece's body length). That part is rebuilt and its FEA case solved.
+
+Timed: ``pipeline.design.build.compute`` (the design) + ``pipeline.strength.stress.run`` (the
+verdict), and the FEA solves counted (new entries of the stress store). With ``--check``
+also the whole ``pdw check --bom DIR`` through ``pipeline.cli.main`` (its map cache in a
+fresh temporary folder: the edited walker's maps are not known). Prints the figures only.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import re
+import shutil
+import tempfile
+import time
+from contextlib import redirect_stderr, redirect_stdout
+from dataclasses import dataclass
+from pathlib import Path
+
+from pipeline.cli import main as pdw
+from pipeline.core.store import CACHE_ENV, default_root
+from pipeline.design.build import compute
+from pipeline.strength import stress, stresscache
+
+REPO = Path(__file__).resolve().parents[1]
+BOM = REPO / "bom"
+SEEDED_KINDS = ("parts", stresscache.KIND)
+MAPS_CACHE_ENV = "PDW_MAPS_CACHE_DIR"
+
+
+@dataclass(frozen=True)
+class Edit:
+    """A regex substitution in one BOM file (``count=1``; must change the file)."""
+
+    label: str
+    file: str
+    pattern: str
+    replacement: str
+
+    def apply(self, bom_dir: Path) -> None:
+        p = bom_dir / self.file
+        text = p.read_text()
+        new, n = re.subn(self.pattern, self.replacement, text, count=1, flags=re.M)
+        if n != 1 or new == text:
+            raise SystemExit(f"edit {self.label!r}: pattern not found in {p}")
+        p.write_text(new)
+
+
+MASS_EDIT = Edit("mass only: hip_weight mass_g 797 -> 876.7 (x1.1)", "bought.yaml",
+                 r"^(  hip_weight:(?:\n    .*)*?\n    mass_g: )797$", r"\g<1>876.7")
+GEOMETRY_EDITS = {
+    "sole": Edit("geometry: sole width_mm 16 -> 17.6 (x1.1)", "printed.yaml",
+                 r"^(  sole:(?:\n    .*)*?\n    params: \{width_mm: )16\}", r"\g<1>17.6}"),
+    "knee_joint_shank_outer": Edit(
+        "geometry: knee_joint_shank_outer body_length_mm 45 -> 49.5 (x1.1)", "printed.yaml",
+        r"^(  knee_joint_shank_outer:(?:\n    .*)*?\n    params: \{variant: outer, "
+        r"body_length_mm: )45,", r"\g<1>49.5,"),
+}
+
+
+def copy_cache(src: Path, dst: Path) -> None:
+    """The entries (files) of the seeded kinds of cache root ``src`` into ``dst``."""
+    for kind in SEEDED_KINDS:
+        (dst / kind).mkdir(parents=True, exist_ok=True)
+        if (src / kind).is_dir():
+            for p in (src / kind).iterdir():
+                if p.is_file():
+                    shutil.copy2(p, dst / kind / p.name)
+
+
+def stress_entries(root: Path) -> int:
+    return sum(1 for _ in (root / stresscache.KIND).glob("*.json"))
+
+
+def seed(tmp: Path, jobs: int) -> Path:
+    """A cache root holding the current cache's entries and the unmodified design's."""
+    root = tmp / "seed"
+    copy_cache(default_root(), root)
+    os.environ[CACHE_ENV] = str(root)
+    before = stress_entries(root)
+    t0 = time.perf_counter()
+    stress.run(compute(BOM, progress=False), jobs=jobs)
+    added = stress_entries(root) - before
+    if added:
+        print(f"warm-up (untimed): {added} unit-load solutions of bom/ computed in "
+              f"{time.perf_counter() - t0:.1f} s")
+    return root
+
+
+def regate(edit: Edit, tmp: Path, seeded: Path, jobs: int, check: bool) -> None:
+    work = tmp / re.sub(r"\W+", "_", edit.label)[:40]
+    bom_dir = work / "bom"
+    shutil.copytree(BOM, bom_dir)
+    edit.apply(bom_dir)
+    cache = work / "cache"
+    copy_cache(seeded, cache)
+    os.environ[CACHE_ENV] = str(cache)
+    before = stress_entries(cache)
+    t0 = time.perf_counter()
+    design = compute(bom_dir, progress=False)
+    t1 = time.perf_counter()
+    rep = stress.run(design, jobs=jobs)
+    t2 = time.perf_counter()
+    solves = stress_entries(cache) - before
+    w = rep.weakest
+    print(f"{edit.label}\n  design {t1 - t0:6.2f} s + stress {t2 - t1:6.2f} s = "
+          f"{t2 - t0:6.2f} s to the stress verdict ({'pass' if rep.passed else 'FAIL'}, "
+          f"F = {rep.load_n:.2f} N, min SF {w.safety_factor:.2f} {w.case}); "
+          f"{solves} FEA mesh solves")
+    if check:
+        os.environ[MAPS_CACHE_ENV] = str(work / "maps-cache")
+        out, err = io.StringIO(), io.StringIO()
+        t0 = time.perf_counter()
+        with redirect_stdout(out), redirect_stderr(err):
+            rc = pdw(["check", "--bom", str(bom_dir)])
+        dt = time.perf_counter() - t0
+        print(f"  pdw check --bom DIR: {dt:6.2f} s, exit {rc}")
+        tail = (out.getvalue() + err.getvalue()).strip().splitlines()[-3:]
+        for line in tail:
+            print(f"    | {line}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--jobs", type=int, default=2, help="FEA worker processes (default 2)")
+    ap.add_argument("--check", action="store_true", help="also time pdw check --bom DIR")
+    ap.add_argument("--geometry", choices=sorted(GEOMETRY_EDITS), default="sole",
+                    help="the printed part of the geometry edit (default: sole)")
+    a = ap.parse_args()
+    env = {k: os.environ.get(k) for k in (CACHE_ENV, MAPS_CACHE_ENV)}
+    try:
+        with tempfile.TemporaryDirectory(prefix="pdw-bench-regate-") as tmp:
+            seeded = seed(Path(tmp), a.jobs)
+            for edit in (MASS_EDIT, GEOMETRY_EDITS[a.geometry]):
+                regate(edit, Path(tmp), seeded, a.jobs, a.check)
+    finally:
+        for k, v in env.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+if __name__ == "__main__":
+    main()
