@@ -68,6 +68,19 @@ def test_tube_section_and_shear_limits():
         beams.thin_tube_shear_stress_pa(10.0, thin), rel=1e-3)
 
 
+def test_stresses_scale_with_the_load():
+    sec = beams.solid_shaft(6e-3)
+    unit = beams.shaft_stress(sec, 530e6, axial_n=-0.5, loads=beams.cantilever_end_load(0.01, 1.0))
+    direct = beams.shaft_stress(sec, 530e6, axial_n=-55.0,
+                                loads=beams.cantilever_end_load(0.01, 110.0))
+    scaled = unit.scaled(110.0)
+    for k in ("axial_pa", "bending_pa", "shear_pa", "von_mises_pa", "safety_factor"):
+        assert getattr(scaled, k) == pytest.approx(getattr(direct, k), rel=1e-12), k
+    assert scaled.safety_factor == pytest.approx(530e6 / (110.0 * unit.von_mises_pa), rel=1e-12)
+    m = beams.cantilever_end_load(0.01, 1.0).scaled(110.0)
+    assert (m.max_moment_nm, m.max_shear_n) == pytest.approx((1.1, 110.0), rel=1e-12)
+
+
 def test_deflections():
     # 100 × 10 × 10 mm, E = 2 GPa, 10 N: δ = 10 · 0.1³ / (3 · 2e9 · 8.333e-10) = 2.000 mm
     i = 0.01 ** 4 / 12
@@ -81,6 +94,7 @@ def test_deflections():
     lambda: beams.simply_supported_point_load(0.04, 110.0, 0.05),
     lambda: beams.cantilever_end_load(0.0, 110.0),
     lambda: beams.shaft_stress(beams.solid_shaft(6e-3), 0.0),
+    lambda: beams.cantilever_end_load(0.034, 110.0).scaled(-1.0),
 ])
 def test_bad_input_is_a_validation_error(call):
     with pytest.raises(ValidationError) as e:

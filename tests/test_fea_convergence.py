@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import trimesh
 
+from pipeline.core.errors import ValidationError
 from pipeline.strength import beams, fea, stresscache
 
 MAT = fea.ElasticMaterial(2e9, 0.3)
@@ -105,7 +106,7 @@ def test_solution_at_a_load_is_the_unit_solution_times_the_load():
         a, b = getattr(at_f.fields, name), getattr(scaled.fields, name)
         np.testing.assert_allclose(b, a, rtol=0, atol=1e-12 * np.abs(a).max(), err_msg=name)
     np.testing.assert_array_equal(scaled.fields.centroids_m, at_f.fields.centroids_m)
-    with pytest.raises(ValueError, match="load scale"):
+    with pytest.raises(ValidationError, match="load scale"):
         unit.scaled(-1.0)
 
 

@@ -1,11 +1,15 @@
 """Bad FEA input raises PdwError subclasses with a clear message."""
 
+import json
+
+import manifold3d
 import numpy as np
 import pytest
 import trimesh
 
-from pipeline.strength import fea
+from pipeline.cli import main
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
+from pipeline.strength import fea
 
 MAT = fea.ElasticMaterial(2e9, 0.3)
 
@@ -27,8 +31,6 @@ def test_non_watertight_mesh():
 
 
 def test_empty_manifold():
-    import manifold3d
-
     with pytest.raises(GeometryError, match="empty"):
         fea.analyse(manifold3d.Manifold(), MAT, case())
 
@@ -67,16 +69,14 @@ def test_bad_material(e, nu):
 def test_bad_force_and_options():
     with pytest.raises(ValidationError, match="force"):
         fea.LoadCase(fea.PlaneSelector.parse("x=min"), fea.PlaneSelector.parse("x=max"), (1.0, np.inf, 0))
+    with pytest.raises(ValidationError, match="zero: it has no direction"):
+        fea.LoadCase(fea.PlaneSelector.parse("x=min"), fea.PlaneSelector.parse("x=max"), (0, 0, 0))
     with pytest.raises(ValidationError, match="max volume"):
         fea.MeshOptions(max_volume_mm3=0.0)
     assert issubclass(fea.FeaError, PdwError)
 
 
 def test_cli_fea_axial_bar_and_errors(tmp_path, capsys):
-    import json
-
-    from pipeline.cli import main
-
     box = trimesh.creation.box(extents=(100.0, 10.0, 10.0))
     stl = tmp_path / "bar.stl"
     box.export(stl)

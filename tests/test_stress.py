@@ -213,6 +213,35 @@ def test_mass_only_edit_reuses_the_unit_load_solutions(tmp_path, monkeypatch, sm
     assert ks.relative_change == ks0.relative_change and ks.converged == ks0.converged
 
 
+TWO_TPU = """\
+settings: {refine_levels: 2, target_elements: 200}
+fea:
+  sole:
+    table: {part: feet, component: sole (TPU)}
+    part: sole
+    fixed: [sole.seat_arc]
+    load: {at: [sole.contact_arc], direction: [0, -1, 0], share: 1.0}
+  knee_stop:
+    table: {part: knees, component: knee stop (TPU)}
+    part: knee_stop
+    fixed: [knee_stop.glue_face]
+    load: {at: [knee_stop.contact_face], direction: [0, 0, -1], share: 0.5}
+"""
+
+
+def test_worker_processes_and_the_cache_give_the_uncached_serial_result(tmp_path):
+    design = design_of(copy_bom(tmp_path, TWO_TPU))
+    parallel = stress.run(design, jobs=2)          # both cases pending: two workers
+    serial = stress.run(design, use_cache=False, jobs=1)
+    cached = stress.run(design, jobs=1)            # both from the store
+    for rep in (parallel, cached):
+        assert [r.case for r in rep.rows] == [r.case for r in serial.rows] == ["sole", "knee_stop"]
+        assert [r.detail for r in rep.rows] == [r.detail for r in serial.rows]
+        assert [r.safety_factor for r in rep.rows] == [r.safety_factor for r in serial.rows]
+    half = next(o for o in serial.outcomes if o.case.name == "knee_stop")
+    assert half.magnitude_n == pytest.approx(0.5 * serial.load_n, rel=1e-15)
+
+
 # ----------------------------------------------------------------------------- gate
 def test_gate_fails_naming_the_weak_part(tmp_path):
     d = copy_bom(tmp_path, SMALL, (r"^stress_safety_factor:\s*[0-9.]+", "stress_safety_factor: 50"))

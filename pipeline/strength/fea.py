@@ -35,7 +35,7 @@ import dataclasses
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any, Sequence, Union
+from typing import Any, Union
 
 import numpy as np
 import scipy.sparse.linalg as spl
@@ -316,10 +316,10 @@ class FeaFields:
 
 
 def check_scale(factor: float) -> float:
-    """``factor`` as a float; ValueError unless finite and >= 0 (a load scale)."""
+    """``factor`` as a float; ValidationError unless finite and >= 0 (a load scale)."""
     s = float(factor)
     if not (math.isfinite(s) and s >= 0):
-        raise ValueError(f"load scale {factor!r} must be finite and >= 0")
+        raise ValidationError([f"load scale {factor!r} is not allowed (must be finite, >= 0)"])
     return s
 
 
@@ -787,7 +787,7 @@ def analyse_cached(solid: Any, material: ElasticMaterial, case: LoadCase,
 
 
 def relative_change(previous: float, last: float) -> float:
-    """|last − previous| / |last| (0 when both are 0, inf when only ``last`` is)."""
+    """|last − previous| / |last| (0 when both are 0, inf when only ``last`` is 0)."""
     if last != 0:
         return abs(last - previous) / abs(last)
     return 0.0 if previous == 0 else math.inf
