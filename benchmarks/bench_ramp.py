@@ -20,7 +20,7 @@ from pipeline.design.build import compute
 
 def main() -> None:
     r = compute(Path("bom"), progress=False)
-    spec = mjcf.spec_from_build(r)
+    spec = mjcf.design_spec(r)
     params = r.derivation.walker
     print(f"mujoco {mujoco.__version__}, timestep {mjcf.TIMESTEP_S} s")
     for n in (1, 2, 3):

@@ -21,4 +21,4 @@ def spec(built):
     pytest.importorskip("mujoco")
     from pipeline.sim3d import mjcf
 
-    return mjcf.spec_from_build(built)
+    return mjcf.design_spec(built)

@@ -12,52 +12,62 @@ and :mod:`pipeline.stability.tune`.
 from __future__ import annotations
 
 import argparse
-import math
+import inspect
+import json
 import os
 import sys
 from pathlib import Path
 
+from pipeline.core.atomic import dumps_json, write_text
 from pipeline.core.errors import PdwError
+from pipeline.design.build import Design, bom_dir_of, compute
+from pipeline.model import LEG_NAMES, ParameterError, PlanarWalker
+from pipeline.stability import envelope
+from pipeline.stability.envelope import CheckReport, FirstHit, StoredMaps, check_design
+from pipeline.stability.maps import (KneedSpec, MapCache, MapOptions, compute_maps,
+                                     default_cache_dir, dumps_maps_json, make_executor,
+                                     maps_document, requests_from_targets)
+from pipeline.stability.plots import write_map_png
+from pipeline.stability.tune import (Objective, Positions, swept_targets, tune_margin,
+                                     tune_nominal, write_positions)
+from pipeline.strength import stress
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 
 
-def _design(bom_dir: Path, sets):
-    """(PlanarWalker of the design in ``bom_dir`` with ``--set`` applied, Targets)."""
-    from pipeline.design.build import compute
-    from pipeline.model import ParameterError
-
+def design_of(bom_dir: Path) -> Design:
+    """The :class:`Design` of ``bom_dir`` (exit 2 when the folder does not exist)."""
     if not Path(bom_dir).is_dir():
         raise PdwError(f"BOM directory {bom_dir} does not exist")
-    r = compute(Path(bom_dir), progress=False)
+    return compute(Path(bom_dir), progress=False)
+
+
+def _walker(design: Design, sets) -> PlanarWalker:
+    """The design's planar walker with ``--set`` applied."""
     try:
-        w = r.derivation.walker.with_overrides(sets or [])
+        return design.walker.with_overrides(sets or [])
     except ParameterError as e:
         raise PdwError(str(e)) from None
-    return w, r.bom.targets
 
 
-def _cache_dir(args):
-    from pipeline.stability.maps import MapCache, default_cache_dir
-
+def map_cache(args) -> MapCache:
+    """The map cache (``.cache/maps``; none with ``--no-cache``)."""
     if getattr(args, "no_cache", False):
         return MapCache(None)
     return MapCache(default_cache_dir(REPO_ROOT))
 
 
-def _map_sources(args):
-    """The map cache, then the committed ``maps.json`` (``--maps DIR``), for the gate."""
-    from pipeline.stability.envelope import FirstHit, StoredMaps
-
-    cache = _cache_dir(args)
+def _map_sources(args, maps_dir: Path):
+    """The map cache, then the committed ``maps_dir/maps.json``, for the gate."""
+    cache = map_cache(args)
     if getattr(args, "no_cache", False):
         return cache
-    return FirstHit(cache, StoredMaps(Path(args.maps) / "maps.json"))
+    return FirstHit(cache, StoredMaps(Path(maps_dir) / "maps.json"))
 
 
-def _options(args):
-    from pipeline.stability.maps import MapOptions
-
+def map_options(args) -> MapOptions:
+    """The map options of ``--method``, ``--steps``, ``--legs``, ``--centre``,
+    ``--confirm-tol`` (exit 2 when not allowed)."""
     try:
         return MapOptions(method=getattr(args, "method", "continuation"),
                           confirm_steps=args.steps, legs=getattr(args, "legs", "both"),
@@ -70,8 +80,6 @@ def _options(args):
 
 
 def _executor(args):
-    from pipeline.stability.maps import make_executor
-
     jobs = args.jobs or os.cpu_count() or 1
     if jobs < 1:
         raise PdwError(f"--jobs must be >= 1, got {jobs}")
@@ -82,11 +90,40 @@ def _executor(args):
         raise PdwError(f"cannot start the executor: {e}") from None
 
 
-def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
-    p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
-                   help="BOM directory (default: bom/)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE",
-                   help="override a planar parameter of the design (repeatable)")
+def _stress_input(design: Design):
+    # gate_criterion takes the Design; a strength stage that still takes the BOM folder
+    # gets the folder the design was read from
+    params = inspect.signature(stress.gate_criterion).parameters
+    return design if "design" in params else bom_dir_of(design.bom)
+
+
+def stress_criterion(design: Design) -> envelope.Criterion:
+    """The gate's stress row: :func:`pipeline.strength.stress.gate_criterion` of the design
+    (the fall-load cases of ``bom/loads.yaml``, FEA results from their cache)."""
+    value, limit, passed, detail = stress.gate_criterion(_stress_input(design))
+    return envelope.stress_criterion(value, limit, passed, detail)
+
+
+def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None = None
+             ) -> CheckReport:
+    """The walking-envelope gate and the stress verdict of ``design`` (``walker``: its
+    planar walker with overrides, default the design's), with the solver options of
+    ``args`` (:func:`add_solver_arguments`, :func:`add_gate_arguments`): what ``pdw check``
+    prints and the report's verdict."""
+    opts = map_options(args)
+    with _executor(args) as ex:
+        try:
+            return check_design(walker or design.walker, design.bom.targets, options=opts,
+                                engine=args.engine, cache=_map_sources(args, maps_dir),
+                                executor=ex, check_step_deg=args.incline_step,
+                                only=getattr(args, "only", None),
+                                stress=stress_criterion(design))
+        except ValueError as e:
+            raise PdwError(str(e)) from None
+
+
+def add_solver_arguments(p: argparse.ArgumentParser, jobs_default=None) -> None:
+    """``--jobs``, ``--steps``, ``--confirm-tol``, ``--engine``, ``--no-cache``."""
     p.add_argument("--jobs", type=int, default=jobs_default, metavar="N",
                    help="parallel workers (default: all cores)")
     p.add_argument("--steps", type=int, default=30, metavar="N",
@@ -97,8 +134,22 @@ def _common(p: argparse.ArgumentParser, jobs_default=None) -> None:
                         "up to 5e-3 in the rates, decayed 10- to 50-fold, where the map is "
                         "linear; 0: always walk all steps)")
     p.add_argument("--engine", choices=("fast", "reference"), default="fast")
-    p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
     p.add_argument("--no-cache", action="store_true", help="neither read nor write .cache/maps")
+
+
+def add_gate_arguments(p: argparse.ArgumentParser) -> None:
+    """``--incline-step`` of the gate's margin search."""
+    p.add_argument("--incline-step", type=float, default=0.5, metavar="DEG",
+                   help="incline spacing of the margin search (default 0.5 deg)")
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
+                   help="BOM directory (default: bom/)")
+    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+                   help="override a planar parameter of the design (repeatable)")
+    add_solver_arguments(p)
+    p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
 
 
 def register(sub) -> None:
@@ -128,8 +179,7 @@ def register(sub) -> None:
     c.add_argument("--maps", type=Path, default=REPO_ROOT / "generated" / "maps", metavar="DIR",
                    help="also take margins from DIR/maps.json where its maps match the "
                         "design and engine exactly (default generated/maps)")
-    c.add_argument("--incline-step", type=float, default=0.5, metavar="DEG",
-                   help="incline spacing of the margin search (default 0.5 deg)")
+    add_gate_arguments(c)
     c.set_defaults(func=cmd_check)
 
     t = sub.add_parser("tune", help="move the adjustable positions towards the targets",
@@ -148,20 +198,16 @@ def register(sub) -> None:
 
 # ----------------------------------------------------------------------------- maps
 def cmd_maps(args) -> int:
-    from pipeline.core.atomic import dumps_json, write_text
-    from pipeline.stability.maps import (KneedSpec, compute_maps, dumps_maps_json, maps_document,
-                               requests_from_targets)
-    from pipeline.stability.plots import write_map_png
-
-    walker, targets = _design(args.bom, args.set)
-    opts = _options(args)
+    design = design_of(args.bom)
+    walker, targets = _walker(design, args.set), design.bom.targets
+    opts = map_options(args)
     spec = KneedSpec(walker, engine=args.engine)
     try:
         reqs = requests_from_targets(spec, targets, opts, args.only)
     except ValueError as e:
         raise PdwError(str(e)) from None
     with _executor(args) as ex:
-        res = compute_maps(spec, reqs, opts, executor=ex, cache=_cache_dir(args),
+        res = compute_maps(spec, reqs, opts, executor=ex, cache=map_cache(args),
                            progress=sys.stderr.isatty())
     out = Path(args.out)
     for name, r in res.items():
@@ -173,7 +219,6 @@ def cmd_maps(args) -> int:
     doc_path = out / "maps.json"
     doc = maps_document(res, targets)
     if args.only and doc_path.is_file():
-        import json
         try:
             old = json.loads(doc_path.read_text())
             merged = dict(old.get("maps", {}))
@@ -187,38 +232,9 @@ def cmd_maps(args) -> int:
 
 
 # ----------------------------------------------------------------------------- check
-def stress_criterion(bom_dir: Path):
-    """The stress verdict from ``pipeline.strength.stress.gate_criterion(bom_dir)`` when that exists:
-    it returns (value, limit, passed, detail)."""
-    from pipeline.stability.envelope import Criterion
-
-    try:
-        import pipeline.strength.stress as st
-    except ModuleNotFoundError as e:
-        if e.name != "pipeline.strength.stress":
-            raise
-        return None
-    fn = getattr(st, "gate_criterion", None)
-    if fn is None:
-        return None
-    value, limit, passed, detail = fn(Path(bom_dir))
-    return Criterion("stress (fall load)", str(value), str(limit), bool(passed), str(detail))
-
-
 def cmd_check(args) -> int:
-    from pipeline.core.atomic import dumps_json
-    from pipeline.stability.envelope import check_design
-
-    walker, targets = _design(args.bom, args.set)
-    opts = _options(args)
-    with _executor(args) as ex:
-        try:
-            report = check_design(walker, targets, options=opts, engine=args.engine,
-                                  cache=_map_sources(args), executor=ex,
-                                  check_step_deg=args.incline_step, only=args.only,
-                                  stress=stress_criterion(args.bom))
-        except ValueError as e:
-            raise PdwError(str(e)) from None
+    design = design_of(args.bom)
+    report = run_gate(design, args, args.maps, _walker(design, args.set))
     if args.json:
         print(dumps_json(report.to_dict()), end="")
     else:
@@ -232,9 +248,6 @@ def cmd_check(args) -> int:
 
 # ----------------------------------------------------------------------------- tune
 def _param_rows(before, after, targets) -> list[str]:
-    from pipeline.model import LEG_NAMES
-    from pipeline.stability.tune import swept_targets
-
     rows = [f"{'parameter':12s} {'nominal':>10s} {'before':>10s} {'after':>10s}"]
     for name, nom, _w in swept_targets(targets):
         if name in ("M", "I_H", "g"):
@@ -248,30 +261,21 @@ def _param_rows(before, after, targets) -> list[str]:
 
 
 def cmd_tune(args) -> int:
-    from pipeline.core.atomic import dumps_json
-    from pipeline.stability.tune import DesignModel, Objective, tune_margin, tune_nominal, write_positions
-
-    if not Path(args.bom).is_dir():
-        raise PdwError(f"BOM directory {args.bom} does not exist")
-    dm = DesignModel.from_bom_dir(args.bom)
-    targets = dm.bom.targets
-    if not dm.adj:
+    design = design_of(args.bom)
+    targets = design.bom.targets
+    if not Positions(design).adj:
         raise PdwError("the BOM declares no adjustable positions")
-    opts = _options(args)
+    opts = map_options(args)
 
     def margins(w):
-        from pipeline.stability.envelope import check_design
-
-        rep = check_design(w, targets, options=opts, cache=_cache_dir(args))
-        return rep.margins
+        return check_design(w, targets, options=opts, cache=map_cache(args)).margins
 
     if Objective(args.objective) is Objective.NOMINAL:
-        res = tune_nominal(dm, targets)
+        res = tune_nominal(design)
     else:
         def score(w):
-            ms = margins(w)
-            return min((m.share for m in ms), default=0.0)
-        res = tune_margin(dm, targets, score, max_evals=args.max_evals)
+            return min((m.share for m in margins(w)), default=0.0)
+        res = tune_margin(design, score, max_evals=args.max_evals)
     lines = [f"objective {res.objective.value}: cost {res.cost_before:.6g} -> {res.cost_after:.6g}",
              "", "positions [mm] (coordinate along the adjustable direction):"]
     for a, old, new in res.moves_mm():

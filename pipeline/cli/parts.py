@@ -13,8 +13,12 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import trimesh
 
 from pipeline.core.errors import GeometryError, PdwError
+from pipeline.design.build import MASSPROPS_FILE, Design, build, compute, stale_files
+from pipeline.design.massprops import mesh_props, round_sig
+from pipeline.design.segments import bought_props
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -56,8 +60,6 @@ def register(sub) -> None:
 
 
 def cmd_parts(args) -> int:
-    from pipeline.design.build import build, stale_files
-
     cache = None if args.no_cache else True
     if args.check_stale:
         differ = stale_files(args.bom, args.out, cache, jobs=args.jobs)
@@ -83,19 +85,10 @@ def cmd_parts(args) -> int:
     return 0
 
 
-def _out_of_range(r):
-    from pipeline.model import LEG_NAMES, LEG_SPECS
-
-    targets = r.bom.targets.parameters
-    bad = []
-    for leg in LEG_NAMES:
-        for s in LEG_SPECS:
-            t = targets.get(s.name)
-            rng = t.range if t is not None else s.range
-            v = getattr(r.derivation.walker.leg(leg), s.name)
-            if rng is not None and not rng[0] <= v <= rng[1]:
-                bad.append((leg, s.name, v, rng))
-    return bad
+def _out_of_range(r: Design) -> list[tuple[str, str, float, tuple[float, float]]]:
+    """(leg, parameter, value, Table 3-2 range) of every leg parameter outside its range."""
+    return [(leg, e.name, e.value, e.range) for leg, entries in r.leg_parameters.items()
+            for e in entries.values() if e.in_range is False]
 
 
 def _fmt_props(label: str, kind: str, p) -> str:
@@ -108,9 +101,6 @@ def _fmt_props(label: str, kind: str, p) -> str:
 
 
 def cmd_massprops(args) -> int:
-    from pipeline.design.build import MASSPROPS_FILE, compute
-    from pipeline.design.segments import bought_props
-
     r = compute(args.bom)
     if args.json:
         sys.stdout.write(r.files[MASSPROPS_FILE].decode())
@@ -145,10 +135,6 @@ def cmd_massprops(args) -> int:
 
 def inertia_of_stl(path: Path, density_kg_m3: float):
     """Mass properties (SI, the mesh's frame) of a closed STL in mm."""
-    import trimesh
-
-    from pipeline.design.massprops import mesh_props
-
     if not (np.isfinite(density_kg_m3) and density_kg_m3 > 0):
         raise PdwError(f"--density must be > 0 kg/m^3, got {density_kg_m3!r}")
     if not path.is_file():
@@ -168,8 +154,6 @@ def inertia_of_stl(path: Path, density_kg_m3: float):
 
 
 def cmd_inertia(args) -> int:
-    from pipeline.design.massprops import round_sig
-
     p = inertia_of_stl(args.stl, args.density)
     if args.json:
         print(json.dumps(p.to_dict(9) | {"density_kg_m3": args.density}, indent=2,

@@ -1,28 +1,41 @@
-"""``pdw report``: the design report (generated/report.html and generated/report.md).
+"""``pdw report``: the design report (generated/report.html, report.md, report_data.json).
 
     pdw report [--bom DIR] [--out DIR] [--maps DIR] [--build] [--no-gait] [--no-thumbnails]
-               [--timestamp TEXT]
+               [--gait-step DEG] [--jobs N] [--steps N] [--engine fast|reference]
+               [--incline-step DEG] [--no-cache]
 
-Uses cached stability maps only (``pdw maps`` computes them) and says when they are stale
-or missing; the work is done by :mod:`pipeline.report.render`.
+Computes the design, the gate (the same :func:`pipeline.cli.maps.run_gate` as ``pdw check``,
+so both give the same verdict) and the design's gait against incline; reads the stored
+results of ``pdw maps``, ``pdw compare3d`` and ``pdw stress`` (saying when they are stale
+or missing); hands them to :mod:`pipeline.report.render`.
 """
 
 from __future__ import annotations
 
-import shlex
 import sys
 from pathlib import Path
 
+from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
+                               map_options, run_gate)
 from pipeline.core.errors import PdwError
+from pipeline.design.build import Design, build
+from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
+                                    read_stress, stale_generated)
+from pipeline.report.render import Report, write_report
+from pipeline.sim3d import compare3d
+from pipeline.stability.envelope import stored_maps
+from pipeline.stability.sweep import SWEEP_CONFIRM_STEPS, gait_sweep
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
+WALK_STEPS = 8   # steps of each recorded walk of the gait section
 
 
 def register(sub) -> None:
     p = sub.add_parser("report", help="write the design report (generated/report.html, .md)",
-                       description="Verdict, what changed since the previous report, BOM, "
-                                   "segments and parameters, stability (cached maps, design "
-                                   "gait), stress, parts and provenance, as one self-contained "
+                       description="Verdict (the gate of `pdw check`), what changed since the "
+                                   "previous report, BOM, segments and parameters, stability "
+                                   "(stored maps, margins, design gait), the stored 3D and "
+                                   "stress results, parts and provenance, as one self-contained "
                                    "HTML file and a Markdown file.")
     p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
                    help="BOM directory (default: bom/)")
@@ -30,51 +43,73 @@ def register(sub) -> None:
                    help="generated/ directory to report on and write into")
     p.add_argument("--maps", type=Path, default=None, metavar="DIR",
                    help="maps directory (default: OUT/maps)")
-    p.add_argument("--build", action="store_true",
-                   help="run `pdw parts` first (the files it replaces are the 'previous build' "
-                        "when no earlier report exists)")
+    p.add_argument("--build", action="store_true", help="run `pdw parts` first")
     p.add_argument("--no-gait", action="store_true", help="skip the gait sweep and walk plots")
     p.add_argument("--no-thumbnails", action="store_true", help="skip rendering part thumbnails")
     p.add_argument("--gait-step", type=float, default=1.0, metavar="DEG",
                    help="incline spacing of the design-gait sweep (default 1 deg; at most "
                         "0.5 deg on the required inclines)")
-    p.add_argument("--timestamp", metavar="TEXT",
-                   help="the report's timestamp line (default: now, UTC)")
+    add_solver_arguments(p)
+    add_gate_arguments(p)
     p.set_defaults(func=cmd_report)
 
 
+def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path) -> ReportInputs:
+    """The report's inputs: the gate, the gait sweep (unless ``--no-gait``), the stored
+    maps, 3D comparison and stress results of ``out_dir``, the previous report."""
+    check = run_gate(design, args, maps_dir)
+    targets = design.bom.targets
+    try:
+        maps = stored_maps(design.walker, targets, map_options(args), map_cache(args),
+                           maps_dir, args.engine)
+    except ValueError as e:
+        raise PdwError(str(e)) from None
+    if args.no_gait:
+        sweep = NotAvailable("gait section disabled (--no-gait)")
+    else:
+        try:
+            sweep = gait_sweep(design.walker, targets, args.gait_step, walk_steps=WALK_STEPS)
+        except (ArithmeticError, ValueError) as e:
+            sweep = NotAvailable(f"gait computation failed: {e}")
+    comparison = compare3d.load(out_dir, design)
+    if isinstance(comparison, str):
+        comparison = NotAvailable(comparison)
+    settings = {"gait sweep": "off" if args.no_gait else
+                f"{args.gait_step:g} deg apart, {SWEEP_CONFIRM_STEPS}-step confirming walks, "
+                f"{WALK_STEPS}-step recorded walks",
+                "gate": f"engine {args.engine}, {args.steps}-step confirming walks, margins "
+                        f"searched {args.incline_step:g} deg apart"}
+    return ReportInputs(design=design, check=check, maps=maps, sweep=sweep,
+                        comparison=comparison, stress=read_stress(out_dir),
+                        previous=read_previous(out_dir),
+                        provenance=provenance(design, out_dir, maps_dir, settings),
+                        stale_generated=stale_generated(design, out_dir),
+                        thumbnails=not args.no_thumbnails)
+
+
 def cmd_report(args) -> int:
-    import time
-
-    from pipeline.report.render import ReportOptions, _previous_values, write_report
-
-    t0 = time.perf_counter()
-    if not Path(args.bom).is_dir():
-        raise PdwError(f"BOM directory {args.bom} does not exist")
     if args.gait_step <= 0:
         raise PdwError(f"--gait-step must be > 0, got {args.gait_step}")
-    previous = None
+    out_dir = Path(args.out)
+    maps_dir = Path(args.maps) if args.maps else out_dir / "maps"
     if args.build:
-        from pipeline.design.build import build
-
-        previous = _previous_values(Path(args.out))
-        build(args.bom, args.out, progress=False)
-    argv = sys.argv[1:] if Path(sys.argv[0]).name == "pdw" else ["report"]
-    opts = ReportOptions(bom_dir=Path(args.bom), out_dir=Path(args.out), maps_dir=args.maps,
-                         gait=not args.no_gait, gait_step_deg=args.gait_step,
-                         thumbnails=not args.no_thumbnails,
-                         command="pdw " + " ".join(shlex.quote(a) for a in argv),
-                         timestamp=args.timestamp)
-    rep = write_report(opts, previous)
-    v = rep.data["verdict"]
-    print(f"walking envelope {v['envelope']}, stress {v['stress']}; "
-          f"{len(v['failed'])} failed criteria")
+        design = build(args.bom, out_dir, progress=False).design
+    else:
+        design = design_of(args.bom)
+    rep: Report = write_report(inputs_of(design, args, out_dir, maps_dir), out_dir)
+    check = rep.data["verdict"]
+    print(f"walking envelope {check['envelope']}, stress {check['stress']}; "
+          f"{len(check['failed'])} failed criteria")
+    for c in check["failed"]:
+        print(f"  FAIL {c['criterion']}: {c['value']}", file=sys.stderr)
     print(f"maps: {rep.data['maps']['status']}")
-    if rep.data["maps"].get("n_stale") or rep.data["maps"].get("n_missing"):
+    if rep.data["maps"]["n_stale"] or rep.data["maps"]["n_missing"]:
         print("note: some maps are stale or missing; run `pdw maps` to refresh them",
               file=sys.stderr)
     print(f"changes: {rep.data['changes']['status']}")
     for p in rep.paths:
         print(f"wrote {p}")
-    print(f"({time.perf_counter() - t0:.1f} s)")
     return 0
+
+
+__all__ = ["WALK_STEPS", "cmd_report", "inputs_of", "register"]

@@ -4,17 +4,17 @@ constant slope) and ``pdw compare3d`` (3D vs planar envelope). The work is done 
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
 
+from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.design.build import Design, compute
+from pipeline.sim3d import compare3d, mjcf, ramps
 
 
-def _build(args):
-    from pipeline.design.build import compute
-
+def _design(args) -> Design:
     bom = Path(args.bom)
     if not bom.is_dir():
         raise PdwError(f"BOM directory {bom} not found")
@@ -22,26 +22,21 @@ def _build(args):
 
 
 def cmd_mjcf(args) -> int:
-    from pipeline.sim3d import mjcf
-
-    result = _build(args)
-    changed = mjcf.export(result, Path(args.out), math.radians(args.slope_deg))
+    design = _design(args)
+    changed = mjcf.export(design, Path(args.out), math.radians(args.slope_deg))
     path = Path(args.out) / mjcf.MJCF_FILE
     print(f"{path}: {'written' if changed else 'unchanged'}")
     return 0
 
 
 def cmd_ramp(args) -> int:
-    from pipeline.sim3d import mjcf, ramps
-    from pipeline.core.atomic import dumps_json
-
     if (args.ramp is None) == (args.slope_deg is None):
         raise PdwError("give either --ramp 1|2|3 or --slope-deg S (with --steps N)")
     if args.steps is not None and args.steps < 1:
         raise PdwError(f"--steps must be >= 1, got {args.steps}")
-    result = _build(args)
-    spec = mjcf.spec_from_build(result)
-    params = result.derivation.walker
+    design = _design(args)
+    spec = mjcf.design_spec(design)
+    params = design.walker
     if args.ramp is not None:
         ramp = ramps.RAMPS[args.ramp]
         surf = ramps.ramp_surface(ramp)
@@ -89,7 +84,7 @@ def register(sub) -> None:
 
     r = sub.add_parser("ramp", help="3D MuJoCo walk on a thesis ramp or a constant slope",
                        description="Simulate the 3D model from the planar fixed point on ramp "
-                                   "1, 2 or 3 (FACTS section 5) or on a constant slope. Exit 1 "
+                                   "1, 2 or 3 (the thesis's ramps) or on a constant slope. Exit 1 "
                                    "if the walker falls.")
     r.add_argument("--ramp", type=int, choices=(1, 2, 3))
     r.add_argument("--slope-deg", type=float, help="constant incline [deg] (negative downhill)")
@@ -102,21 +97,14 @@ def register(sub) -> None:
 
 
 def cmd_compare3d(args) -> int:
-    import json
-
-    from pipeline.sim3d import compare3d, mjcf
-    from pipeline.core.atomic import dumps_json
-
-    result = _build(args)
+    design = _design(args)
     try:
         opts = compare3d.CompareOptions(
             slopes_deg=tuple(args.slopes_deg) if args.slopes_deg else compare3d.DEFAULT_SLOPES_DEG,
             steps=args.steps, ramps=tuple(args.ramps))
     except ValueError as e:
         raise PdwError(str(e)) from e
-    sha = json.loads(result.files["massprops.json"].decode())["bom_sha256"]
-    doc, png = compare3d.compare(result.derivation.walker, mjcf.spec_from_build(result), sha,
-                                 opts, progress=not args.json)
+    doc, png = compare3d.compare(design, opts, progress=not args.json)
     changed = compare3d.write(doc, png, Path(args.out))
     if args.json:
         sys.stdout.write(dumps_json(doc))

@@ -22,20 +22,24 @@ import hashlib
 import sys
 import tempfile
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Mapping
 
 import numpy as np
+from tqdm import tqdm
 
-from pipeline.design import massprops as mp
+from parts.mesh import stl_bytes
+from parts.registry import GENERATORS, build_part
 from pipeline.core.atomic import Staging, dumps_json, dumps_yaml
-from pipeline.design.bom import Bom, PrintedPart, SegmentName, load_bom
 from pipeline.core.cache import (CACHE_VERSION, PartCache, default_cache_dir, digest, file_digest,
-                            generator_sources, jsonable, library_versions)
-from pipeline.model import HIP_SPECS, LEG_NAMES, LEG_SPECS, SPECS, PlanarWalker
+                                 generator_sources, jsonable, library_versions)
+from pipeline.design import massprops as mp
+from pipeline.design.bom import Bom, PrintedPart, Segment, SegmentName, load_bom
 from pipeline.design.planar import PlanarDerivation, planar_walker
-from pipeline.design.segments import SegmentProps, bought_props, compose_segments, part_frame
+from pipeline.design.segments import (Contribution, SegmentProps, bought_props, compose_segment,
+                                     part_frame, segment_frame)
+from pipeline.model import HIP_SPECS, LEG_NAMES, LEG_SPECS, SPECS, PlanarWalker
 
 SIG = 9  # significant digits of every float written
 STL_DIR = "stl"
@@ -84,8 +88,6 @@ def _fdm_from_raw(d: dict) -> mp.FdmResult:
 
 def part_cache_key(part: PrintedPart) -> str:
     """Cache key of a printed part (see :mod:`pipeline.core.cache`)."""
-    from parts.registry import GENERATORS
-
     gen = GENERATORS[part.generator]
     return digest({
         "cache_version": CACHE_VERSION,
@@ -102,15 +104,11 @@ def part_cache_key(part: PrintedPart) -> str:
 
 def stl_of(solid) -> bytes:
     """Binary STL bytes of a Manifold (mm) via ``parts.mesh.stl_bytes``."""
-    from parts.mesh import stl_bytes
-
     return stl_bytes(solid)
 
 
 def make_part(part: PrintedPart) -> tuple[bytes, mp.FdmResult]:
     """Build one printed part (pure; runs in a worker process when parallel)."""
-    from parts.registry import build_part
-
     solid = build_part(part.generator, part.params)
     fdm = mp.fdm_props(solid, part.material.density_kg_m3, mp.FdmSettings.from_print(part.print),
                        part.weighed_mass_kg, part_frame(part.name))
@@ -152,8 +150,6 @@ def build_parts(bom: Bom, cache: PartCache, jobs: int = 1, progress: bool = True
 
 
 def _progress(total: int, enabled: bool):
-    from tqdm import tqdm
-
     return tqdm(total=total, desc="building parts", unit="part", file=sys.stderr,
                 disable=not enabled or total == 0 or not sys.stderr.isatty(), leave=False)
 
@@ -222,21 +218,72 @@ def massprops_document(bom: Bom, built: Mapping[str, BuiltPart],
     }
 
 
-def _entry(name: str, value: float, targets: Mapping) -> dict:
+@dataclass(frozen=True)
+class ParameterEntry:
+    """One planar parameter of the design next to its Table 3-2 target (SI, ``unit``).
+
+    ``nominal`` and ``range`` come from ``bom/targets.yaml`` where it names the parameter,
+    else from :data:`pipeline.model.SPECS`; ``range`` None: the thesis gives none.
+    """
+
+    name: str
+    unit: str
+    value: float
+    nominal: float
+    range: tuple[float, float] | None
+
+    @property
+    def deviation(self) -> float:
+        """value − nominal [unit]."""
+        return self.value - self.nominal
+
+    @property
+    def deviation_pct(self) -> float | None:
+        """100 (value − nominal) / nominal [%]; None for a zero nominal."""
+        return None if self.nominal == 0 else 100 * self.deviation / self.nominal
+
+    @property
+    def in_range(self) -> bool | None:
+        """The value lies in ``range`` (ends included); None without a range."""
+        return None if self.range is None else bool(self.range[0] <= self.value <= self.range[1])
+
+
+def parameter_entry(name: str, value: float, targets: Mapping) -> ParameterEntry:
+    """:class:`ParameterEntry` of parameter ``name`` = ``value`` (``targets``: the BOM's
+    ``targets.parameters``)."""
     spec = SPECS[name]
     t = targets.get(name)
     nominal = t.nominal if t is not None else spec.nominal
-    rng = (t.range if t is not None else spec.range)
-    dev = value - nominal
+    rng = t.range if t is not None else spec.range
+    return ParameterEntry(name, spec.unit, float(value), float(nominal),
+                          None if rng is None else (float(rng[0]), float(rng[1])))
+
+
+def _entry(e: ParameterEntry) -> dict:
     return {
-        "value": _r(value),
-        "unit": spec.unit,
-        "nominal": _r(nominal),
-        "range": None if rng is None else [_r(rng[0]), _r(rng[1])],
-        "deviation": _r(dev),
-        "deviation_pct": None if nominal == 0 else _r(100 * dev / nominal),
-        "in_range": None if rng is None else bool(rng[0] <= value <= rng[1]),
+        "value": _r(e.value),
+        "unit": e.unit,
+        "nominal": _r(e.nominal),
+        "range": None if e.range is None else [_r(e.range[0]), _r(e.range[1])],
+        "deviation": _r(e.deviation),
+        "deviation_pct": None if e.deviation_pct is None else _r(e.deviation_pct),
+        "in_range": e.in_range,
     }
+
+
+def leg_parameters(bom: Bom, walker: PlanarWalker) -> dict[str, dict[str, ParameterEntry]]:
+    """Both planar legs' parameters against their targets: leg → name → entry, in the
+    order of :data:`pipeline.model.LEG_SPECS`."""
+    targets = bom.targets.parameters
+    return {leg: {s.name: parameter_entry(s.name, getattr(walker.leg(leg), s.name), targets)
+                  for s in LEG_SPECS} for leg in LEG_NAMES}
+
+
+def hip_parameters(bom: Bom, walker: PlanarWalker) -> dict[str, ParameterEntry]:
+    """The hip's parameters (M, I_H; not g) against their targets."""
+    targets = bom.targets.parameters
+    return {s.name: parameter_entry(s.name, getattr(walker, s.name), targets)
+            for s in HIP_SPECS if s.name != "g"}
 
 
 PARAMS_HEADER = """\
@@ -252,11 +299,9 @@ PARAMS_HEADER = """\
 def params_document(bom: Bom, derivation: PlanarDerivation) -> dict:
     """Content of ``params.yaml``."""
     w: PlanarWalker = derivation.walker
-    targets = bom.targets.parameters
-    legs = {leg: {s.name: _entry(s.name, getattr(w.leg(leg), s.name), targets)
-                  for s in LEG_SPECS} for leg in LEG_NAMES}
-    hip = {s.name: _entry(s.name, getattr(w, s.name), targets) for s in HIP_SPECS
-           if s.name != "g"}
+    legs = {leg: {n: _entry(e) for n, e in entries.items()}
+            for leg, entries in leg_parameters(bom, w).items()}
+    hip = {n: _entry(e) for n, e in hip_parameters(bom, w).items()}
     target_mass = bom.targets.total_mass_kg
     return {
         "legs": legs,
@@ -289,6 +334,9 @@ class Design:
     parts : dict[str, BuiltPart]
         Every printed part: its STL (mm, part frame) and FDM mass properties (one unit,
         part frame).
+    unit_props : dict[str, MassProps]
+        One unit of every part (bought and printed, part frame) as the segments were
+        composed from: a printed part's FDM properties unless :meth:`rebuilt` replaced them.
     segments : dict[SegmentName, SegmentProps]
         Each segment's mass properties (segment frame, inertia about the segment's CoM).
     derivation : PlanarDerivation
@@ -297,6 +345,7 @@ class Design:
 
     bom: Bom
     parts: Mapping[str, BuiltPart]
+    unit_props: Mapping[str, mp.MassProps]
     segments: Mapping[SegmentName, SegmentProps]
     derivation: PlanarDerivation
 
@@ -317,12 +366,23 @@ class Design:
 
     @property
     def printed_props(self) -> dict[str, mp.MassProps]:
-        """Each printed part's mass properties (one unit, part frame)."""
-        return {n: b.fdm.props for n, b in self.parts.items()}
+        """Each printed part's mass properties as composed (one unit, part frame)."""
+        return {n: self.unit_props[n] for n in self.parts}
+
+    @property
+    def leg_parameters(self) -> dict[str, dict[str, ParameterEntry]]:
+        """Both planar legs' parameters against Table 3-2 (:func:`leg_parameters`)."""
+        return leg_parameters(self.bom, self.walker)
+
+    @property
+    def hip_parameters(self) -> dict[str, ParameterEntry]:
+        """The hip's parameters against Table 3-2 (:func:`hip_parameters`)."""
+        return hip_parameters(self.bom, self.walker)
 
     @functools.cached_property
     def files(self) -> dict[str, bytes]:
-        """What ``build`` writes: relative path (posix) → content."""
+        """What ``build`` writes: relative path (posix) → content (serialised on first
+        use only; no later stage reads them back)."""
         files: dict[str, bytes] = {f"{STL_DIR}/{n}.stl": b.stl for n, b in self.parts.items()}
         files[MASSPROPS_FILE] = dumps_json(
             massprops_document(self.bom, self.parts, self.segments)).encode()
@@ -334,11 +394,14 @@ class Design:
                 ) -> "Design":
         """This design with another BOM (a mass, a position, a knee stop changed).
 
-        The segments and planar legs are recomposed from the cached per-part mass
-        properties; no printed part is rebuilt unless its generator, parameters, material
-        or print settings changed (then it comes from the part cache, or is built).
-        ``printed_props`` replaces the mass properties of the printed parts it names
-        (one unit, part frame), e.g. a printed part's mass scaled by a tolerance.
+        No mesh is built and nothing is serialised: a printed part is rebuilt only if its
+        generator, parameters, material or print settings changed (then it comes from the
+        part cache, or is built). A placement line whose placement and part are unchanged
+        keeps its composed mass properties, and a segment none of whose lines changed is
+        kept as it is; the others are composed again, in the order :func:`compose_segments`
+        uses, so the result equals a fresh composition exactly. ``printed_props`` replaces
+        the mass properties of the printed parts it names (one unit, part frame), e.g. a
+        printed part's mass scaled by a tolerance.
         """
         parts = dict(self.parts)
         changed = [n for n, p in bom.printed.items()
@@ -348,11 +411,38 @@ class Design:
                                 progress=False)
             parts = {n: (parts[n] if n in parts and n not in changed else fresh[n])
                      for n in sorted(bom.printed)}
-        props = {n: b.fdm.props for n, b in parts.items()}
-        if printed_props:
-            props.update(printed_props)
-        segments = compose_segments(bom, props)
-        return Design(bom, parts, segments, planar_walker(bom, segments))
+        props: dict[str, mp.MassProps] = {}
+        for n, b in bom.bought.items():
+            same = n in self.bom.bought and self.bom.bought[n] == b and n in self.unit_props
+            props[n] = self.unit_props[n] if same else bought_props(b)
+        props.update({n: b.fdm.props for n, b in parts.items()})
+        props.update(printed_props or {})
+        segments = {name: _recomposed(seg, self.bom.segments.get(name),
+                                      self.segments.get(name), props, self.unit_props)
+                    for name, seg in bom.segments.items()}
+        return Design(bom, parts, props, segments, planar_walker(bom, segments))
+
+
+def _recomposed(segment: Segment, old: Segment | None, old_props: SegmentProps | None,
+                unit_props: Mapping[str, mp.MassProps],
+                old_unit_props: Mapping[str, mp.MassProps]) -> SegmentProps:
+    """``segment`` composed again, keeping each line of ``old_props`` whose placement and
+    part's unit properties (the same object) did not change."""
+    if old is None or old_props is None:
+        return compose_segment(segment, unit_props)
+    lines: list[Contribution] = []
+    for i, pl in enumerate(segment.placements):
+        keep = (i < len(old.placements) and old.placements[i] == pl
+                and unit_props.get(pl.part) is old_unit_props.get(pl.part))
+        lines.append(old_props.contributions[i] if keep else
+                     compose_segment(replace(segment, placements=(pl,)),
+                                     unit_props).contributions[0])
+    if (len(lines) == len(old_props.contributions) and segment.length_m == old.length_m
+            and all(a is b for a, b in zip(lines, old_props.contributions))):
+        return old_props
+    frame = segment_frame(segment.name)
+    return SegmentProps(segment.name, mp.total((c.props for c in lines), frame), tuple(lines),
+                        segment.length_m)
 
 
 def bom_dir_of(bom: Bom) -> Path:
@@ -389,8 +479,10 @@ def compute(bom_dir: Path, cache_dir: Path | None | bool = True, jobs: int = 1,
         cache_dir = default_cache_dir(bom_dir)
     cache = PartCache(cache_dir or None)
     built = build_parts(bom, cache, jobs=jobs, progress=progress)
-    segments = compose_segments(bom, {n: b.fdm.props for n, b in built.items()})
-    return Design(bom, built, segments, planar_walker(bom, segments))
+    props = {n: bought_props(b) for n, b in bom.bought.items()}
+    props.update({n: b.fdm.props for n, b in built.items()})
+    segments = {name: compose_segment(seg, props) for name, seg in bom.segments.items()}
+    return Design(bom, built, props, segments, planar_walker(bom, segments))
 
 
 def _stale_stls(out_dir: Path, files: Mapping[str, bytes]) -> list[Path]:
@@ -435,5 +527,7 @@ def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None
     return differ
 
 
-__all__ = ["BuildResult", "BuiltPart", "Design", "build", "build_parts", "compute", "make_part",
-           "massprops_document", "params_document", "part_cache_key", "stale_files"]
+__all__ = ["BuildResult", "BuiltPart", "Design", "ParameterEntry", "bom_dir_of", "build",
+           "build_parts", "compute", "hip_parameters", "leg_parameters", "make_part",
+           "massprops_document", "parameter_entry", "params_document", "part_cache_key",
+           "stale_files"]

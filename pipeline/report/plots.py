@@ -19,6 +19,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
+
+from pipeline.dynamics.plots import hip_velocity, leg_series  # noqa: E402
+from pipeline.stability.envelope import LegAlignment  # noqa: E402
 
 COLORS = {"outer": "#1f77b4", "inner": "#ff7f0e", "nominal": "#000000", "design": "#1f77b4",
           "required": "#888888", "com": "#d62728", "line": "#2ca02c", "part": "#7f7f7f",
@@ -72,15 +76,16 @@ def segment_figure(name: str, length_m: float | None, contributions: Sequence[Ma
     return png_bytes(fig)
 
 
-def leg_alignment_figure(legs: Mapping[str, object]) -> bytes:
+def leg_alignment_figure(legs: Mapping[str, object],
+                         alignments: Mapping[str, LegAlignment]) -> bytes:
     """Each locked planar leg (``{leg name: PlanarLeg}``) in its leg frame, knee at its
     stop: thigh and shank axes, the foot arc, the foot-circle centre, the hip–foot-centre
-    line (the thesis's efficiency criterion: the leg CoM should lie on it) and the CoM."""
-    from pipeline.stability.envelope import locked_leg_alignment
-
+    line (the thesis's efficiency criterion: the leg CoM should lie on it) and the CoM
+    (``alignments``: the gate's :func:`pipeline.stability.envelope.locked_leg_alignment`
+    of each leg)."""
     fig, axes = plt.subplots(1, len(legs), figsize=(3.4 * len(legs), 5.2), squeeze=False)
     for ax, (name, leg) in zip(axes[0], legs.items()):
-        al = locked_leg_alignment(leg)
+        al = alignments[name]
         t = leg.knee_stop
         ex = np.array([math.cos(t), -math.sin(t)])
         ey = np.array([math.sin(t), math.cos(t)])
@@ -191,8 +196,6 @@ def margins_figure(margins: Sequence[Mapping]) -> bytes:
 def walk_figure(model, walk, title: str) -> bytes:
     """Angles, rates, limit cycles (angle vs rate) and hip velocity of a recorded walk
     (:class:`pipeline.dynamics.gait.Walk`); outer leg blue, inner orange, shank dashed."""
-    from pipeline.dynamics.plots import _hip_velocity, leg_series
-
     series = leg_series(model, walk)
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.6))
     ax_a, ax_r, ax_c, ax_v = axes.ravel()
@@ -205,7 +208,7 @@ def walk_figure(model, walk, title: str) -> bytes:
     ax_a.set(xlabel="time [s]", ylabel="angle [rad]", title="angles")
     ax_r.set(xlabel="time [s]", ylabel="angular rate [rad/s]", title="angular rates")
     ax_c.set(xlabel="angle [rad]", ylabel="angular rate [rad/s]", title="limit cycles")
-    hv = _hip_velocity(model, walk)
+    hv = hip_velocity(model, walk)
     if hv is not None:
         t, v = hv
         ax_v.plot(t, v[:, 0], color="k", lw=1.1, label="along slope")
@@ -248,8 +251,6 @@ VIEW = (28.0, -58.0)                  # elevation, azimuth [deg]
 def part_thumbnail(stl: bytes, title: str = "") -> bytes:
     """A shaded thumbnail of an STL part (fixed view :data:`VIEW` and light :data:`LIGHT`,
     Lambert shading), axes hidden; the bounding box size in mm in the caption."""
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
     tri = read_stl(stl)
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norm = np.linalg.norm(n, axis=1, keepdims=True)

@@ -15,7 +15,7 @@ For each incline of a list (default −0.5° … −5.5° by 0.5°, constant slo
   one), walked up to ``steps`` steps: outcome, steps taken, mean step length and speed,
   the outer- and inner-stance steps' mean lengths and periods.
 
-The thesis's Adams model walked on −0.9° … −4.7° (FACTS section 5).
+The thesis's Adams model walked on −0.9° … −4.7° and fell at −4.8° on its first ramp.
 
 Writes ``generated/compare3d.json`` (no wall-clock times: the same inputs give the same
 bytes) and ``generated/compare3d.png`` (steps walked against incline with the planar and
@@ -27,16 +27,32 @@ of the models, so the report can tell a stale comparison from a fresh one.
 from __future__ import annotations
 
 import io
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
 
+import matplotlib
 import numpy as np
+from tqdm import tqdm
+
+from pipeline.core.atomic import dumps_json, write_bytes
+from pipeline.core.cache import digest, file_digest
+from pipeline.core.errors import PdwError
+from pipeline.design.build import Design
+from pipeline.dynamics.gait import find_gait, walks
+from pipeline.dynamics.kneed import ENGINE_VERSION, HeelStrike, KneedWalker
+from pipeline.sim3d import ramps
+from pipeline.sim3d.mjcf import design_spec
+from pipeline.stability.maps import MAPS_VERSION
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 
 COMPARE_FILE = "compare3d.json"
 COMPARE_PNG = "compare3d.png"
-THESIS_ADAMS_RANGE_DEG = (-0.9, -4.7)   # FACTS section 5: walks −0.9 … −4.7, falls at −4.8
+THESIS_ADAMS_RANGE_DEG = (-0.9, -4.7)   # thesis, Adams on ramp 1: walks −0.9 … −4.7, falls at −4.8
 DEFAULT_SLOPES_DEG = tuple(-0.5 - 0.5 * i for i in range(11))
 DEFAULT_STEPS = 20
 PLANAR_WALK_STEPS = 20
@@ -65,19 +81,15 @@ class CompareOptions:
             raise ValueError(f"inclines must be finite, got {self.slopes_deg}")
         if self.steps < 1:
             raise ValueError(f"steps must be >= 1, got {self.steps}")
-        from pipeline.sim3d.ramps import RAMPS
-        bad = [r for r in self.ramps if r not in RAMPS]
+        bad = [r for r in self.ramps if r not in ramps.RAMPS]
         if bad:
-            raise ValueError(f"unknown ramp(s) {bad}; allowed: {sorted(RAMPS)}")
+            raise ValueError(f"unknown ramp(s) {bad}; allowed: {sorted(ramps.RAMPS)}")
 
 
 def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
-    """Digest of everything the comparison depends on."""
+    """Digest of everything the comparison depends on (``walker``: the design's planar
+    walker, ``bom_sha256``: its BOM digest)."""
     import mujoco
-
-    from pipeline.core.cache import digest, file_digest
-    from pipeline.stability.maps import MAPS_VERSION
-    from pipeline.dynamics.kneed import ENGINE_VERSION
 
     root = Path(__file__).resolve().parent
     return digest({"version": VERSION, "walker": walker.to_flat(), "bom": bom_sha256,
@@ -111,9 +123,6 @@ def _planar(walker, slope: float, heel_strike, last: dict):
     """(row dict, gait) of the planar model with ``heel_strike`` at ``slope``: a period-one
     gait from the previous incline's fixed point (``last[heel_strike]``, continuation),
     else from the convention's default guess, confirmed by a forward walk."""
-    from pipeline.dynamics.gait import find_gait, walks
-    from pipeline.dynamics.kneed import KneedWalker
-
     model = KneedWalker(walker, heel_strike=heel_strike)
     g = None
     for guess in (last.get(heel_strike), model.default_guess(slope)):
@@ -141,9 +150,6 @@ def _planar(walker, slope: float, heel_strike, last: dict):
 
 
 def _mujoco_run(spec, walker, slope: float, g, steps: int, record: bool):
-    from pipeline.sim3d import ramps
-    from pipeline.core.errors import PdwError
-
     if g is not None and g.state is not None and g.outcome.walks:
         start = ramps.Start(slope, np.asarray(g.state, dtype=float),
                             "planar fixed point at this incline")
@@ -170,11 +176,9 @@ def _mujoco_run(spec, walker, slope: float, g, steps: int, record: bool):
 
 
 def _ramp_run(spec, walker, k: int, record: bool):
-    """One of the thesis's ramps (FACTS section 5) from the planar fixed point at its first
-    plateau: per plateau walked / fell, steps, settling, step length, speed."""
-    from pipeline.sim3d import ramps
-    from pipeline.core.errors import PdwError
-
+    """One of the thesis's ramps (:data:`pipeline.sim3d.ramps.RAMPS`) from the planar fixed
+    point at its first plateau: per plateau walked / fell, steps, settling, step length,
+    speed."""
     ramp = ramps.RAMPS[k]
     surf = ramps.ramp_surface(ramp)
     try:
@@ -197,20 +201,13 @@ def _ramp_run(spec, walker, k: int, record: bool):
             "plateaus": plateaus}, res
 
 
-def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOptions(),
+def compare(design: Design, options: CompareOptions = CompareOptions(),
             progress: bool = False) -> tuple[dict, bytes]:
-    """(document, PNG) of the comparison (module docstring)."""
-    from pipeline.dynamics.gait import walks
-    from pipeline.dynamics.kneed import KneedWalker
-
+    """(document, PNG) of the comparison of ``design`` (module docstring)."""
+    walker, spec = design.walker, design_spec(design)
     slopes = [math.radians(s) for s in options.slopes_deg]
     runs, gaits = {}, {}
-    it = None
-    if progress:
-        from tqdm import tqdm
-        it = tqdm(total=len(slopes), desc="3D vs planar", unit="incline")
-    from pipeline.dynamics.kneed import HeelStrike
-
+    it = tqdm(total=len(slopes), desc="3D vs planar", unit="incline") if progress else None
     # continuation from the middle incline outwards (each side from the middle's gaits)
     mid = len(slopes) // 2
     order = list(range(mid, len(slopes))) + list(range(mid - 1, -1, -1))
@@ -257,7 +254,7 @@ def compare(walker, spec, bom_sha256: str, options: CompareOptions = CompareOpti
         if k == options.ramps[0]:
             ramp1 = (d, res)
     doc = {
-        "key": comparison_key(walker, bom_sha256, options),
+        "key": comparison_key(walker, design.bom.hash, options),
         "ramps": ramp_docs,
         "units": {"slope": "deg (negative downhill)", "step_length": "m", "speed": "m/s",
                   "period": "s"},
@@ -286,10 +283,6 @@ def figure(doc: Mapping, planar_trace, run, ramp=None) -> bytes:
     """Steps walked against incline (planar and thesis bands shaded), the hip velocity of
     the planar gait and the 3D run at ``doc['trace_slope_deg']``, and (``ramp`` = (summary,
     SimResult)) the first ramp's hip velocity and plateau inclines against time."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     rows = doc["rows"]
     deg = np.array([r["slope_deg"] for r in rows])
     n = 3 if ramp is not None and ramp[1] is not None else 2
@@ -349,8 +342,6 @@ def figure(doc: Mapping, planar_trace, run, ramp=None) -> bytes:
 
 def write(doc: Mapping, png: bytes, out_dir: Path | str) -> list[Path]:
     """Write the JSON and PNG atomically; returns the files that changed."""
-    from pipeline.core.atomic import dumps_json, write_bytes
-
     out = Path(out_dir)
     changed = []
     for name, data in ((COMPARE_FILE, dumps_json(doc).encode()), (COMPARE_PNG, png)):
@@ -359,5 +350,59 @@ def write(doc: Mapping, png: bytes, out_dir: Path | str) -> list[Path]:
     return changed
 
 
-__all__ = ["COMPARE_FILE", "COMPARE_PNG", "CompareOptions", "THESIS_ADAMS_RANGE_DEG",
-           "compare", "comparison_key", "figure", "write"]
+# -- the stored comparison ------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class StoredComparison:
+    """``compare3d.json`` as ``pdw compare3d`` wrote it (:func:`compare`'s document) and its
+    PNG (None when missing). ``fresh``: its key is the design's (same planar walker, BOM,
+    options, models); a stale one was computed for another design or code."""
+
+    document: Mapping
+    fresh: bool
+    png: bytes | None
+
+    @property
+    def rows(self) -> list[Mapping]:
+        """One entry per incline: ``slope_deg``, ``planar_unilateral``,
+        ``planar_bilateral``, ``mujoco`` (see :func:`compare`)."""
+        return list(self.document["rows"])
+
+    @property
+    def ramps(self) -> list[Mapping]:
+        """One entry per thesis ramp walked in 3D."""
+        return list(self.document.get("ramps", []))
+
+    @property
+    def steps(self) -> int:
+        """The 3D steps walked at most on each incline."""
+        return int(self.document["options"]["steps"])
+
+    def range_deg(self, model: str) -> list[float] | None:
+        """[gentlest, steepest] incline [deg] where ``model`` ("planar_unilateral",
+        "planar_bilateral", "mujoco") walks, or None."""
+        return self.document.get(f"{model}_range_deg")
+
+
+def load(out_dir: Path | str, design: Design) -> StoredComparison | str:
+    """The comparison stored in ``out_dir`` with its freshness for ``design``, or why
+    there is none (a sentence)."""
+    out = Path(out_dir)
+    try:
+        doc = json.loads((out / COMPARE_FILE).read_text())
+    except (OSError, ValueError):
+        doc = None
+    if not isinstance(doc, Mapping) or "rows" not in doc:
+        return f"no {COMPARE_FILE} (run `pdw compare3d`)"
+    try:
+        o = doc["options"]
+        key = comparison_key(design.walker, design.bom.hash, CompareOptions(
+            tuple(o["slopes_deg"]), int(o["steps"]), o.get("trace_slope_deg"),
+            tuple(o.get("ramps", ()))))
+    except (KeyError, TypeError, ValueError) as e:
+        return f"unreadable {COMPARE_FILE}: {e}"
+    png = out / COMPARE_PNG
+    return StoredComparison(doc, doc.get("key") == key, png.read_bytes() if png.is_file() else None)
+
+
+__all__ = ["COMPARE_FILE", "COMPARE_PNG", "CompareOptions", "StoredComparison",
+           "THESIS_ADAMS_RANGE_DEG", "compare", "comparison_key", "figure", "load", "write"]

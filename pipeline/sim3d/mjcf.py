@@ -45,8 +45,10 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from pipeline.design.bom import Bom, SegmentName
+from pipeline.core.atomic import write_bytes
 from pipeline.core.errors import PdwError
+from pipeline.design.bom import Bom, SegmentName
+from pipeline.design.build import Design
 from pipeline.design.massprops import MassProps, total
 from pipeline.design.segments import SegmentProps, bought_props, place
 
@@ -183,10 +185,9 @@ def walker_spec(bom: Bom, segments: Mapping[SegmentName, SegmentProps],
     return WalkerSpec(bodies, stops, g, mass)
 
 
-def spec_from_build(result) -> WalkerSpec:
-    """:func:`walker_spec` of a ``pipeline.design.build.BuildResult``."""
-    printed = {n: b.fdm.props for n, b in result.parts.items()}
-    return walker_spec(result.bom, result.segments, printed, result.derivation.walker.g)
+def design_spec(design: Design) -> WalkerSpec:
+    """:func:`walker_spec` of a design (its printed parts' properties as composed)."""
+    return walker_spec(design.bom, design.segments, design.printed_props, design.walker.g)
 
 
 # -- ground ---------------------------------------------------------------------------------
@@ -314,13 +315,12 @@ def mjcf_xml(spec: WalkerSpec, ground: Sequence[GroundPiece] | float = math.radi
     return "\n".join(L)
 
 
-def export(result, out_dir: Path | str = "generated",
+def export(design: Design, out_dir: Path | str = "generated",
            slope_rad: float = math.radians(-3.0)) -> list[Path]:
-    """Write ``walker.xml`` (constant slope ``slope_rad``) into ``out_dir``; returns the
-    files that changed. Deterministic: identical inputs give byte-identical files."""
-    from pipeline.core.atomic import write_bytes
-
-    spec = spec_from_build(result)
+    """Write the design's ``walker.xml`` (constant slope ``slope_rad``) into ``out_dir``;
+    returns the files that changed. Deterministic: identical inputs give byte-identical
+    files."""
+    spec = design_spec(design)
     xml = mjcf_xml(spec, slope_rad)
     out_dir = Path(out_dir)
     changed = []
@@ -330,4 +330,4 @@ def export(result, out_dir: Path | str = "generated",
 
 
 __all__ = ["Body", "Foot", "GroundPiece", "KneeStopSpec", "MJCF_FILE", "WalkerSpec", "export",
-           "mjcf_xml", "spec_from_build", "split_by_side", "walker_spec"]
+           "design_spec", "mjcf_xml", "split_by_side", "walker_spec"]

@@ -6,8 +6,8 @@ Conventions
 * Ground: a chain of straight pieces (:class:`pipeline.sim3d.mjcf.GroundPiece`, boxes); arc
   length ``s`` [m] along the surface, s = 0 at the start of the first plateau, with a 1 m
   run-in at the first plateau's incline before it and a 2 m run-out after the last.
-* Ramps (FACTS section 5): 1: −1° … −5° by −0.1°, 5 m plateaus; 2: −1° … 0° by +0.1°, 5 m;
-  3: −2° … −5° by −0.5°, 10 m.
+* The thesis's ramps (its Adams simulations): 1: −1° … −5° by −0.1°, 5 m plateaus;
+  2: −1° … 0° by +0.1°, 5 m; 3: −2° … −5° by −0.5°, 10 m.
 * Start: the planar period-one fixed point (``find_gait``) at the first plateau's incline
   (if the planar walker has none there, the nearest incline towards −3° that has one, by
   0.1°); outer leg in stance, its foot contact at s = 0.3 m. Planar → 3D: hip (X, Z) =
@@ -38,13 +38,22 @@ Conventions
 from __future__ import annotations
 
 import enum
+import io
 import math
+import time
 from dataclasses import dataclass, field
 
+import matplotlib
 import numpy as np
 
+from pipeline.core.atomic import write_bytes
 from pipeline.core.errors import PdwError
+from pipeline.dynamics.gait import continue_in_slope, find_gait
+from pipeline.dynamics.kneed import KneedWalker
 from pipeline.sim3d.mjcf import GroundPiece, WalkerSpec, mjcf_xml
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
 
 MONITOR_EVERY = 4
 MIN_AIR_S = 0.05
@@ -180,9 +189,6 @@ def planar_start(params, slope: float, toward: float = math.radians(-3.0)) -> St
     the nearest incline towards ``toward`` (0.1° steps) that has one is found and the gait
     is continued back to ``slope`` in slope; if the branch ends first, the last incline it
     reached is used (and said in ``note``)."""
-    from pipeline.dynamics.gait import continue_in_slope, find_gait
-    from pipeline.dynamics.kneed import KneedWalker
-
     w = KneedWalker(params)
     step = math.radians(0.1) * (1 if toward > slope else -1)
     n = int(abs(toward - slope) / abs(step)) + 1 if abs(toward - slope) > 1e-12 else 1
@@ -211,8 +217,6 @@ def planar_start(params, slope: float, toward: float = math.radians(-3.0)) -> St
 def state_3d(params, start: Start, surf: Surface, s_contact: float = START_S_M):
     """(joint name → qpos, joint name → qvel) of the 3D model from a planar section state
     with the stance (outer) foot touching at arc length ``s_contact``."""
-    from pipeline.dynamics.kneed import KneedWalker
-
     w = KneedWalker(params)
     a = surf.slope_at_s(s_contact)
     p, _ = w.setup(a, "outer")
@@ -289,8 +293,6 @@ def simulate(spec: WalkerSpec, params, surf: Surface, start: Start, *, max_steps
              t_max: float = 1e9, record: bool = True, timestep_s: float | None = None
              ) -> SimResult:
     """Walk the 3D model on ``surf`` from ``start`` (see the module docstring)."""
-    import time
-
     import mujoco
 
     kw = {} if timestep_s is None else {"timestep_s": timestep_s}
@@ -482,13 +484,6 @@ def result_dict(res: SimResult, surf: Surface) -> dict:
 
 def plot(res: SimResult, surf: Surface, path, title: str = "") -> None:
     """Outer thigh and shank angles and the hip velocity vs time (PNG)."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from pipeline.core.atomic import write_bytes
-    import io
-
     tr = res.trace
     t = np.array(tr.t)
     fig, ax = plt.subplots(2, 1, figsize=(11, 6), sharex=True)

@@ -15,19 +15,22 @@ steps; the map cannot miss a pocket wider than its step.
 
 from __future__ import annotations
 
+import enum
+import json
 import math
 import time
-from pathlib import Path
 from dataclasses import dataclass, field
-from typing import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Callable, Sequence
 
 import numpy as np
 
-from pipeline.dynamics.outcomes import Outcome
-from pipeline.stability.maps import (MAP_PARAMETERS, CellResult, KneedSpec, MapCache, MapOptions,
-                           MapResult, classify_slopes, map_key, requests_from_targets, run_seed,
-                           SeedJob, seed_order)
-from pipeline.model import PlanarLeg, PlanarWalker
+from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker
+from pipeline.stability.maps import (_LOWER_BOUND, MAP_PARAMETERS, InlineExecutor, KneedSpec,
+                                     MapCache, MapOptions, MapResult, SeedJob, _fixed_point,
+                                     _jacobian_of, classify_slopes, incline_slopes, map_key,
+                                     requests_from_targets, run_seed, seed_order)
+from pipeline.stability.sweep import walking_range
 
 
 # ======================================================================= margins
@@ -346,20 +349,26 @@ class StoredMaps:
     key differs (another design, grid, options or engine version) is never used."""
 
     def __init__(self, path: Path | str):
-        import json
-
         self.path = Path(path)
         self._by_key: dict[str, dict] = {}
+        self._by_name: dict[str, dict] = {}
         try:
             doc = json.loads(self.path.read_text())
-            for m in (doc.get("maps") or {}).values():
-                if isinstance(m, dict) and isinstance(m.get("cache_key"), str):
-                    self._by_key[m["cache_key"]] = m
+            for name, m in (doc.get("maps") or {}).items():
+                if isinstance(m, dict):
+                    self._by_name[name] = m
+                    if isinstance(m.get("cache_key"), str):
+                        self._by_key[m["cache_key"]] = m
         except (OSError, ValueError, AttributeError):
             pass
 
     def get(self, key: str) -> dict | None:
+        """The stored map with cache key ``key``, or None."""
         return self._by_key.get(key)
+
+    def named(self, name: str) -> dict | None:
+        """The stored map of parameter ``name`` whatever its key (possibly stale), or None."""
+        return self._by_name.get(name)
 
 
 class FirstHit:
@@ -374,6 +383,76 @@ class FirstHit:
             if hit is not None:
                 return hit
         return None
+
+
+COMMITTED_MAPS = "generated/maps/maps.json"   # how the report names the committed maps
+
+
+@dataclass(frozen=True)
+class StoredMap:
+    """A swept parameter's stability map as found, never computed here.
+
+    ``fresh``: True when its cache key is the current design's (from the map cache or the
+    committed ``maps.json``), False for a ``maps.json`` map of another design or engine
+    (stale), None when there is none or it cannot be read (``source`` says why).
+    ``result``: the map; ``png``: the PNG ``pdw maps`` wrote beside a fresh map, if any.
+    """
+
+    name: str
+    source: str
+    fresh: bool | None
+    result: MapResult | None = None
+    png: bytes | None = None
+
+    @property
+    def cells_walk(self) -> int:
+        """Cells of the map that walk."""
+        return 0 if self.result is None else int(self.result.walk_mask().sum())
+
+    @property
+    def cells(self) -> int:
+        """Cells of the map."""
+        return 0 if self.result is None else int(self.result.walk_mask().size)
+
+    def design_range_deg(self, centre_deg: float) -> tuple[float, float] | None:
+        """(gentlest, steepest) walking incline [deg] of the map's design column: the
+        contiguous walking run containing (or nearest to) ``centre_deg``; None without a
+        map or a walking cell."""
+        if self.result is None:
+            return None
+        r = self.result
+        return walking_range(np.degrees(np.asarray(r.slopes)).tolist(),
+                             r.walk_mask()[r.axis.design_index].tolist(), centre_deg)
+
+
+def stored_maps(walker: PlanarWalker, targets, options: MapOptions, cache: MapCache,
+                maps_dir: Path, engine: str = "fast") -> tuple[StoredMap, ...]:
+    """Every swept parameter's map from the map ``cache``, then ``maps_dir/maps.json`` by
+    cache key (fresh), then that file by name (stale); with the fresh map's PNG
+    (``maps_dir/<name>.png``). Raises ValueError when the targets give no map request."""
+    spec = KneedSpec(walker, engine=engine)
+    committed = StoredMaps(Path(maps_dir) / "maps.json")
+    out = []
+    for req in requests_from_targets(spec, targets, options):
+        name = req.axis.name
+        key = map_key(spec, req, options)
+        hit, fresh, where = cache.get(key), True, "map cache"
+        if hit is None:
+            hit, where = committed.get(key), COMMITTED_MAPS
+        if hit is None:
+            hit, fresh, where = committed.named(name), False, f"{COMMITTED_MAPS} (stale)"
+        if hit is None:
+            out.append(StoredMap(name, "not available: no cached map (run `pdw maps`)", None))
+            continue
+        try:
+            res = MapResult.from_dict(hit, options)
+        except (KeyError, ValueError, TypeError, IndexError) as e:
+            out.append(StoredMap(name, f"not available: unreadable map: {e}", None))
+            continue
+        png = Path(maps_dir) / f"{name}.png"
+        out.append(StoredMap(name, where, fresh, res,
+                             png.read_bytes() if fresh and png.is_file() else None))
+    return tuple(out)
 
 
 # ======================================================================= efficiency
@@ -409,26 +488,73 @@ def locked_leg_alignment(leg: PlanarLeg) -> LegAlignment:
 
 
 # ======================================================================= the gate
+class Gate(str, enum.Enum):
+    """What a criterion belongs to: the walking envelope, the fall-load stress, or an
+    efficiency figure that is reported only."""
+
+    ENVELOPE = "envelope"
+    STRESS = "stress"
+    EFFICIENCY = "efficiency"
+
+
+class Verdict(str, enum.Enum):
+    """A gate's answer: every criterion passed, one failed, or one could not be decided."""
+
+    PASS = "PASS"
+    FAIL = "FAIL"
+    UNKNOWN = "UNKNOWN"
+
+
+WALKS_CRITERION = "walks on the required inclines"
+LAMBDA_CRITERION = "max |lambda| on the required inclines"
+STRESS_CRITERION = "stress (fall load)"
+
+
+def margin_criterion(parameter: str) -> str:
+    """The criterion name of a parameter's margin."""
+    return f"margin {parameter}"
+
+
+def efficiency_criterion(leg: str) -> str:
+    """The criterion name of a leg's locked-leg alignment (reported only)."""
+    return f"efficiency: {leg} locked-leg CoM off the hip-foot line"
+
+
 @dataclass(frozen=True)
 class Criterion:
-    """One row of the check table; ``passed`` None = reported only."""
+    """One row of the check table; ``passed`` None = reported only (or not decided)."""
 
     name: str
     value: str
     limit: str
     passed: bool | None
     detail: str = ""
+    gate: Gate = Gate.ENVELOPE
 
     def to_dict(self) -> dict:
         return {"criterion": self.name, "value": self.value, "limit": self.limit,
                 "passed": self.passed, "detail": self.detail}
 
 
+def stress_criterion(value: str, limit: str, passed: bool | None, detail: str = "") -> Criterion:
+    """The stress row of the gate (``pipeline.strength.stress.gate_criterion``'s answer)."""
+    return Criterion(STRESS_CRITERION, str(value), str(limit),
+                     None if passed is None else bool(passed), str(detail), Gate.STRESS)
+
+
+STRESS_NOT_CHECKED = Criterion(STRESS_CRITERION, "not available", "-", None,
+                               "the stress check was not run", Gate.STRESS)
+
+
 @dataclass
 class CheckReport:
+    """The gate's rows, the margins behind them, each leg's locked-leg alignment and the
+    wall time of the check [s] (reported by ``pdw check``, never by the report)."""
+
     criteria: list[Criterion]
     margins: list[Margin] = field(default_factory=list)
     seconds: float = 0.0
+    alignments: dict[str, LegAlignment] = field(default_factory=dict)
 
     @property
     def failed(self) -> list[Criterion]:
@@ -437,6 +563,16 @@ class CheckReport:
     @property
     def passed(self) -> bool:
         return not self.failed
+
+    def verdict(self, gate: Gate) -> Verdict:
+        """FAIL if a criterion of ``gate`` failed, UNKNOWN if one is undecided (or there is
+        none), else PASS."""
+        rows = [c for c in self.criteria if c.gate is gate]
+        if any(c.passed is False for c in rows):
+            return Verdict.FAIL
+        if not rows or any(c.passed is None for c in rows):
+            return Verdict.UNKNOWN
+        return Verdict.PASS
 
     def to_dict(self) -> dict:
         return {"passed": self.passed, "failed": [c.name for c in self.failed],
@@ -460,8 +596,6 @@ class CheckReport:
 def required_slopes(targets, step_deg: float | None = None) -> tuple[float, ...]:
     """Map inclines inside ``walk_incline_deg`` [rad]; thinned to every ``step_deg`` (the
     interval's ends always kept) when given."""
-    from pipeline.stability.maps import incline_slopes
-
     lo, hi = sorted(targets.walk_incline_rad)
     s = [x for x in incline_slopes(targets) if lo - 1e-12 <= x <= hi + 1e-12]
     if not s:
@@ -487,8 +621,6 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                  stress: Criterion | None = None, progress: bool = False) -> CheckReport:
     """Run the gate (see ``pdw check``): walking on the required inclines, every swept
     parameter's margin, the stress verdict (when given), and the efficiency report."""
-    from pipeline.stability.maps import InlineExecutor, _LOWER_BOUND
-
     t0 = time.perf_counter()
     spec = KneedSpec(walker, engine=engine)
     cache = cache or MapCache(None)
@@ -507,13 +639,12 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
     detail = "; ".join(f"{math.degrees(full[j]):.3g} deg: {cells[j].label.value}"
                        for j in bad[:6]) + (" ..." if len(bad) > 6 else "")
     design_walks = not bad
-    criteria.append(Criterion("walks on the required inclines",
-                              f"{n_ok}/{len(full)} inclines",
+    criteria.append(Criterion(WALKS_CRITERION, f"{n_ok}/{len(full)} inclines",
                               f"all of [{hi_deg:g}, {lo_deg:g}] deg", design_walks, detail))
     lams = [c.max_abs_eigenvalue for c in cells if c.max_abs_eigenvalue is not None]
     if lams:
-        criteria.append(Criterion("max |lambda| on the required inclines", f"{max(lams):.4g}",
-                                  "< 1", max(lams) < 1.0 if design_walks else False))
+        criteria.append(Criterion(LAMBDA_CRITERION, f"{max(lams):.4g}", "< 1",
+                                  max(lams) < 1.0 if design_walks else False))
     # 2. margins
     thin = required_slopes(targets, check_step_deg)
     thin_seeds = [(thin.index(full[j]), g.state) for j, g in enumerate(gaits)
@@ -551,26 +682,24 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
     for m in margins:
         lb = "" if m.margin_found or m.margin == 0 else ">= "
         criteria.append(Criterion(
-            f"margin {m.parameter}",
+            margin_criterion(m.parameter),
             f"{lb}{_fmt(m.margin, m.unit)} ({100 * m.share:.3g}% of range, {m.source})",
             f">= {_fmt(m.limit, m.unit)} ({100 * m.limit / m.width:.3g}%)", m.passed,
             m.reason))
     # 3. stress
-    if stress is not None:
-        criteria.append(stress)
-    else:
-        criteria.append(Criterion("stress (fall load)", "not available", "-", None,
-                                  "no stress check in this pipeline yet"))
+    criteria.append(stress if stress is not None else STRESS_NOT_CHECKED)
     # 4. efficiency (reported only)
-    for leg in ("outer", "inner"):
-        al = locked_leg_alignment(walker.leg(leg))
-        criteria.append(Criterion(f"efficiency: {leg} locked-leg CoM off the hip-foot line",
-                                  f"{1000 * al.offset_m:+.2f} mm", "0 (thesis future work)",
-                                  None))
-    return CheckReport(criteria, margins, time.perf_counter() - t0)
+    alignments = {leg: locked_leg_alignment(walker.leg(leg)) for leg in LEG_NAMES}
+    for leg, al in alignments.items():
+        criteria.append(Criterion(efficiency_criterion(leg), f"{1000 * al.offset_m:+.2f} mm",
+                                  "0 (thesis future work)", None, gate=Gate.EFFICIENCY))
+    return CheckReport(criteria, margins, time.perf_counter() - t0, alignments)
 
 
-__all__ = ["CheckReport", "Criterion", "FirstHit", "StoredMaps", "LegAlignment", "Margin", "MarginJob", "ProbeResult",
-           "MarginSide", "Prober", "bisect_margin", "combine_sides", "check_design", "locked_leg_alignment",
+__all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "STRESS_CRITERION", "STRESS_NOT_CHECKED",
+           "WALKS_CRITERION", "CheckReport", "Criterion", "FirstHit", "Gate", "LegAlignment",
+           "Margin", "MarginJob", "MarginSide", "ProbeResult", "Prober", "StoredMap",
+           "StoredMaps", "Verdict", "bisect_margin", "check_design", "combine_sides",
+           "efficiency_criterion", "locked_leg_alignment", "margin_criterion",
            "margin_from_map", "margin_from_mask", "required_columns_ok", "required_slopes",
-           "run_margin_job", "run_margin_side"]
+           "run_margin_job", "run_margin_side", "stored_maps", "stress_criterion"]

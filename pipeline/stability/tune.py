@@ -2,8 +2,9 @@
 
 The variables are the coordinates ``c = position · direction`` [m] of every placement with an
 ``adjustable`` entry in ``bom/assembly.yaml``, each kept in its [min, max]; a mirrored copy
-follows its placement. Moving a part changes its segment's CoM and inertia (printed parts'
-own mass properties do not change, so the cached build is reused).
+follows its placement. Moving a part changes its segment's CoM and inertia; each trial
+position is the moved BOM's :meth:`pipeline.design.build.Design.rebuilt` (no part is
+built, only the moved placement line and its segment are composed again: milliseconds).
 
 Objectives (:class:`Objective`):
 
@@ -20,14 +21,17 @@ from __future__ import annotations
 
 import enum
 import io
-import math
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Callable, Mapping, Sequence
+from typing import Callable, Sequence
 
 import numpy as np
+from ruamel.yaml import YAML
+from scipy.optimize import least_squares
 
+from pipeline.core.atomic import write_text
 from pipeline.design.bom import Bom, SegmentName
+from pipeline.design.build import Design
 from pipeline.model import HIP_SPECS, LEG_NAMES, PlanarWalker
 
 ROUND_MM = 0.1  # positions are written to 0.1 mm
@@ -82,35 +86,33 @@ def moved_bom(bom: Bom, adj: Sequence[AdjustablePosition], coords_m: Sequence[fl
     return replace(bom, segments=segs)
 
 
-class DesignModel:
-    """The planar walker as a function of the adjustable coordinates."""
+class Positions:
+    """The design as a function of its adjustable coordinates [m]: ``design(coords)`` is
+    :meth:`Design.rebuilt` of the BOM with every adjustable placement moved there."""
 
-    def __init__(self, bom: Bom, printed_props: Mapping):
-        self.bom = bom
-        self.props = dict(printed_props)
-        self.adj = adjustables(bom)
-
-    @classmethod
-    def from_bom_dir(cls, bom_dir: Path | str) -> "DesignModel":
-        from pipeline.design.build import compute
-
-        r = compute(Path(bom_dir), progress=False)
-        return cls(r.bom, {n: b.fdm.props for n, b in r.parts.items()})
+    def __init__(self, design: Design):
+        self.base = design
+        self.adj = adjustables(design.bom)
 
     @property
     def x0(self) -> np.ndarray:
+        """The BOM's coordinates [m]."""
         return np.array([a.coord_m for a in self.adj])
 
     @property
     def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """(lower, upper) limits of the coordinates [m]."""
         return np.array([a.min_m for a in self.adj]), np.array([a.max_m for a in self.adj])
 
-    def walker(self, coords_m: Sequence[float] | None = None) -> PlanarWalker:
-        from pipeline.design.planar import planar_walker
-        from pipeline.design.segments import compose_segments
+    def design(self, coords_m: Sequence[float] | None = None) -> Design:
+        """The design with the adjustable placements at ``coords_m`` (None: as in the BOM)."""
+        if coords_m is None:
+            return self.base
+        return self.base.rebuilt(moved_bom(self.base.bom, self.adj, coords_m))
 
-        b = self.bom if coords_m is None else moved_bom(self.bom, self.adj, coords_m)
-        return planar_walker(b, compose_segments(b, self.props)).walker
+    def walker(self, coords_m: Sequence[float] | None = None) -> PlanarWalker:
+        """The planar walker with the adjustable placements at ``coords_m``."""
+        return self.design(coords_m).walker
 
 
 def swept_targets(targets) -> list[tuple[str, float, float]]:
@@ -152,10 +154,11 @@ def round_mm(x: float) -> float:
     return round(round(x / ROUND_MM) * ROUND_MM, 6)
 
 
-def tune_nominal(dm: DesignModel, targets) -> TuneResult:
-    """Bounded least squares on :func:`nominal_residuals` (variables in mm for scaling)."""
-    from scipy.optimize import least_squares
-
+def tune_nominal(design: Design) -> TuneResult:
+    """Bounded least squares on :func:`nominal_residuals` against the design's targets
+    (variables in mm for scaling)."""
+    dm = Positions(design)
+    targets = design.bom.targets
     lo, hi = dm.bounds
     x0 = np.clip(dm.x0, lo, hi)
     w0 = dm.walker()
@@ -177,10 +180,11 @@ def tune_nominal(dm: DesignModel, targets) -> TuneResult:
     return TuneResult(dm.adj, x0, x, w0, w1, Objective.NOMINAL, c0, c1)
 
 
-def tune_margin(dm: DesignModel, targets, score: Callable[[PlanarWalker], float],
+def tune_margin(design: Design, score: Callable[[PlanarWalker], float],
                 max_evals: int = 20, initial_step_mm: float = 10.0) -> TuneResult:
     """Maximise ``score(walker)`` (e.g. the smallest margin share) by a bounded compass
     search: try ± step on each coordinate, accept improvements, halve the step when none."""
+    dm = Positions(design)
     lo, hi = dm.bounds
     x = np.clip(dm.x0, lo, hi)
     w0 = dm.walker(x)
@@ -210,8 +214,6 @@ def tune_margin(dm: DesignModel, targets, score: Callable[[PlanarWalker], float]
 
 # -- writing assembly.yaml --------------------------------------------------------------
 def _yaml():
-    from ruamel.yaml import YAML
-
     y = YAML()
     y.preserve_quotes = True
     y.width = 4096
@@ -248,13 +250,11 @@ def updated_assembly_text(text: str, result: TuneResult) -> str:
 
 def write_positions(bom_dir: Path | str, result: TuneResult) -> Path:
     """Write the tuned positions into ``<bom_dir>/assembly.yaml`` (atomically)."""
-    from pipeline.core.atomic import write_text
-
     path = Path(bom_dir) / "assembly.yaml"
     write_text(path, updated_assembly_text(path.read_text(), result))
     return path
 
 
-__all__ = ["AdjustablePosition", "DesignModel", "Objective", "TuneResult", "adjustables",
+__all__ = ["AdjustablePosition", "Objective", "Positions", "TuneResult", "adjustables",
            "moved_bom", "nominal_residuals", "swept_targets", "tune_margin", "tune_nominal",
            "updated_assembly_text", "write_positions"]

@@ -1,0 +1,185 @@
+"""What the report renders: the typed results of the other stages, and the readers of the
+files those stages stored (the report computes none of them).
+
+:class:`ReportInputs` holds the :class:`~pipeline.design.build.Design`, the gate's
+:class:`~pipeline.stability.envelope.CheckReport` (the verdict, as ``pdw check`` prints it),
+the stored stability maps, the design's gait against incline
+(:class:`~pipeline.stability.sweep.GaitSweep`), the stored 3D comparison, the stored stress
+results, the previous report's values and the provenance digests. An input that is
+missing is a :class:`NotAvailable` with the reason, and its section says so.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import platform
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Mapping
+
+from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, Design
+from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
+from pipeline.stability.envelope import CheckReport, StoredMap
+from pipeline.stability.sweep import GaitSweep
+from pipeline.strength.stress import STRESS_JSON, Row, StressReport
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+DATA_FILE = "report_data.json"
+DATA_VERSION = 1
+PACKAGES = ("numpy", "scipy", "matplotlib", "jinja2", "pyyaml", "trimesh", "manifold3d",
+            "numba", "sympy", "scikit-fem", "tetgen", "pdw")
+
+
+@dataclass(frozen=True)
+class NotAvailable:
+    """A missing input and why (a sentence)."""
+
+    reason: str
+
+
+@dataclass(frozen=True)
+class StoredStress:
+    """``stress.json`` as ``pdw stress`` wrote it, as a
+    :class:`~pipeline.strength.stress.StressReport` (its rows carry the thesis's Table 4-1
+    peaks of ``bom/loads.yaml``; no FEA fields), and the field pictures it names (path
+    relative to the output folder, PNG bytes or None when missing)."""
+
+    report: StressReport
+    images: tuple[tuple[str, bytes | None], ...] = ()
+
+
+@dataclass(frozen=True)
+class PreviousValues:
+    """The flat values of the previous report (``report_data.json``) and where they are."""
+
+    values: Mapping[str, Mapping]
+    source: str
+
+
+@dataclass(frozen=True)
+class Provenance:
+    """Digests of every input (label, sha256), of the pipeline's sources (``*.py`` and the
+    report templates), the package versions and the report's settings (label → text)."""
+
+    inputs: tuple[tuple[str, str], ...]
+    pipeline_sha256: str
+    versions: Mapping[str, str]
+    settings: Mapping[str, str] = field(default_factory=dict)
+
+
+@dataclass(frozen=True, eq=False)
+class ReportInputs:
+    """Everything one report shows (module docstring). ``stale_generated``: the generated
+    files (relative) that differ from the design's; ``thumbnails`` False skips the part
+    pictures."""
+
+    design: Design
+    check: CheckReport
+    maps: tuple[StoredMap, ...]
+    sweep: GaitSweep | NotAvailable
+    comparison: StoredComparison | NotAvailable
+    stress: StoredStress | NotAvailable
+    previous: PreviousValues | NotAvailable
+    provenance: Provenance
+    stale_generated: tuple[str, ...] = ()
+    thumbnails: bool = True
+
+
+# ----------------------------------------------------------------------------- readers
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def read_stress(out_dir: Path) -> StoredStress | NotAvailable:
+    """``out_dir/stress.json`` (the layout of :func:`pipeline.strength.stress.report_document`)
+    with the pictures it lists."""
+    path = Path(out_dir) / STRESS_JSON
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return NotAvailable(f"{path.name} missing or unreadable (run `pdw stress`)")
+    try:
+        rows = tuple(Row(case=r["case"], part=r["part"], component=r["component"],
+                         method=r["method"], value=float(r["value"]), unit=r["unit"],
+                         thesis_mpa=r.get("thesis_mpa"), strength=float(r["strength"]),
+                         safety_factor=float(r["safety_factor"]),
+                         required=float(r["required_safety_factor"]),
+                         detail=dict(r.get("detail") or {}))
+                     for r in doc["rows"])
+        rep = StressReport(rows=rows, load_n=float(doc["fall_load_n"]),
+                           total_mass_kg=float(doc["total_mass_kg"]),
+                           factor=float(doc["fall_load_factor"]),
+                           required=float(doc["required_safety_factor"]), outcomes=())
+    except (KeyError, TypeError, ValueError) as e:
+        return NotAvailable(f"{path.name} unreadable: {type(e).__name__} {e}")
+    images = []
+    for rel in doc.get("images") or []:
+        p = Path(out_dir) / rel
+        images.append((str(rel), p.read_bytes() if p.is_file() else None))
+    return StoredStress(rep, tuple(images))
+
+
+def read_previous(out_dir: Path) -> PreviousValues | NotAvailable:
+    """The values of the report last written into ``out_dir``."""
+    try:
+        snap = json.loads((Path(out_dir) / DATA_FILE).read_text())
+    except (OSError, ValueError):
+        snap = None
+    if isinstance(snap, Mapping) and snap.get("version") == DATA_VERSION \
+            and isinstance(snap.get("values"), Mapping):
+        return PreviousValues(dict(snap["values"]), f"the previous report ({DATA_FILE})")
+    return NotAvailable(f"no previous report ({DATA_FILE}) in {Path(out_dir).name}/")
+
+
+def stale_generated(design: Design, out_dir: Path) -> tuple[str, ...]:
+    """The generated files (params.yaml, massprops.json) in ``out_dir`` that differ from
+    what ``pdw parts`` writes for ``design``."""
+    return tuple(rel for rel in (PARAMS_FILE, MASSPROPS_FILE)
+                 if not (Path(out_dir) / rel).is_file()
+                 or (Path(out_dir) / rel).read_bytes() != design.files[rel])
+
+
+def pipeline_sha256(root: Path = REPO_ROOT) -> str:
+    """sha256 over the pipeline's Python sources and report templates (path and bytes)."""
+    src = hashlib.sha256()
+    files = sorted([*(root / "pipeline").rglob("*.py"),
+                    *(root / "pipeline" / "report" / "templates").glob("*.j2")])
+    for p in files:
+        src.update(p.relative_to(root).as_posix().encode())
+        src.update(p.read_bytes())
+    return src.hexdigest()
+
+
+def versions() -> dict[str, str]:
+    """Python's and the installed packages' versions."""
+    out = {"python": platform.python_version()}
+    for pkg in PACKAGES:
+        try:
+            out[pkg] = metadata.version(pkg)
+        except metadata.PackageNotFoundError:
+            pass
+    return out
+
+
+def provenance(design: Design, out_dir: Path, maps_dir: Path,
+               settings: Mapping[str, str] | None = None) -> Provenance:
+    """Digests of the BOM files, of the design's generated files and of the stored results
+    the report reads (stress, maps, 3D comparison), labelled without their folder."""
+    bom = design.bom
+    inputs = [(Path(p).name, _sha(Path(p).read_bytes())) for p in bom.source_files]
+    inputs.append(("BOM (combined)", bom.hash))
+    for rel in (PARAMS_FILE, MASSPROPS_FILE):
+        inputs.append((f"{rel} (fresh build)", _sha(design.files[rel])))
+    for label, p in ((STRESS_JSON, Path(out_dir) / STRESS_JSON),
+                     ("maps/maps.json", Path(maps_dir) / "maps.json"),
+                     (COMPARE_FILE, Path(out_dir) / COMPARE_FILE)):
+        if p.is_file():
+            inputs.append((label, _sha(p.read_bytes())))
+    return Provenance(tuple(inputs), pipeline_sha256(), versions(), dict(settings or {}))
+
+
+__all__ = ["DATA_FILE", "DATA_VERSION", "NotAvailable", "PreviousValues", "Provenance",
+           "ReportInputs", "StoredStress", "pipeline_sha256", "provenance", "read_previous",
+           "read_stress", "stale_generated", "versions"]
