@@ -2,25 +2,28 @@
 
 import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco")
-
-from pipeline.sim3d import compare3d  # noqa: E402
-from pipeline.core.atomic import dumps_json  # noqa: E402
-from pipeline.report.render import threed_section  # noqa: E402
+from pipeline.cli import main
+from pipeline.core.atomic import dumps_json
+from pipeline.design.build import Design
+from pipeline.dynamics.gait import find_gait
+from pipeline.dynamics.kneed import KneedWalker
+from pipeline.report.inputs import NotAvailable
+from pipeline.report.sections import threed
+from pipeline.sim3d import compare3d
 
 SLOPE_DEG = -3.0
 OPTS = compare3d.CompareOptions(slopes_deg=(SLOPE_DEG,), steps=3, ramps=(3,))
 
 
 @pytest.fixture(scope="module")
-def result(built, spec):
-    sha = json.loads(built.files["massprops.json"].decode())["bom_sha256"]
-    doc, png = compare3d.compare(built.derivation.walker, spec, sha, OPTS)
-    return doc, png, sha
+def result(built):
+    doc, png = compare3d.compare(built, OPTS)
+    return doc, png, built.bom.hash
 
 
 def test_options_reject_bad_values():
@@ -54,9 +57,6 @@ def test_ramp_3_like_the_thesis(result):
 
 @pytest.mark.parametrize("convention", ["unilateral", "bilateral"])
 def test_planar_rows_are_the_design_gaits(result, built, convention):
-    from pipeline.dynamics.gait import find_gait
-    from pipeline.dynamics.kneed import KneedWalker
-
     doc = result[0]
     row = doc["rows"][0]
     w = KneedWalker(built.derivation.walker, heel_strike=convention)
@@ -89,9 +89,9 @@ def test_3d_walks_the_planar_gait(result):
         assert m["legs"][leg]["period_s"] == pytest.approx(u["legs"][leg]["period_s"], abs=0.02)
 
 
-def test_document_is_deterministic_and_ranges_consistent(result, built, spec):
+def test_document_is_deterministic_and_ranges_consistent(result, built):
     doc, png, sha = result
-    doc2, png2 = compare3d.compare(built.derivation.walker, spec, sha, OPTS)
+    doc2, png2 = compare3d.compare(built, OPTS)
     assert dumps_json(doc) == dumps_json(doc2)
     assert png == png2 and png[:8] == b"\x89PNG\r\n\x1a\n"
     walks = [r["slope_deg"] for r in doc["rows"] if r["mujoco"]["walks"]]
@@ -110,24 +110,32 @@ def test_key_depends_on_design_and_options(result, built):
 
 
 def test_report_section_fresh_stale_missing(result, built, tmp_path):
+    """compare3d.load: missing, fresh for the design it was computed for, stale for another
+    (a stiffer knee stop); the report's section shows the stored rows."""
     doc, png, sha = result
-    w = built.derivation.walker
-    missing = threed_section(tmp_path, w, sha)
-    assert not missing["available"] and "pdw compare3d" in missing["status"]
+    missing = compare3d.load(tmp_path, built)
+    assert isinstance(missing, str) and "pdw compare3d" in missing
+    data, figs = threed.section(NotAvailable(missing))
+    assert not data["available"] and "pdw compare3d" in data["status"] and not figs
     compare3d.write(doc, png, tmp_path)
-    fresh = threed_section(tmp_path, w, sha)
-    assert fresh["available"] and fresh["fresh"] and fresh["png"] is not None
-    r = fresh["rows"][0]
+    fresh = compare3d.load(tmp_path, built)
+    assert fresh.fresh and fresh.png == png and fresh.steps == OPTS.steps
+    data, figs = threed.section(fresh)
+    r = data["rows"][0]
+    assert data["available"] and data["fresh"] and figs == {"threed": png}
     assert r["mujoco_steps"] == doc["rows"][0]["mujoco"]["steps"]
     assert r["bilateral_lambda"] == doc["rows"][0]["planar_bilateral"]["max_abs_eigenvalue"]
     assert r["unilateral_lambda"] == doc["rows"][0]["planar_unilateral"]["max_abs_eigenvalue"]
-    stale = threed_section(tmp_path, w.with_values({"k": w.outer.k * 1.1}), sha)
-    assert stale["available"] and not stale["fresh"] and "stale" in stale["status"]
+    w = built.walker
+    other = Design(built.bom, built.parts, built.unit_props, built.segments,
+                   replace(built.derivation, walker=w.with_values({"k": w.outer.k * 1.1})))
+    stale = compare3d.load(tmp_path, other)
+    assert not stale.fresh
+    data, _ = threed.section(stale)
+    assert data["available"] and not data["fresh"] and "stale" in data["status"]
 
 
 def test_cli_writes_files_and_rejects_bad_steps(tmp_path, capsys):
-    from pipeline.cli import main
-
     rc = main(["compare3d", "--slopes-deg", "-8", "--steps", "2", "--ramps", "--out",
                str(tmp_path), "--json"])
     assert rc == 0

@@ -3,15 +3,14 @@
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
-
-from pipeline.sim3d import mjcf  # noqa: E402
-from pipeline.design.bom import SegmentName  # noqa: E402
-from pipeline.design.build import compute  # noqa: E402
-from pipeline.design.massprops import total  # noqa: E402
+from pipeline.sim3d import mjcf
+from pipeline.design.bom import SegmentName
+from pipeline.design.build import compute
+from pipeline.design.massprops import MassProps, total
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -47,7 +46,6 @@ def test_outer_shanks_sum_to_the_pipeline_segment(built, model):
     parts = []
     for side in ("left", "right"):
         bid = model.body(f"outer_shank_{side}").id
-        from pipeline.design.massprops import MassProps
         parts.append(MassProps(float(model.body_mass[bid]), model.body_ipos[bid].copy(),
                                _tensor(model, bid), "segment:outer_shank"))
     s = total(parts, "segment:outer_shank")
@@ -70,7 +68,7 @@ def test_total_mass_equals_bom(built, model):
     bom_mass = sum(unit[pl.part] * pl.copies for seg in bom.segments.values()
                    for pl in seg.placements)
     assert float(np.sum(model.body_mass)) == pytest.approx(bom_mass, rel=1e-10)
-    assert bom_mass == pytest.approx(3.7, abs=0.05)  # the thesis robot's mass (FACTS 1)
+    assert bom_mass == pytest.approx(3.7, abs=0.05)  # the thesis robot's mass
 
 
 def test_inertia_not_inferred_from_geoms(model):
@@ -81,7 +79,7 @@ def test_inertia_not_inferred_from_geoms(model):
 
 
 def test_foot_sphere_on_the_foot_circle(built, model):
-    """Centre = (R sin ε, L_B − R cos ε) in the shank frame (FACTS 7); radius R."""
+    """Centre = (R sin ε, L_B − R cos ε) in the shank frame; radius R."""
     foot = built.bom.segments[SegmentName.INNER_SHANK].foot
     L_B = built.segments[SegmentName.INNER_SHANK].length_m
     g = model.geom("inner_foot_0").id
@@ -116,8 +114,8 @@ def test_belt_couples_outer_knees(model):
 
 
 def test_export_deterministic(built, tmp_path):
-    a = mjcf.mjcf_xml(mjcf.spec_from_build(built))
-    b = mjcf.mjcf_xml(mjcf.spec_from_build(compute(BOM, progress=False)))
+    a = mjcf.mjcf_xml(mjcf.design_spec(built))
+    b = mjcf.mjcf_xml(mjcf.design_spec(compute(BOM, progress=False)))
     assert a.encode() == b.encode()
     mjcf.export(built, tmp_path / "1")
     mjcf.export(built, tmp_path / "2")

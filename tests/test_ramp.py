@@ -1,14 +1,13 @@
-"""3D walks (pipeline/sim3d/ramps.py): ramps of FACTS 5, planar → 3D start, outcomes."""
+"""3D walks (pipeline/sim3d/ramps.py): the thesis's ramps, planar → 3D start, outcomes."""
 
 import math
 from pathlib import Path
 
+import mujoco
 import numpy as np
 import pytest
 
-mujoco = pytest.importorskip("mujoco")
-
-from pipeline.sim3d import mjcf, ramps  # noqa: E402
+from pipeline.sim3d import mjcf, ramps
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -18,7 +17,7 @@ def start(built):
     return ramps.planar_start(built.derivation.walker, math.radians(-3.0))
 
 
-def test_ramps_match_facts():
+def test_ramps_match_the_thesis():
     r1, r2, r3 = ramps.RAMPS[1], ramps.RAMPS[2], ramps.RAMPS[3]
     assert len(r1.slopes_deg) == 41 and r1.slopes_deg[0] == -1.0 and r1.slopes_deg[-1] == -5.0
     assert np.allclose(np.diff(r1.slopes_deg), -0.1) and r1.plateau_m == 5.0

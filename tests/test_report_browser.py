@@ -12,8 +12,11 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.design.build import build
-from pipeline.report.render import SECTIONS, ReportOptions, write_report
+from pipeline.report.inputs import NotAvailable, Provenance, ReportInputs
+from pipeline.report.render import SECTIONS, write_report
+from pipeline.stability.envelope import (FirstHit, StoredMaps, check_design, stored_maps,
+                                         stress_criterion)
+from pipeline.stability.maps import MapCache, MapOptions
 
 REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
@@ -36,15 +39,20 @@ def _console_errors(stderr: str) -> list[str]:
             or "Failed to load resource" in l]
 
 
-def test_report_renders_in_chromium(tmp_path, monkeypatch):
-    monkeypatch.setenv("PDW_CACHE_DIR", str(REPO / ".cache" / "pdw"))
-    bom = tmp_path / "bom"
-    shutil.copytree(REPO / "bom", bom)
+def test_report_renders_in_chromium(built, tmp_path):
+    maps_dir = REPO / "generated" / "maps"
+    check = check_design(built.walker, built.bom.targets,
+                         cache=FirstHit(StoredMaps(maps_dir / "maps.json")), only=["k", "d"],
+                         stress=stress_criterion("min SF 2.5", ">= 2", True))
     out = tmp_path / "generated"
-    build(bom, out, progress=False)
-    rep = write_report(ReportOptions(bom_dir=bom, out_dir=out, gait=False,
-                                     maps_cache_dir=tmp_path / "no-maps",
-                                     timestamp="browser test"))
+    inputs = ReportInputs(
+        design=built, check=check,
+        maps=stored_maps(built.walker, built.bom.targets, MapOptions(), MapCache(None), maps_dir),
+        sweep=NotAvailable("gait section disabled (--no-gait)"),
+        comparison=NotAvailable("no compare3d.json"), stress=NotAvailable("no stress.json"),
+        previous=NotAvailable("no previous report"),
+        provenance=Provenance((("bom", "0" * 64),), "1" * 64, {"python": "3"}))
+    rep = write_report(inputs, out)
     html = out / "report.html"
     # self-contained: no external resource at all
     assert not re.search(r'(src|href)="(?!data:|#)', rep.html)

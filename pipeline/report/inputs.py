@@ -130,7 +130,7 @@ def read_previous(out_dir: Path) -> PreviousValues | NotAvailable:
     if isinstance(snap, Mapping) and snap.get("version") == DATA_VERSION \
             and isinstance(snap.get("values"), Mapping):
         return PreviousValues(dict(snap["values"]), f"the previous report ({DATA_FILE})")
-    return NotAvailable(f"no previous report ({DATA_FILE}) in {Path(out_dir).name}/")
+    return NotAvailable(f"no previous report ({DATA_FILE}) in the output folder")
 
 
 def stale_generated(design: Design, out_dir: Path) -> tuple[str, ...]:

@@ -1,6 +1,6 @@
 """The walking envelope: parameter margins and the design gate behind ``pdw check``.
 
-Margin of a parameter (issue 4): at the required inclines (``bom/targets.yaml``
+Margin of a parameter: at the required inclines (``bom/targets.yaml``
 ``walk_incline_deg``), the distance from the design value to the nearest parameter value
 where the walker does not walk (a stable, confirmed period-one gait, :mod:`pipeline.stability.maps`)
 at one of those inclines, in the parameter's units and as a share of its Table 3-2 range
@@ -11,6 +11,12 @@ Two sources: a cached map (:func:`margin_from_mask` on the map's columns), or a 
 :func:`bisect_margin` (outwards in doubling steps from the required margin, then bisection
 of the first bracket to ``tol``). The search can miss a failing pocket narrower than its
 steps; the map cannot miss a pocket wider than its step.
+
+The gate (:func:`check_design`) gives a :class:`CheckReport`: one :class:`Criterion` per
+row, each belonging to a :class:`Gate` (walking envelope, stress, or the efficiency figures
+reported only), and a :class:`Verdict` per gate. Its criterion names are written here once;
+``pdw check`` prints the report and the design report renders the same one.
+:func:`stored_maps` says which stored map of each swept parameter is fresh, stale or missing.
 """
 
 from __future__ import annotations
