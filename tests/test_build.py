@@ -1,6 +1,7 @@
 """The build of the default design in bom/: determinism, atomicity, cache, stale check, totals."""
 
 import hashlib
+import re
 import shutil
 from pathlib import Path
 
@@ -8,7 +9,7 @@ import pytest
 import yaml
 
 from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, build, stale_files
-from pipeline.core.errors import ValidationError
+from pipeline.core.errors import GeometryError, ValidationError
 from pipeline.model import PlanarWalker
 
 REPO = Path(__file__).resolve().parents[1]
@@ -147,8 +148,6 @@ def test_bad_input_leaves_output_untouched(first, tmp_path):
     bom = tmp_path / "bom"
     shutil.copytree(BOM, bom)
     text = (bom / "bought.yaml").read_text()
-    import re
-
     bad, n = re.subn(r"mass_g:\s*[0-9.]+", "mass_g: -3", text, count=1)
     assert n == 1
     (bom / "bought.yaml").write_text(bad)
@@ -180,8 +179,6 @@ def test_changed_part_rebuilds_only_that_part_and_calibrates(first, tmp_path):
 
 
 def test_geometry_error_leaves_output_untouched(first, tmp_path):
-    from pipeline.core.errors import GeometryError
-
     _, cache, out, _ = first
     bom = tmp_path / "bom"
     shutil.copytree(BOM, bom)

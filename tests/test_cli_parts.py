@@ -2,6 +2,7 @@
 
 import json
 import struct
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -74,8 +75,6 @@ def cache_env(tmp_path_factory, monkeypatch):
 
 
 def test_parts_then_check_stale_then_massprops(tmp_path, capsys, cache_env):
-    from pathlib import Path
-
     bom = Path(__file__).resolve().parents[1] / "bom"
     out = tmp_path / "gen"
     assert main(["parts", "--bom", str(bom), "--out", str(out)]) == 0

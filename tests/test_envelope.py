@@ -2,16 +2,19 @@
 bisection search on the simplest walker's known stable range, and the locked-leg
 alignment against a hand computation."""
 
+import json
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from pipeline.stability.envelope import (CheckReport, Criterion, MarginJob, ProbeResult, bisect_margin,
-                               locked_leg_alignment, margin_from_mask, required_columns_ok,
-                               run_margin_job)
-from pipeline.stability.maps import MapOptions, SimplestSpec
 from pipeline.model import thesis_leg
+from pipeline.stability.envelope import (CheckReport, Criterion, FirstHit, Gate, MarginJob,
+                                         ProbeResult, StoredMaps, Verdict, bisect_margin,
+                                         locked_leg_alignment, margin_from_mask,
+                                         required_columns_ok, run_margin_job, stress_row)
+from pipeline.stability.maps import MapCache, MapOptions, SimplestSpec, classify_slopes
 
 VALUES = np.round(np.arange(0.0, 1.0001, 0.1), 10)   # 0, 0.1, ..., 1.0
 
@@ -64,8 +67,6 @@ def test_bisection_finds_a_known_boundary():
 
 def test_bisection_margin_of_the_simplest_walker():
     """Walks iff 0 < γ + c < 0.0151 at both γ = 0.004 and 0.008: c in (-0.004, 0.0071)."""
-    from pipeline.stability.maps import classify_slopes
-
     spec = SimplestSpec()
     slopes, opts = (0.004, 0.008), MapOptions(confirm_steps=4)
     # seeds: the design's own gaits, as check_design passes them
@@ -96,7 +97,6 @@ def test_locked_leg_alignment_hand_computation():
     assert al.offset_m == pytest.approx(off, rel=1e-12)
     assert al.foot_centre_m[0] == pytest.approx(foot[0])
     # a leg whose CoM lies on the line has zero offset
-    from dataclasses import replace
     on = replace(leg, l_BX=0.0, l_B=0.0, m_B=1e-9, l_UX=0.0, knee_stop=0.0, eps=0.0)
     assert abs(locked_leg_alignment(on).offset_m) < 1e-9
 
@@ -110,12 +110,22 @@ def test_report_lists_every_failed_criterion():
     assert r.to_dict()["failed"] == ["b", "d"]
 
 
+def test_verdict_per_gate():
+    """A gate fails with one failed criterion, is unknown with an undecided one or none, and
+    passes otherwise; the efficiency rows never decide."""
+    walks = Criterion("walks", "1/1", "all", True)
+    eff = Criterion("efficiency", "1 mm", "0", None, gate=Gate.EFFICIENCY)
+    ok = CheckReport([walks, stress_row("min SF 3", ">= 2", True), eff])
+    assert ok.verdict(Gate.ENVELOPE) is Verdict.PASS and ok.verdict(Gate.STRESS) is Verdict.PASS
+    bad = CheckReport([walks, Criterion("margin k", "0", ">= 1", False),
+                       stress_row("not available", "-", None)])
+    assert bad.verdict(Gate.ENVELOPE) is Verdict.FAIL
+    assert bad.verdict(Gate.STRESS) is Verdict.UNKNOWN
+    assert CheckReport([eff]).verdict(Gate.ENVELOPE) is Verdict.UNKNOWN
+    assert [c.name for c in bad.failed] == ["margin k"]
+
+
 def test_stored_maps_match_by_key_only(tmp_path):
-    import json
-
-    from pipeline.stability.envelope import FirstHit, StoredMaps
-    from pipeline.stability.maps import MapCache
-
     entry = {"cache_key": "k1", "labels": [["walks"]]}
     (tmp_path / "maps.json").write_text(json.dumps({"maps": {"m_U": entry}}))
     stored = StoredMaps(tmp_path / "maps.json")

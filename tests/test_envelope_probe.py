@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.stability.envelope import Prober
+from pipeline.stability.envelope import MarginJob, Prober, margin_from_mask, run_margin_job
 from pipeline.stability.maps import MapOptions, SimplestSpec, classify_slopes
 from pipeline.dynamics.outcomes import Outcome, StepResult
 
@@ -39,8 +39,6 @@ def test_probe_matches_the_published_stable_range(prober, c, ok):
 def test_a_side_ending_at_the_physical_bound_without_failure_does_not_limit():
     """A parameter that cannot go lower (e.g. I_H ≥ 0) near its bound: the walker still
     walks at the bound, so the margin is the distance above (0.0151 − 0.008 here)."""
-    from pipeline.stability.envelope import MarginJob, margin_from_mask, run_margin_job
-
     spec = SimplestSpec()
     gaits, _ = classify_slopes(spec.model(), SLOPES, [(1, spec.guess(0.008))], spec.guess, OPTS)
     seeds = [(j, g.state) for j, g in enumerate(gaits)]

@@ -1,5 +1,6 @@
 """3D walks (pipeline/sim3d/ramps.py): the thesis's ramps, planar → 3D start, outcomes."""
 
+import json
 import math
 from pathlib import Path
 
@@ -7,6 +8,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from pipeline.cli import main
+from pipeline.dynamics.kneed import KneedWalker
 from pipeline.sim3d import mjcf, ramps
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
@@ -82,8 +85,6 @@ def test_planar_state_maps_to_double_support(built, spec, start):
 
 def test_first_step_matches_planar_model(built, spec, start):
     """3D step 1 (same masses, planar constraint) takes the planar step's time and length."""
-    from pipeline.dynamics.kneed import KneedWalker
-
     params = built.derivation.walker
     sr = KneedWalker(params).step(start.x0, start.slope_rad, stance="outer")
     res = ramps.simulate(spec, params, ramps.surface((start.slope_rad,), 10.0), start,
@@ -111,10 +112,6 @@ def test_far_outside_envelope_falls_with_named_outcome(built, spec):
 
 
 def test_cli_ramp_json(capsys):
-    import json
-
-    from pipeline.cli import main
-
     rc = main(["ramp", "--slope-deg", "-10", "--steps", "3", "--json", "--bom", str(BOM)])
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["outcome"].startswith("fall") and out["walks"] is False

@@ -23,7 +23,7 @@ from pipeline.report.plots import png_bytes
 from pipeline.report.render import HTML_FILE, MD_FILE, collect, render, write_report
 from pipeline.report.sections.changes import diff_values
 from pipeline.stability.envelope import (STRESS_NOT_CHECKED, CheckReport, FirstHit, StoredMaps,
-                                         check_design, stored_maps, stress_criterion)
+                                         check_design, stored_maps, stress_row)
 from pipeline.stability.maps import KneedSpec, MapCache, MapOptions
 from pipeline.stability.sweep import gait_sweep
 
@@ -37,7 +37,7 @@ def check(built) -> CheckReport:
     """The gate of the default design for the k margin only, from the committed k map."""
     return check_design(built.walker, built.bom.targets, options=MapOptions(),
                         cache=FirstHit(StoredMaps(COMMITTED_MAPS / "maps.json")), only=["k"],
-                        stress=stress_criterion("min SF 2.54 (outer_knee_shaft)", ">= 2", True))
+                        stress=stress_row("min SF 2.54 (outer_knee_shaft)", ">= 2", True))
 
 
 @pytest.fixture(scope="module")
@@ -125,7 +125,7 @@ def test_the_verdict_is_the_gates(built, check, tmp_path):
     for c in check.criteria:
         assert _md_table_row(rep.md, c.name.replace("|", "\\|"))[1] == c.value.replace("|", "\\|")
     failing = CheckReport([*check.criteria[:1],
-                           stress_criterion("min SF 1.2 (hip)", ">= 2", False, "hip SF 1.2")],
+                           stress_row("min SF 1.2 (hip)", ">= 2", False, "hip SF 1.2")],
                           check.margins, alignments=check.alignments)
     rep = render(collect(_inputs(built, failing, tmp_path)))
     assert rep.data["verdict"]["stress"] == "FAIL"

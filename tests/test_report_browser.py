@@ -15,7 +15,7 @@ import pytest
 from pipeline.report.inputs import NotAvailable, Provenance, ReportInputs
 from pipeline.report.render import SECTIONS, write_report
 from pipeline.stability.envelope import (FirstHit, StoredMaps, check_design, stored_maps,
-                                         stress_criterion)
+                                         stress_row)
 from pipeline.stability.maps import MapCache, MapOptions
 
 REPO = Path(__file__).resolve().parents[1]
@@ -43,7 +43,7 @@ def test_report_renders_in_chromium(built, tmp_path):
     maps_dir = REPO / "generated" / "maps"
     check = check_design(built.walker, built.bom.targets,
                          cache=FirstHit(StoredMaps(maps_dir / "maps.json")), only=["k", "d"],
-                         stress=stress_criterion("min SF 2.5", ">= 2", True))
+                         stress=stress_row("min SF 2.5", ">= 2", True))
     out = tmp_path / "generated"
     inputs = ReportInputs(
         design=built, check=check,

@@ -101,7 +101,7 @@ def stress_criterion(design: Design) -> envelope.Criterion:
     """The gate's stress row: :func:`pipeline.strength.stress.gate_criterion` of the design
     (the fall-load cases of ``bom/loads.yaml``, FEA results from their cache)."""
     value, limit, passed, detail = stress.gate_criterion(_stress_input(design))
-    return envelope.stress_criterion(value, limit, passed, detail)
+    return envelope.stress_row(value, limit, passed, detail)
 
 
 def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None = None

@@ -259,7 +259,8 @@ def parameter_entry(name: str, value: float, targets: Mapping) -> ParameterEntry
                           None if rng is None else (float(rng[0]), float(rng[1])))
 
 
-def _entry(e: ParameterEntry) -> dict:
+def entry_document(e: ParameterEntry) -> dict:
+    """A parameter as ``params.yaml`` writes it (floats to :data:`SIG` digits)."""
     return {
         "value": _r(e.value),
         "unit": e.unit,
@@ -299,9 +300,9 @@ PARAMS_HEADER = """\
 def params_document(bom: Bom, derivation: PlanarDerivation) -> dict:
     """Content of ``params.yaml``."""
     w: PlanarWalker = derivation.walker
-    legs = {leg: {n: _entry(e) for n, e in entries.items()}
+    legs = {leg: {n: entry_document(e) for n, e in entries.items()}
             for leg, entries in leg_parameters(bom, w).items()}
-    hip = {n: _entry(e) for n, e in hip_parameters(bom, w).items()}
+    hip = {n: entry_document(e) for n, e in hip_parameters(bom, w).items()}
     target_mass = bom.targets.total_mass_kg
     return {
         "legs": legs,
@@ -528,6 +529,6 @@ def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None
 
 
 __all__ = ["BuildResult", "BuiltPart", "Design", "ParameterEntry", "bom_dir_of", "build",
-           "build_parts", "compute", "hip_parameters", "leg_parameters", "make_part",
-           "massprops_document", "parameter_entry", "params_document", "part_cache_key",
-           "stale_files"]
+           "build_parts", "compute", "entry_document", "hip_parameters", "leg_parameters",
+           "make_part", "massprops_document", "parameter_entry", "params_document",
+           "part_cache_key", "stale_files"]

@@ -230,8 +230,6 @@ class Prober:
         to first order); a step whose Newton fails is halved, up to ``max_halvings``
         times. Returns (gait, cell), or None if the continuation does not reach ``value``.
         """
-        from pipeline.stability.maps import _fixed_point, _jacobian_of
-
         x = next((s for i, s in self.known[near] if i == j), None)
         if x is None:
             return None
@@ -542,7 +540,7 @@ class Criterion:
                 "passed": self.passed, "detail": self.detail}
 
 
-def stress_criterion(value: str, limit: str, passed: bool | None, detail: str = "") -> Criterion:
+def stress_row(value: str, limit: str, passed: bool | None, detail: str = "") -> Criterion:
     """The stress row of the gate (``pipeline.strength.stress.gate_criterion``'s answer)."""
     return Criterion(STRESS_CRITERION, str(value), str(limit),
                      None if passed is None else bool(passed), str(detail), Gate.STRESS)
@@ -708,4 +706,4 @@ __all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "STRESS_CRITERION", "STRESS_NOT
            "StoredMaps", "Verdict", "bisect_margin", "check_design", "combine_sides",
            "efficiency_criterion", "locked_leg_alignment", "margin_criterion",
            "margin_from_map", "margin_from_mask", "required_columns_ok", "required_slopes",
-           "run_margin_job", "run_margin_side", "stored_maps", "stress_criterion"]
+           "run_margin_job", "run_margin_side", "stored_maps", "stress_row"]

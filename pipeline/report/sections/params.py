@@ -4,7 +4,7 @@ thesis's efficiency criterion, from the gate) and each segment's mass properties
 
 from __future__ import annotations
 
-from pipeline.design.build import Design
+from pipeline.design.build import Design, entry_document
 from pipeline.model import LEG_NAMES
 from pipeline.report.fmt import stored, stored_vec
 from pipeline.report.plots import leg_alignment_figure, segment_figure
@@ -12,18 +12,9 @@ from pipeline.report.sections.bom import segment_order
 from pipeline.stability.envelope import CheckReport
 
 
-def _entry(e) -> dict:
-    """A parameter as params.yaml carries it."""
-    return {"value": stored(e.value), "unit": e.unit, "nominal": stored(e.nominal),
-            "range": None if e.range is None else [stored(e.range[0]), stored(e.range[1])],
-            "deviation": stored(e.deviation),
-            "deviation_pct": None if e.deviation_pct is None else stored(e.deviation_pct),
-            "in_range": e.in_range}
-
-
 def parameters(design: Design) -> dict:
     """Both legs' parameters side by side, the hip, the robot mass, the convention."""
-    legs = {leg: {n: _entry(e) for n, e in entries.items()}
+    legs = {leg: {n: entry_document(e) for n, e in entries.items()}
             for leg, entries in design.leg_parameters.items()}
     rows = []
     for n in legs["outer"]:
@@ -36,7 +27,7 @@ def parameters(design: Design) -> dict:
                      "dev_pct_outer": o["deviation_pct"], "dev_pct_inner": i["deviation_pct"],
                      "in_range_outer": o["in_range"], "in_range_inner": i["in_range"],
                      "mismatch": mm, "mismatch_pct": None if not scale else 100 * mm / scale})
-    hip = [{"name": n, **_entry(e)} for n, e in design.hip_parameters.items()]
+    hip = [{"name": n, **entry_document(e)} for n, e in design.hip_parameters.items()]
     out_of_range = [f"{leg}.{r['name']}" for r in rows for leg in LEG_NAMES
                     if r[f"in_range_{leg}"] is False]
     d = design.derivation
