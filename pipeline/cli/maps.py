@@ -1,6 +1,7 @@
 """``pdw maps`` (stability maps), ``pdw check`` (the walking-envelope gate) and ``pdw tune``
-(adjustable positions). The work is done by :mod:`pipeline.stability.maps`, :mod:`pipeline.stability.envelope`
-and :mod:`pipeline.stability.tune`.
+(adjustable positions). The work is done by :mod:`pipeline.stability.maps`,
+:mod:`pipeline.stability.envelope` and :mod:`pipeline.stability.tune`; :func:`run_gate` is
+the gate ``pdw check`` prints and the report's verdict.
 
     pdw maps  [--only PARAM ...] [--jobs N] [--executor local|dask] [--scheduler ADDR]
               [--method continuation|thesis] [--legs both|outer|inner] [--centre design|target]

@@ -52,7 +52,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 COMPARE_FILE = "compare3d.json"
 COMPARE_PNG = "compare3d.png"
-THESIS_ADAMS_RANGE_DEG = (-0.9, -4.7)   # thesis, Adams on ramp 1: walks −0.9 … −4.7, falls at −4.8
+THESIS_ADAMS_RANGE_DEG = (-0.9, -4.7)   # thesis, Adams, ramp 1: walks to −4.7, falls at −4.8
 DEFAULT_SLOPES_DEG = tuple(-0.5 - 0.5 * i for i in range(11))
 DEFAULT_STEPS = 20
 PLANAR_WALK_STEPS = 20
@@ -401,7 +401,8 @@ def load(out_dir: Path | str, design: Design) -> StoredComparison | str:
     except (KeyError, TypeError, ValueError) as e:
         return f"unreadable {COMPARE_FILE}: {e}"
     png = out / COMPARE_PNG
-    return StoredComparison(doc, doc.get("key") == key, png.read_bytes() if png.is_file() else None)
+    return StoredComparison(doc, doc.get("key") == key,
+                            png.read_bytes() if png.is_file() else None)
 
 
 __all__ = ["COMPARE_FILE", "COMPARE_PNG", "CompareOptions", "StoredComparison",

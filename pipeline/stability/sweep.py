@@ -126,7 +126,8 @@ def sweep_slopes(targets, step_deg: float) -> tuple[float, ...]:
 
     keep = [s for s, d in zip(allv, np.degrees(allv))
             if on_grid(d, step_deg) or any(abs(d - r) < 1e-6 for r in req)
-            or (req[0] - 1e-9 <= d <= req[1] + 1e-9 and on_grid(d, min(step_deg, REQUIRED_STEP_DEG)))]
+            or (req[0] - 1e-9 <= d <= req[1] + 1e-9
+                and on_grid(d, min(step_deg, REQUIRED_STEP_DEG)))]
     return tuple(sorted(keep))
 
 
