@@ -310,7 +310,6 @@ def _short_shank_bom(tmp_path: Path) -> Path:
 def test_check_and_report_give_the_same_verdict(tmp_path, capsys, monkeypatch):
     """A design whose shanks are 20 mm short does not walk on the required inclines: `pdw
     check` and `pdw report` fail it with the same criteria."""
-    monkeypatch.setenv("PDW_MAPS_CACHE_DIR", str(tmp_path / "no-maps"))
     bom = _short_shank_bom(tmp_path)
     gate = ["--jobs", "1", "--steps", "5", "--no-cache"]
     assert main(["check", "--bom", str(bom), "--json", *gate]) == 1

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 
 from pipeline.design.build import SIG
-from pipeline.design.massprops import round_sig, round_vec
+from pipeline.core.numbers import round_sig
+from pipeline.design.massprops import round_vec
 
 
 def na(why: str) -> str:
