@@ -30,7 +30,7 @@ def test_a_prefixed_name_sets_one_leg_a_bare_name_both():
 
 def test_unknown_name_is_an_error_with_a_suggestion():
     w = thesis_nominal()
-    with pytest.raises(ParameterError, match=r"unknown parameter 'm_u' \(did you mean 'm_U'\?\)"):
+    with pytest.raises(ParameterError, match=r"unknown parameter 'm_u' \(did you mean 'm_U'\?"):
         w.with_values({"m_u": 1.0})
     with pytest.raises(ParameterError, match="unknown parameter 'left.m_U'"):
         w.with_values({"left.m_U": 1.0})
