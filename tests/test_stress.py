@@ -251,7 +251,7 @@ def test_gate_fails_naming_the_weak_part(tmp_path):
     assert "outer_shank_shaft" not in detail     # SF ≈ 138 > 50
     assert limit == ">= 50"
 
-    crit = stress_criterion(d)
+    crit = stress_criterion(design_of(d))
     assert crit.passed is False and "hip_shaft_inner_flying" in crit.detail
 
 

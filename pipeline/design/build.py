@@ -34,6 +34,7 @@ from parts.registry import GENERATORS, build_part
 from pipeline.core.atomic import Staging, dumps_json, dumps_yaml
 from pipeline.core.cache import (CACHE_VERSION, PartCache, digest, file_digest,
                                  generator_sources, jsonable, library_versions)
+from pipeline.core.numbers import round_sig
 from pipeline.design import massprops as mp
 from pipeline.design.bom import Bom, PrintedPart, Segment, SegmentName, load_bom
 from pipeline.design.planar import PlanarDerivation, planar_walker

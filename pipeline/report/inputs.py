@@ -23,7 +23,7 @@ from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, Design
 from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
 from pipeline.stability.envelope import CheckReport, StoredMap
 from pipeline.stability.sweep import GaitSweep
-from pipeline.strength.stress import STRESS_JSON, Row, StressReport
+from pipeline.strength.stress import STRESS_JSON, StressReport, report_from_document
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 DATA_FILE = "report_data.json"
@@ -101,17 +101,7 @@ def read_stress(out_dir: Path) -> StoredStress | NotAvailable:
     except (OSError, ValueError):
         return NotAvailable(f"{path.name} missing or unreadable (run `pdw stress`)")
     try:
-        rows = tuple(Row(case=r["case"], part=r["part"], component=r["component"],
-                         method=r["method"], value=float(r["value"]), unit=r["unit"],
-                         thesis_mpa=r.get("thesis_mpa"), strength=float(r["strength"]),
-                         safety_factor=float(r["safety_factor"]),
-                         required=float(r["required_safety_factor"]),
-                         detail=dict(r.get("detail") or {}))
-                     for r in doc["rows"])
-        rep = StressReport(rows=rows, load_n=float(doc["fall_load_n"]),
-                           total_mass_kg=float(doc["total_mass_kg"]),
-                           factor=float(doc["fall_load_factor"]),
-                           required=float(doc["required_safety_factor"]), outcomes=())
+        rep = report_from_document(doc)
     except (KeyError, TypeError, ValueError) as e:
         return NotAvailable(f"{path.name} unreadable: {type(e).__name__} {e}")
     images = []

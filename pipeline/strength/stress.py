@@ -35,7 +35,7 @@ import math
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import matplotlib
 import numpy as np
@@ -347,7 +347,7 @@ class StressReport:
     required: float
     outcomes: tuple[FeaOutcome, ...]
     g_m_s2: float
-    settings: Settings
+    settings: Settings | None  # None for a report read back from stress.json
 
     @property
     def failed(self) -> list[Row]:
@@ -481,6 +481,25 @@ def report_document(rep: StressReport, plots: int = 0) -> dict:
                 "units": {"stress": "MPa", "strain": "-", "force": "N", "length": "mm"}})
 
 
+def report_from_document(doc: Mapping) -> StressReport:
+    """The :class:`StressReport` stored in a ``stress.json`` document (the layout of
+    :func:`report_document`; no FEA outcomes, no settings). KeyError, TypeError or
+    ValueError when the document is not in that layout."""
+    rows = tuple(Row(case=r["case"], part=r["part"], component=r["component"],
+                     method=r["method"], value=float(r["value"]), unit=r["unit"],
+                     thesis_mpa=r.get("thesis_mpa"), strength=float(r["strength"]),
+                     safety_factor=float(r["safety_factor"]),
+                     required=float(r["required_safety_factor"]),
+                     detail=dict(r.get("detail") or {}))
+                 for r in doc["rows"])
+    load, mass, factor = (float(doc[k]) for k in ("fall_load_n", "total_mass_kg",
+                                                   "fall_load_factor"))
+    g = float(doc.get("g_m_s2") or load / (factor * mass))
+    return StressReport(rows=rows, load_n=load, total_mass_kg=mass, factor=factor,
+                        required=float(doc["required_safety_factor"]), outcomes=(),
+                        g_m_s2=g, settings=None)
+
+
 def table(rep: StressReport) -> str:
     """Text table like Table 4-1 with ours, the thesis, strength, safety factor, verdict."""
     head = ("part", "component", "method", "ours", "thesis", "strength", "SF", "result", "conv")
@@ -562,6 +581,7 @@ def gate_criterion(design: Design) -> tuple[str, str, bool, str]:
 
 __all__ = ["BeamResult", "FeaJob", "FeaOutcome", "Row", "StressReport", "UNIT_LOAD_N",
            "UnitFeaStudy", "analyse_beam", "fea_job", "gate_criterion", "mesh_options",
-           "part_surfaces", "plot_fields", "plotted_outcomes", "report_document", "run",
+           "part_surfaces", "plot_fields", "plotted_outcomes", "report_document",
+           "report_from_document", "run",
            "section_of", "table", "two_support_beam", "unit_beam", "unit_studies",
            "unit_study", "write_outputs"]

@@ -176,7 +176,8 @@ def load_printed(src: YamlSource, materials: dict[str, Material], declared_mater
                                 params=params, material=material, print=settings,
                                 quantity=quantity,
                                 weighed_mass_kg=None if weighed is None else weighed * GRAM_KG,
-                                spare=spare)
+                                spare=spare,
+                                print_profile=pv if isinstance(pv, str) else f"{name}:inline")
     return out, set(entries)
 
 

@@ -202,6 +202,7 @@ class PrintedPart:
     quantity: int
     weighed_mass_kg: float | None = None
     spare: int = 0
+    print_profile: str = ""  # the print profile's name, "<part>:inline" for an inline mapping
 
 
 # --------------------------------------------------------------------------- assembly

@@ -21,7 +21,7 @@ def section(design: Design, thumbnails: bool) -> tuple[list[dict], dict[str, byt
                "weighed_g": None if weighed is None else 1e3 * weighed,
                "correction": None if weighed is None else stored(f.correction),
                "used_g": 1e3 * stored(design.unit_props[name].mass_kg), "layers": f.layers,
-               "print": {"profile": ps.name, "layer_mm": 1e3 * ps.layer_height_m,
+               "print": {"profile": pp.print_profile, "layer_mm": 1e3 * ps.layer_height_m,
                          "line_width_mm": 1e3 * ps.line_width_m, "perimeters": ps.perimeters,
                          "top": ps.top_layers, "bottom": ps.bottom_layers,
                          "infill_pct": 100 * ps.infill_fraction},
