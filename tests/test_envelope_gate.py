@@ -95,3 +95,23 @@ def test_maps_cli_tiny_grid_writes_png_json_and_caches(tmp_path, capsys, monkeyp
     assert all(0.0 <= v <= 1.0 for v in m["parameter"]["values"])
     assert main(args) == 0
     assert "(cached)" in capsys.readouterr().out
+
+
+def test_required_ranges_are_a_gate_criterion_only_when_listed(built):
+    """The default design's m_U lies outside Table 3-2's range: listing it in
+    ``in_range_required`` fails the gate with that criterion; the default (empty list)
+    shows no such row."""
+    from dataclasses import replace
+
+    from pipeline.stability.envelope import RANGE_CRITERION, StoredMaps, check_design
+
+    cache = StoredMaps(REPO / "generated" / "maps" / "maps.json")
+    targets = built.bom.targets
+    assert targets.in_range_required == ()
+    plain = check_design(built.walker, targets, cache=cache, only=["k"])
+    assert RANGE_CRITERION not in [c.name for c in plain.criteria]
+    strict = check_design(built.walker, replace(targets, in_range_required=("m_U", "L_B")),
+                          cache=cache, only=["k"])
+    row = next(c for c in strict.criteria if c.name == RANGE_CRITERION)
+    assert row.passed is False and "outer.m_U" in row.detail and "L_B" not in row.detail
+    assert RANGE_CRITERION in [c.name for c in strict.failed]

@@ -32,6 +32,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from pipeline.core.executors import InlineExecutor
+from pipeline.design.ranges import range_violations
 from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker
 from pipeline.stability.maps import (LOWER_BOUND, MAP_PARAMETERS, KneedSpec, MapCache, MapOptions,
                                      MapResult, SeedJob, classify_slopes, fixed_point,
@@ -513,6 +514,7 @@ class Verdict(str, enum.Enum):
 WALKS_CRITERION = "walks on the required inclines"
 LAMBDA_CRITERION = "max |lambda| on the required inclines"
 STRESS_CRITERION = "stress (fall load)"
+RANGE_CRITERION = "required parameter ranges"
 
 
 def margin_criterion(parameter: str) -> str:
@@ -691,6 +693,13 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
             f"{lb}{_fmt(m.margin, m.unit)} ({100 * m.share:.3g}% of range, {m.source})",
             f">= {_fmt(m.limit, m.unit)} ({100 * m.limit / m.width:.3g}%)", m.passed,
             m.reason))
+    # parameters the targets hold to their Table 3-2 range (none by default)
+    if targets.in_range_required:
+        outside = range_violations(walker, targets)
+        criteria.append(Criterion(RANGE_CRITERION,
+                                  f"{len(outside)} outside" if outside else "all inside",
+                                  "in range: " + ", ".join(targets.in_range_required),
+                                  not outside, "; ".join(outside)))
     # 3. stress
     criteria.append(stress if stress is not None else STRESS_NOT_CHECKED)
     # 4. efficiency (reported only)
@@ -701,7 +710,7 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
     return CheckReport(criteria, margins, time.perf_counter() - t0, alignments)
 
 
-__all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "STRESS_CRITERION", "STRESS_NOT_CHECKED",
+__all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "RANGE_CRITERION", "STRESS_CRITERION", "STRESS_NOT_CHECKED",
            "WALKS_CRITERION", "CheckReport", "Criterion", "FirstHit", "Gate", "LegAlignment",
            "Margin", "MarginJob", "MarginSide", "ProbeResult", "Prober", "StoredMap",
            "StoredMaps", "Verdict", "bisect_margin", "check_design", "combine_sides",
