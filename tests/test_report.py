@@ -72,6 +72,7 @@ def _failed_in_md(md: str) -> list[str]:
     return re.findall(r"^- FAIL (.+?): ", md, flags=re.M)
 
 
+@pytest.mark.slow
 def test_numbers_equal_the_pipeline(built, check, tmp_path):
     rep = write_report(_inputs(built, check, tmp_path), tmp_path)
     d = rep.data
@@ -113,6 +114,7 @@ def test_numbers_equal_the_pipeline(built, check, tmp_path):
     assert (tmp_path / MD_FILE).read_text() == rep.md
 
 
+@pytest.mark.slow
 def test_the_verdict_is_the_gates(built, check, tmp_path):
     """Every criterion row is the CheckReport's, in its order, with its words; the margin
     table is the gate's margins."""
@@ -132,6 +134,7 @@ def test_the_verdict_is_the_gates(built, check, tmp_path):
     assert _failed_in_md(rep.md) == ["stress (fall load)"]
 
 
+@pytest.mark.slow
 def test_a_bom_change_shows_in_what_changed(built, check, tmp_path):
     out = tmp_path / "out"
     first = write_report(_inputs(built, check, out), out)
@@ -176,6 +179,7 @@ def test_missing_inputs_say_not_available(built, tmp_path):
     assert isinstance(bad, NotAvailable) and "unreadable" in bad.reason
 
 
+@pytest.mark.slow
 def test_stale_map_is_shown_but_the_margins_are_the_gates(built, check, tmp_path):
     """A maps.json map computed for another design is shown, marked stale, with its figure;
     it gives no margin (the gate's margins come from fresh maps or bisection only)."""
@@ -251,6 +255,7 @@ def test_diff_values_closed_form():
     assert diff_values({}, new) == []      # a group the old record lacks is not "added"
 
 
+@pytest.mark.slow
 def test_collect_computes_nothing(built, check, sweep, tmp_path, monkeypatch):
     """With every part build and every gait computation disabled, the report still renders
     the sweep and the gate it was handed."""
@@ -268,6 +273,7 @@ def test_collect_computes_nothing(built, check, sweep, tmp_path, monkeypatch):
     assert "gait_vs_incline" in rep.figures
 
 
+@pytest.mark.slow
 def test_gait_sweep_rows(sweep, built):
     """The sweep's inclines: 2 deg apart, every 0.5 deg on the required interval (ends
     included); the design walks on the required inclines with |λ| < 1 there."""
@@ -283,6 +289,7 @@ def test_gait_sweep_rows(sweep, built):
     assert all(w.walk is not None and w.walk.n_steps == 2 for w in sweep.walks)
 
 
+@pytest.mark.slow
 def test_deterministic_no_clock_no_path(built, check, sweep, tmp_path):
     """The same inputs give byte-identical report files, with no date, time or path."""
     a, b = tmp_path / "a", tmp_path / "b"
@@ -307,6 +314,7 @@ def _short_shank_bom(tmp_path: Path) -> Path:
     return bom
 
 
+@pytest.mark.slow
 def test_check_and_report_give_the_same_verdict(tmp_path, capsys, monkeypatch):
     """A design whose shanks are 20 mm short does not walk on the required inclines: `pdw
     check` and `pdw report` fail it with the same criteria."""

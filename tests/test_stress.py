@@ -172,6 +172,7 @@ def small_report(small_design):
     return stress.run(small_design, jobs=1)
 
 
+@pytest.mark.slow
 def test_fall_load_is_factor_times_design_mass_times_g(small_design, small_report):
     rep = small_report
     mass = sum(s.props.mass_kg for s in small_design.segments.values())
@@ -186,6 +187,7 @@ def test_fall_load_is_factor_times_design_mass_times_g(small_design, small_repor
     assert knee_stop.force_n == pytest.approx((0.0, 0.0, -rep.load_n))
 
 
+@pytest.mark.slow
 def test_mass_only_edit_reuses_the_unit_load_solutions(tmp_path, monkeypatch, small_report):
     """hip weight × 1.1: a new fall load, no new FEA solve, every stress × F'/F."""
     d = copy_bom(tmp_path, SMALL, bought_sub=(r"^(  hip_weight:(?:\n    .*)*?\n    mass_g: )797$",
@@ -334,6 +336,7 @@ def test_default_load_file_is_valid_and_covers_table_4_1():
                              0.933, 24.177, 10.515, 99.81, 178.073])
 
 
+@pytest.mark.slow
 def test_refinement_not_converged_is_reported(tmp_path):
     text = """\
 settings: {refine_levels: 2, target_elements: 300, convergence_tolerance: 1.0e-9}

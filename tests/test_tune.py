@@ -71,6 +71,7 @@ def test_lever_rule(dm):
     assert w1.outer == w0.outer
 
 
+@pytest.mark.slow
 def test_nominal_objective_improves_within_limits(built, dm):
     r = tune_nominal(built)
     lo, hi = dm.bounds
@@ -80,6 +81,7 @@ def test_nominal_objective_improves_within_limits(built, dm):
         float(np.sum(nominal_residuals(r.walker_after, built.bom.targets) ** 2)))
 
 
+@pytest.mark.slow
 def test_yaml_round_trip_writes_only_positions(built, tmp_path, monkeypatch):
     monkeypatch.setenv("PDW_CACHE_DIR", str(REPO / ".cache" / "pdw"))
     text = (REPO / "bom" / "assembly.yaml").read_text()
