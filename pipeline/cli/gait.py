@@ -6,14 +6,21 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
+import yaml
 
 from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.dynamics import kneed
+from pipeline.dynamics.compass import CompassParameterError, CompassParams, CompassWalker
+from pipeline.dynamics.gait import find_gait, find_slope_range, walks
+from pipeline.dynamics.plots import plot_walk
+from pipeline.dynamics.simplest import SimplestWalker
+from pipeline.model import ParameterError, PlanarWalker, param_names, thesis_nominal
 
 MODELS = ("simplest", "compass", "kneed")
 DEFAULT_PARAMS = Path("generated/params.yaml")
@@ -31,9 +38,6 @@ class ModelSetup:
 
 
 def _param_help() -> str:
-    from pipeline.model import param_names
-    from pipeline.dynamics.compass import CompassParams
-    from dataclasses import fields
     return ("--set names: simplest: none (dimensionless model); compass: "
             + ", ".join(f.name for f in fields(CompassParams))
             + "; kneed: " + ", ".join(param_names())
@@ -47,15 +51,6 @@ def _slope(args) -> float:
 
 
 def _kneed_setup(args) -> ModelSetup:
-    import yaml
-
-    from pipeline.model import ParameterError, PlanarWalker, thesis_nominal
-    try:
-        from pipeline.dynamics import kneed
-    except ModuleNotFoundError as e:
-        if e.name != "pipeline.dynamics.kneed":
-            raise
-        raise PdwError("the kneed walker model (pipeline/dynamics/kneed.py) is not available") from None
     path = Path(args.params) if args.params else (DEFAULT_PARAMS if DEFAULT_PARAMS.exists() else None)
     try:
         if path is not None:
@@ -82,7 +77,7 @@ def _kneed_setup(args) -> ModelSetup:
         model = kneed.KneedWalker(params, **kw)
     except (TypeError, ValueError) as e:
         raise PdwError(f"cannot build the kneed walker: {e}") from None
-    t31 = np.asarray(kneed.table_3_1_state(), dtype=float) if hasattr(kneed, "table_3_1_state") else None
+    t31 = np.asarray(kneed.table_3_1_state(), dtype=float)
     guess = getattr(model, "default_guess", None)
     if guess is None and t31 is not None:
         guess = lambda slope: t31  # noqa: E731
@@ -92,7 +87,6 @@ def _kneed_setup(args) -> ModelSetup:
 def build_model(args) -> ModelSetup:
     """The model named by ``--model`` with ``--set``/``--params`` applied."""
     if args.model == "simplest":
-        from pipeline.dynamics.simplest import SimplestWalker
         if args.set:
             raise PdwError("the simplest walker has no parameters to --set (it is dimensionless)")
         if args.params:
@@ -100,7 +94,6 @@ def build_model(args) -> ModelSetup:
         m = SimplestWalker()
         return ModelSetup("simplest", m, m.default_guess, source="Garcia et al. 1998")
     if args.model == "compass":
-        from pipeline.dynamics.compass import CompassParameterError, CompassParams, CompassWalker
         if args.params:
             raise PdwError("--params applies to --model kneed only")
         try:
@@ -204,7 +197,6 @@ def _gait_text(setup: ModelSetup, d: dict) -> str:
 
 
 def run_gait(args) -> int:
-    from pipeline.dynamics.gait import find_gait, find_slope_range
     setup = build_model(args)
     slope = _slope(args)
     x0 = _initial_state(args, setup, slope)
@@ -256,7 +248,6 @@ def run_gait(args) -> int:
 
 
 def run_simulate(args) -> int:
-    from pipeline.dynamics.gait import find_gait, walks
     if args.steps < 1:
         raise PdwError(f"--steps must be >= 1, got {args.steps}")
     setup = build_model(args)
@@ -277,7 +268,6 @@ def run_simulate(args) -> int:
     d = w.to_dict(setup.model.state_names)
     d.update(model=setup.name, start=start, slope_deg=math.degrees(slope))
     if args.plot:
-        from pipeline.dynamics.plots import plot_walk
         path = plot_walk(setup.model, w, args.plot,
                          title=f"{setup.name}, slope {math.degrees(slope):.3g} deg, from {start}: "
                                f"{w.n_steps} steps, {w.outcome.value}")

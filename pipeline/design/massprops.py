@@ -34,6 +34,7 @@ from typing import Iterable, Sequence
 
 import manifold3d as m3d
 import numpy as np
+import trimesh
 
 from pipeline.core.numbers import round_sig
 from pipeline.core.units import MM
@@ -274,8 +275,6 @@ def mesh_props(vertices_mm: np.ndarray, faces: np.ndarray, density_kg_m3: float,
 
     Uses ``trimesh``'s exact polyhedral integrals on the mesh converted to metres.
     """
-    import trimesh  # imported here: over a second, and only the parts build needs it
-
     if not density_kg_m3 > 0:
         raise ValueError(f"density must be > 0 kg/m^3, got {density_kg_m3!r}")
     tm = trimesh.Trimesh(vertices=np.asarray(vertices_mm, float) * MM,

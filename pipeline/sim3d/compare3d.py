@@ -38,14 +38,14 @@ import numpy as np
 from tqdm import tqdm
 
 from pipeline.core.atomic import dumps_json, write_bytes
-from pipeline.core.cache import digest, file_digest
+from pipeline.core.cache import digest
 from pipeline.core.errors import PdwError
+from pipeline.core.numbers import round_sig_or_none
 from pipeline.design.build import Design
 from pipeline.dynamics.gait import find_gait, walks
 from pipeline.dynamics.kneed import ENGINE_VERSION, HeelStrike, KneedWalker
 from pipeline.sim3d import ramps
 from pipeline.sim3d.mjcf import design_spec
-from pipeline.stability.maps import MAPS_VERSION
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
@@ -57,11 +57,11 @@ DEFAULT_SLOPES_DEG = tuple(-0.5 - 0.5 * i for i in range(11))
 DEFAULT_STEPS = 20
 PLANAR_WALK_STEPS = 20
 HIP_TRACE_STEPS = 4
-VERSION = 1
+# What the comparison computes (this module, ramps.py and mjcf.py): bump it when a change
+# moves a number of compare3d.json; the planar side is versioned by kneed.ENGINE_VERSION.
+# An edit that keeps behaviour keeps the stored comparison fresh.
+VERSION = 2
 _OTHER = {"outer": "inner", "inner": "outer"}
-# the 3D side's sources (the planar engine and gait search count by their behaviour
-# versions, as in the maps' cache: kneed.ENGINE_VERSION, maps.MAPS_VERSION)
-_SOURCES = ("compare3d.py", "ramps.py", "mjcf.py")
 
 
 @dataclass(frozen=True)
@@ -91,21 +91,17 @@ def comparison_key(walker, bom_sha256: str, options: CompareOptions) -> str:
     walker, ``bom_sha256``: its BOM digest)."""
     import mujoco
 
-    root = Path(__file__).resolve().parent
     return digest({"version": VERSION, "walker": walker.to_flat(), "bom": bom_sha256,
                    "slopes_deg": [float(s) for s in options.slopes_deg],
                    "steps": options.steps, "trace": options.trace_slope_deg,
                    "ramps": list(options.ramps),
                    "mujoco": mujoco.__version__,
-                   "planar": {"kneed_engine": ENGINE_VERSION, "maps": MAPS_VERSION},
-                   "sources": {s: file_digest(str(root / s)) for s in _SOURCES}})
+                   "planar": {"kneed_engine": ENGINE_VERSION}})
 
 
 def _f(x) -> float | None:
     """A finite float rounded to 10 significant digits (stable JSON), else None."""
-    if x is None or not math.isfinite(float(x)):
-        return None
-    return float(f"{float(x):.10g}")
+    return round_sig_or_none(x, 10)
 
 
 def _leg_split(lengths: Sequence[float], periods: Sequence[float], stances: Sequence[str]):
