@@ -74,6 +74,7 @@ from numba import njit
 from pipeline.dynamics.numerics.dopri5 import (  # noqa: F401  (STATUS_* re-exported)
     GRAZE_BELOW, MASK_GRAZE, STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS, STATUS_NONFINITE,
     STATUS_TEND, _finite, _record, secant_update, start_events)
+from pipeline.dynamics.numerics.lu import LU_OK, lu_factor, lu_solve
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
@@ -138,58 +139,6 @@ def _rms(x, scale):
     for i in range(x.shape[0]):
         s += (x[i] / scale[i]) ** 2
     return np.sqrt(s / x.shape[0])
-
-
-@njit(cache=True)
-def _lu_factor(A, piv):
-    """In-place LU with partial pivoting; False if singular or non-finite."""
-    n = A.shape[0]
-    for k in range(n):
-        pk = k
-        amax = abs(A[k, k])
-        for i in range(k + 1, n):
-            v = abs(A[i, k])
-            if v > amax:
-                amax = v
-                pk = i
-        if not (amax > 0.0) or not np.isfinite(amax):
-            return False
-        piv[k] = pk
-        if pk != k:
-            for j in range(n):
-                tmp = A[k, j]
-                A[k, j] = A[pk, j]
-                A[pk, j] = tmp
-        inv = 1.0 / A[k, k]
-        for i in range(k + 1, n):
-            A[i, k] *= inv
-            f = A[i, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    A[i, j] -= f * A[k, j]
-    return True
-
-
-@njit(cache=True)
-def _lu_solve(LU, piv, b):
-    """Solve with a factorisation from ``_lu_factor``; b is overwritten with x."""
-    n = LU.shape[0]
-    for k in range(n):
-        pk = piv[k]
-        if pk != k:
-            tmp = b[k]
-            b[k] = b[pk]
-            b[pk] = tmp
-    for i in range(n):
-        s = b[i]
-        for j in range(i):
-            s -= LU[i, j] * b[j]
-        b[i] = s
-    for i in range(n - 1, -1, -1):
-        s = b[i]
-        for j in range(i + 1, n):
-            s -= LU[i, j] * b[j]
-        b[i] = s / LU[i, i]
 
 
 @njit(cache=True)
@@ -377,7 +326,7 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
             break
         for i in range(n):
             dy[i] = c * f[i] - psi[i] - d[i]
-        _lu_solve(LU, piv, dy)
+        lu_solve(LU, piv, dy, n)
         dy_norm = _rms(dy, scale)
         if not np.isfinite(dy_norm):
             nonfinite = True
@@ -579,7 +528,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                         for j in range(n):
                             LU[i, j] = -c * J[i, j]
                         LU[i, i] += 1.0
-                    lu_singular = not _lu_factor(LU, piv)
+                    lu_singular = lu_factor(LU, piv, n, False) != LU_OK
                     lu_ok = True
                     if taping:
                         lu_id = _tape_lu(tape_lu, tape_piv, tape_n, LU, piv)
@@ -800,7 +749,7 @@ def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n
                 rhs(t_new, y, p, mode, kp, f)
                 for i in range(n):
                     dy[i] = c * f[i] - psi[i] - d[i]
-                _lu_solve(tape_lu[lu], tape_piv[lu], dy)
+                lu_solve(tape_lu[lu], tape_piv[lu], dy, n)
                 for i in range(n):
                     y[i] += dy[i]
                     d[i] += dy[i]
