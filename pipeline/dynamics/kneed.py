@@ -113,7 +113,7 @@ from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker, TABLE_3_1
 from pipeline.dynamics.numerics import bdf as _bdf
 from pipeline.dynamics.numerics import dopri5 as _dopri
 from pipeline.dynamics import kneed_eom as E
-from pipeline.dynamics.numerics.dopri5 import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND, _finite
+from pipeline.dynamics.numerics.dopri5 import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND, all_finite
 from pipeline.dynamics.outcomes import Outcome, StepResult, Trajectory
 
 # Behaviour version of a step (both engines, their integrators and outcomes). Bump it when a
@@ -700,7 +700,7 @@ class KneedWalker:
             raise ValueError(f"stance must be one of {LEG_NAMES}, got {stance!r}")
         if not math.isfinite(slope):
             raise ValueError(f"slope must be finite, got {slope!r}")
-        if not _finite(x0):
+        if not all_finite(x0):
             return StepResult(Outcome.NONFINITE, None, 0.0, {"detail": "x0 not finite"})
         p, kp = self.setup(slope, stance)
         o = self.options
@@ -722,7 +722,7 @@ class KneedWalker:
             t = np.concatenate(run.ts)
             yy = np.vstack(run.ys)
             traj = Trajectory(t=t, q=yy[:, :6], qd=yy[:, 6:12], names=Q_NAMES)
-        if x_next is not None and not _finite(x_next):
+        if x_next is not None and not all_finite(x_next):
             outcome, x_next = Outcome.NONFINITE, None
         if outcome is Outcome.STEP and o.t_max < run.t:
             outcome = Outcome.TIMEOUT
@@ -835,7 +835,7 @@ class KneedWalker:
             if st == STATUS_TEND:
                 run.detail = f"no heel strike within t_max = {o.t_max} s"
                 return Outcome.TIMEOUT, None, {}
-            if st != STATUS_EVENT or not _finite(y):
+            if st != STATUS_EVENT or not all_finite(y):
                 run.detail = "integration produced a non-finite state"
                 return Outcome.NONFINITE, None, {}
             if ev in _FAILURE_EVENTS:

@@ -13,12 +13,13 @@ give λ ≤ 0. Q holds the one-sided knee-2 stop torque when ``mode[M_SPRING]`` 
 engaged: set and cleared by the phase logic at the stop, so the torque is smooth across
 θ2K = stop within a phase).
 
-Every function exists twice, with the same code: numba-compiled (``FAST``) and plain
-Python/numpy (``PY``, used by the scipy reference engine). Their scratch arrays are
-``carray(stack_f8(size), shape)``: in ``FAST`` on the stack (no heap allocation: the RHS
-took 0.6 µs instead of 1.0 µs with bit-identical results; 0.5 µs with the locked knees
-eliminated, :func:`constrained`), in ``PY`` numpy arrays; ``PY`` replaces
-:func:`constrained`'s loops by numpy's array operations (``_py_constrained``).
+The kernels (:func:`constrained`, :func:`kkt`, :func:`impulse`, :func:`violations`,
+:func:`rhs`, :func:`arc_clearance`, :func:`monitor`) exist twice, from the same code
+(:mod:`pipeline.dynamics.numerics.specialise`): numba-compiled over the compiled generated
+functions (``FAST``), and plain Python over the Python ones (``PY``, for the scipy
+reference engine), where :func:`constrained` is replaced by numpy's solve of the same
+system (:func:`py_constrained`). Their scratch arrays are stack buffers
+(:mod:`pipeline.dynamics.numerics.stack`) in ``FAST`` and numpy arrays in ``PY``.
 
 State y (15,) = [q (6), q̇ (6), I_flight, I_slip, I_knee], q = [xH, yH, θ1U, θ1K, θ2U,
 θ2K] (slot 1 = stance leg). The last three integrate the contact violations of the
@@ -33,17 +34,18 @@ knee-2 compliant stop on]. kp (KP_N,) float: see the KP_* indices.
 
 from __future__ import annotations
 
-import types
-
+from types import SimpleNamespace
 import numpy as np
 from numba import carray, njit
-from numba import types as nbt
-from numba.core import cgutils
-from numba.extending import intrinsic
 
 from pipeline.dynamics import _kneed_generated as _gen
-from pipeline.dynamics.numerics import bdf as _bdf
-from pipeline.dynamics.numerics import dopri5 as _integ
+from pipeline.dynamics._kneed_generated import (bias, contact1, contact2, geom1, geom2,
+                                                mass_matrix)
+from pipeline.dynamics.numerics import bdf, dopri5
+from pipeline.dynamics.numerics.lu import LU_OK, LU_SINGULAR, lu_factor, lu_solve
+from pipeline.dynamics.numerics.specialise import bind_globals, source_digest, specialise
+from pipeline.dynamics.numerics.stack import (py_carray, py_stack_f8, py_stack_i8, stack_f8,
+                                              stack_i8)
 
 # mode indices
 M_C1, M_C2, M_K1, M_K2, M_SPRING = range(5)
@@ -68,9 +70,9 @@ EVENT_NAMES = ("flight1", "slip1", "buckle1", "hip_low", "arc1_back", "arc1_fron
 A_NEGCLEAR, A_TAU1, A_TAU2, A_RATIO1, A_RATIO2 = range(5)
 N_ACC = 5
 
-# generated names used by the core functions below
-_GEN_NAMES = ("mass_matrix", "bias", "contact1", "contact2", "geom1", "geom2", "energy",
-              "angular_momentum", "com")
+# the generated functions (pipeline.dynamics._kneed_generated)
+GENERATED_NAMES = ("mass_matrix", "bias", "contact1", "contact2", "geom1", "geom2", "energy",
+                   "angular_momentum", "com")
 
 
 def constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
@@ -79,7 +81,9 @@ def constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
     (6,) and the active entries of ``out`` (6,) [foot 1 x, n, foot 2 x, n, knee 1, knee 2]
     (the others are left alone). A locked knee's x is 0: the system is solved for the free
     coordinates and the feet's forces only (7 unknowns instead of 9 in single stance), and
-    the lock's torque follows from its own row."""
+    the lock's torque follows from its own row. A singular system raises
+    ``ZeroDivisionError``; a non-finite one (from a non-finite state) gives NaN in x and
+    ``out`` (:mod:`pipeline.dynamics.numerics.lu`)."""
     # contact rows (foot 1 x, y; foot 2 x, y)
     Jc = carray(stack_f8(24), (4, 6))
     gam = carray(stack_f8(4), (4,))
@@ -98,7 +102,7 @@ def constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
                 gam[m + r] = -c[r] if accel else 0.0
             m += 2
     # free coordinates (not a locked knee)
-    free = carray(stack_f8(6), (6,))
+    free = carray(stack_i8(6), (6,))
     nf = 0
     for i in range(6):
         if not ((i == 3 and k1 == 1) or (i == 5 and k2 == 1)):
@@ -108,9 +112,9 @@ def constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
     A = carray(stack_f8(100), (10, 10))     # the leading n × n block is used
     b = carray(stack_f8(10), (10,))
     for a in range(nf):
-        ia = int(free[a])
+        ia = free[a]
         for bb in range(nf):
-            A[a, bb] = M[ia, int(free[bb])]
+            A[a, bb] = M[ia, free[bb]]
         for r in range(m):
             A[a, nf + r] = -Jc[r, ia]
             A[nf + r, a] = Jc[r, ia]
@@ -119,11 +123,19 @@ def constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
         for r2 in range(m):
             A[nf + r, nf + r2] = 0.0
         b[nf + r] = gam[r]
-    solve_in_place(A, b, n)
+    piv = carray(stack_i8(10), (10,))
+    status = lu_factor(A, piv, n, True)
+    if status == LU_SINGULAR:
+        raise ZeroDivisionError("singular KKT matrix")
+    if status == LU_OK:
+        lu_solve(A, piv, b, n)
+    else:
+        for i in range(n):
+            b[i] = np.nan
     for i in range(6):
         x[i] = 0.0
     for a in range(nf):
-        x[int(free[a])] = b[a]
+        x[free[a]] = b[a]
     r = nf
     for foot in range(2):
         if (c1 if foot == 0 else c2) == 1:
@@ -263,47 +275,15 @@ def monitor(y, p, mode, kp, g, a):
     a[A_RATIO2] = abs(lam[L_F2]) / N2 if (mode[M_C2] == 1 and N2 > nmin) else 0.0
 
 
-def solve_in_place(a, x, n):
-    """Solve a[:n, :n] x = b in place (``x[:n]`` holds b on entry; ``a`` is overwritten) by
-    Gaussian elimination with partial pivoting."""
-    for k in range(n):
-        piv = k
-        big = abs(a[k, k])
-        for i in range(k + 1, n):
-            if abs(a[i, k]) > big:
-                big = abs(a[i, k])
-                piv = i
-        if big == 0.0:
-            raise ZeroDivisionError("singular KKT matrix")
-        if piv != k:
-            for j in range(n):
-                tmp = a[k, j]
-                a[k, j] = a[piv, j]
-                a[piv, j] = tmp
-            tmp = x[k]
-            x[k] = x[piv]
-            x[piv] = tmp
-        for i in range(k + 1, n):
-            f = a[i, k] / a[k, k]
-            if f != 0.0:
-                for j in range(k + 1, n):
-                    a[i, j] -= f * a[k, j]
-                x[i] -= f * x[k]
-    for k in range(n - 1, -1, -1):
-        acc = x[k]
-        for j in range(k + 1, n):
-            acc -= a[k, j] * x[j]
-        x[k] = acc / a[k, k]
-
-
 _PY_FREE = {(k1, k2): np.array([i for i in range(6)
                                  if not ((i == 3 and k1) or (i == 5 and k2))])
             for k1 in (0, 1) for k2 in (0, 1)}
 
 
-def _py_constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
-    """:func:`constrained` for the Python engine, with numpy's array operations in place of
-    its loops (the same system and the same elimination of locked knees)."""
+def py_constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
+    """:func:`constrained` for the Python engine, with numpy's array operations and solve
+    in place of its loops and LU (the same system, the same elimination of locked knees;
+    ``numpy.linalg.LinAlgError`` for a singular system)."""
     feet = [leg for leg, on in ((0, c1), (1, c2)) if on == 1]
     m = 2 * len(feet)
     Jc, gam = np.zeros((m, 6)), np.zeros(m)
@@ -329,90 +309,49 @@ def _py_constrained(M, f, q, qd, p, c1, c2, k1, k2, accel, x, out):
             out[4 + k] = M[L] @ x - f[L] - Jc[:, L] @ sol[nf:]
 
 
-def _py_stack_f8(size):
-    return None
-
-
-def _py_carray(buffer, shape):
-    return np.empty(shape)
-
-
-@intrinsic
-def _stack_f8(typingctx, size):
-    """A pointer to ``size`` (a literal int) float64 in the stack frame of the compiled
-    function that calls it (scratch arrays without heap allocation: ``carray`` views of
-    it; numba issue #5084)."""
-    if not isinstance(size, nbt.IntegerLiteral):
-        return None
-    n = size.literal_value
-
-    def codegen(context, builder, sig, args):
-        ty = context.get_value_type(nbt.float64)
-        return cgutils.alloca_once(builder, ty, size=context.get_constant(nbt.intp, n))
-    return nbt.CPointer(nbt.float64)(size), codegen
-
-
-_CORE = (constrained, kkt, impulse, violations, rhs, arc_clearance, monitor)
-
-
-def _build_py():
-    g = {"np": np, "__name__": __name__, "stack_f8": _py_stack_f8, "carray": _py_carray,
-         **{n: getattr(_gen, n) for n in _GEN_NAMES},
-         **{k: v for k, v in globals().items() if k.isupper()}}
-    ns = types.SimpleNamespace(**{n: getattr(_gen, n) for n in _GEN_NAMES})
-    for f in _CORE:
-        nf = types.FunctionType(f.__code__, g, f.__name__)
-        g[f.__name__] = nf
-        setattr(ns, f.__name__, nf)
-    g["constrained"] = ns.constrained = _py_constrained
+def _build(compile, generated, constrained):
+    """The kernels, each compiled by ``compile(template, **callees)`` over the generated
+    functions ``generated`` (name → function) and ``constrained``."""
+    ns = SimpleNamespace(**generated, constrained=constrained)
+    ns.kkt = compile(kkt, mass_matrix=ns.mass_matrix, bias=ns.bias, constrained=constrained)
+    ns.impulse = compile(impulse, mass_matrix=ns.mass_matrix, constrained=constrained)
+    ns.violations = compile(violations)
+    ns.arc_clearance = compile(arc_clearance)
+    ns.rhs = compile(rhs, kkt=ns.kkt, violations=ns.violations)
+    ns.monitor = compile(monitor, kkt=ns.kkt, geom1=ns.geom1, geom2=ns.geom2,
+                         arc_clearance=ns.arc_clearance)
     return ns
 
 
-def _source_digest() -> str:
-    """Digest of this file and the generated one. Numba's disk cache checks only the file
-    that defines a function, so the compiled functions (and the integrators bound to
-    them, which inline them) carry it in their names to be recompiled when either
-    file changes."""
-    import hashlib
-    from pathlib import Path
-
-    h = hashlib.sha1()
-    for f in (__file__, _gen.__file__):
-        h.update(Path(f).read_bytes())
-    return h.hexdigest()[:12]
+SOURCE_DIGEST = source_digest([__file__, _gen.__file__])
+"""Digest of this file and the generated one: part of the compiled kernels' and
+integrators' cache names (:mod:`pipeline.dynamics.numerics.specialise`)."""
+TAG = f"kneed_{SOURCE_DIGEST}"
 
 
-SOURCE_DIGEST = _source_digest()
+def _compile_fast(template, **callees):
+    return specialise(template, TAG, **callees)
 
 
-def _build_fast():
-    g = {"np": np, "__name__": __name__,
-         **{k: v for k, v in globals().items() if k.isupper()}}
-    ns = types.SimpleNamespace()
-    g["solve_in_place"] = njit(cache=True)(solve_in_place)
-    g["stack_f8"] = _stack_f8
-    g["carray"] = carray
-    for n in _GEN_NAMES:
-        f = njit(cache=True)(getattr(_gen, n))
-        g[n] = f
-        setattr(ns, n, f)
-    for f in _CORE:
-        nf = types.FunctionType(f.__code__, g, f.__name__)
-        nf.__qualname__ = f"{f.__name__}_{SOURCE_DIGEST}"
-        nf = njit(cache=True)(nf)
-        g[f.__name__] = nf
-        setattr(ns, f.__name__, nf)
-    return ns
+_GENERATED_PY = {n: getattr(_gen, n) for n in GENERATED_NAMES}
+_GENERATED_FAST = {n: njit(cache=True)(f) for n, f in _GENERATED_PY.items()}
+
+def _bind_python(template, **callees):
+    return bind_globals(template, stack_f8=py_stack_f8, stack_i8=py_stack_i8,
+                        carray=py_carray, **callees)
 
 
-PY = _build_py()
-FAST = _build_fast()
+PY = _build(_bind_python, _GENERATED_PY, py_constrained)
+"""The kernels as plain Python/numpy (the reference engine)."""
+FAST = _build(_compile_fast, _GENERATED_FAST,
+              _compile_fast(constrained, contact1=_GENERATED_FAST["contact1"],
+                            contact2=_GENERATED_FAST["contact2"]))
+"""The kernels numba-compiled."""
 
-
-_INTEGRATE, _REPLAY = _integ.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
-_INTEGRATE_STIFF, _REPLAY_STIFF = _bdf.bind(FAST.rhs, FAST.monitor, f"kneed_{SOURCE_DIGEST}")
-_NO_TAPE = _integ.no_tape()
-_NO_TAPE_STIFF = _bdf.no_tape(NY)
+_INTEGRATE, _REPLAY = dopri5.bind(FAST.rhs, FAST.monitor, TAG)
+_INTEGRATE_STIFF, _REPLAY_STIFF = bdf.bind(FAST.rhs, FAST.monitor, TAG)
+_NO_TAPE = dopri5.no_tape()
+_NO_TAPE_STIFF = bdf.no_tape(NY)
 
 
 def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
@@ -423,8 +362,8 @@ def integrate_fast(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record
     into (for :func:`replay_fast`)."""
     if err_weight is None:
         err_weight = np.ones(NY)
-    return _INTEGRATE(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-                      N_EV, N_ACC, err_weight, *(_NO_TAPE if tape is None else tape))
+    return _INTEGRATE(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed,
+                      record, N_EV, N_ACC, err_weight, *(_NO_TAPE if tape is None else tape))
 
 
 def integrate_stiff(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
@@ -433,8 +372,8 @@ def integrate_stiff(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, recor
     stiff engaged-knee-stop phase (a knee-damping mode of ≈ −d/I ≈ −6000 1/s limits
     DOPRI5 to h ≈ 3e-4 s there). ``h_fixed`` is ignored; ``tape``: buffers from
     :func:`pipeline.dynamics.numerics.bdf.new_tape` (for :func:`replay_stiff`)."""
-    return _INTEGRATE_STIFF(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
-                            N_EV, N_ACC, *(_NO_TAPE_STIFF if tape is None else tape))
+    return _INTEGRATE_STIFF(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed,
+                            record, N_EV, N_ACC, *(_NO_TAPE_STIFF if tape is None else tape))
 
 
 def replay_fast(y0, t0, hs, ev, tau0, p, mode, kp):

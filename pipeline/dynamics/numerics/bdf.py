@@ -73,8 +73,9 @@ from numba import njit
 
 from pipeline.dynamics.numerics.dopri5 import (  # noqa: F401  (STATUS_* re-exported)
     GRAZE_BELOW, MASK_GRAZE, STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS, STATUS_NONFINITE,
-    STATUS_TEND, _finite, _record, secant_update, start_events)
+    STATUS_TEND, all_finite, mon, record_sample, rhs, secant_update, start_events)
 from pipeline.dynamics.numerics.lu import LU_OK, lu_factor, lu_solve
+from pipeline.dynamics.numerics.specialise import specialise
 
 MAX_ORDER = 5
 NEWTON_MAXITER = 4
@@ -97,7 +98,7 @@ _NJ_DECREASE = 0.1
 
 
 # ---------------------------------------------------------------------------------------
-# helpers independent of rhs / mon
+# Pure helpers (they call only this file's functions: cached as they are)
 
 
 @njit(cache=True)
@@ -192,6 +193,49 @@ def _pow_neg(e, q):
     return e ** (-1.0 / q)
 
 
+@njit(cache=True)
+def _error_norm(order, d, y_new, rtol, atol, scale, err):
+    """The local error estimate's RMS norm ``error_const[k] · d`` scaled by ``atol + rtol
+    |y_new|`` (fills ``scale`` and ``err``, which the order selection reuses)."""
+    for i in range(y_new.shape[0]):
+        scale[i] = atol + rtol * abs(y_new[i])
+        err[i] = _ERROR_CONST[order] * d[i]
+    return _rms(err, scale)
+
+
+@njit(cache=True)
+def _select_order(D, order, error_norm, safety, scale, err):
+    """scipy's order and step-size selection after ``order + 1`` equal steps: among
+    orders k − 1, k, k + 1 the one whose error estimate allows the largest step.
+    Returns ``(delta, factor)``: the order change (−1, 0, 1) and the step-size factor
+    (capped at ``MAX_FACTOR``). ``err`` scratch."""
+    n = D.shape[1]
+    if order > 1:
+        for i in range(n):
+            err[i] = _ERROR_CONST[order - 1] * D[order, i]
+        e_m = _rms(err, scale)
+    else:
+        e_m = np.inf
+    if order < MAX_ORDER:
+        for i in range(n):
+            err[i] = _ERROR_CONST[order + 1] * D[order + 2, i]
+        e_p = _rms(err, scale)
+    else:
+        e_p = np.inf
+    fm = _pow_neg(e_m, order)
+    fk = _pow_neg(error_norm, order + 1)
+    fp = _pow_neg(e_p, order + 2)
+    delta = -1
+    fmax = fm
+    if fk > fmax:
+        delta = 0
+        fmax = fk
+    if fp > fmax:
+        delta = 1
+        fmax = fp
+    return delta, min(MAX_FACTOR, safety * fmax)
+
+
 # tape: the decisions of an integration, to replay it from a nearby start (``replay``)
 OP_INIT, OP_CHANGE, OP_ORDER, OP_STEP = 0, 1, 2, 3
 TAPE_OPS, TAPE_LUS, TAPE_OVERFLOW = 0, 1, 2     # tape_n slots
@@ -238,7 +282,47 @@ def new_tape(n: int, capacity: int = 8192, lu_capacity: int = 1024):
 
 
 # ---------------------------------------------------------------------------------------
-# functions calling rhs (re-bound per (rhs, mon) pair by ``bind``)
+# The integration's pieces that call the model or another file: templates compiled per
+# (rhs, mon) pair by :func:`bind`.
+
+
+@njit(cache=True)
+def _rescale(D, order, factor, tape_ops, tape_n):
+    """Rescale the differences ``D`` for a step-size change by ``factor`` (scipy
+    ``change_D``) and record it on the tape."""
+    _change_D(D, order, factor)
+    if tape_ops.shape[0] > 0:
+        _tape_op(tape_ops, tape_n, OP_CHANGE, factor, 0.0, 0.0)
+
+
+def _initial_step(t, y, f0, t_end, rtol, atol, p, mode, kp):
+    """scipy ``select_initial_step`` (error-estimator order 1), capped at 1e-3 s: the
+    first step size [s] from ``y`` and its derivative ``f0`` (one ``rhs`` call)."""
+    n = y.shape[0]
+    scale = np.empty(n)
+    for i in range(n):
+        scale[i] = atol + rtol * abs(y[i])
+    d0 = _rms(y, scale)
+    d1 = _rms(f0, scale)
+    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
+    h0 = min(h0, t_end - t)
+    y1 = np.empty(n)
+    f1 = np.empty(n)
+    for i in range(n):
+        y1[i] = y[i] + h0 * f0[i]
+    rhs(t + h0, y1, p, mode, kp, f1)
+    for i in range(n):
+        y1[i] = f1[i] - f0[i]
+    d2 = _rms(y1, scale) / h0
+    if not np.isfinite(d2):
+        h_abs = h0
+    else:
+        if d1 <= 1e-15 and d2 <= 1e-15:
+            h1 = max(1e-6, h0 * 1e-3)
+        else:
+            h1 = (0.01 / max(d1, d2)) ** 0.5
+        h_abs = min(100.0 * h0, h1, t_end - t)
+    return min(h_abs, 1e-3)
 
 
 def _num_jac(t, y, f, threshold, factor, p, mode, kp, J):
@@ -303,6 +387,22 @@ def _num_jac(t, y, f, threshold, factor, p, mode, kp, J):
         factor[j] = max(factor[j], _NJ_MIN_FACTOR)
 
 
+def _newton_matrix(J, c, LU, piv, tape_lu, tape_piv, tape_n):
+    """Factor the Newton matrix I − c J into ``LU``, ``piv`` (and record it on the tape).
+    Returns ``(singular, lu_id)``: a singular or non-finite matrix (:mod:`~pipeline.dynamics
+    .numerics.lu`), and the factorisation's index on the tape (-1: none)."""
+    n = J.shape[0]
+    for i in range(n):
+        for j in range(n):
+            LU[i, j] = -c * J[i, j]
+        LU[i, i] += 1.0
+    singular = lu_factor(LU, piv, n, False) != LU_OK
+    lu_id = -1
+    if tape_lu.shape[0] > 0:
+        lu_id = _tape_lu(tape_lu, tape_piv, tape_n, LU, piv)
+    return singular, lu_id
+
+
 def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
     """scipy ``solve_bdf_system``: simplified Newton.
 
@@ -321,7 +421,7 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
     k = 0
     for k in range(NEWTON_MAXITER):
         rhs(t_new, y, p, mode, kp, f)
-        if not _finite(f):
+        if not all_finite(f):
             nonfinite = True
             break
         for i in range(n):
@@ -346,6 +446,100 @@ def _newton(t_new, y_predict, c, psi, LU, piv, scale, tol, p, mode, kp, y, d):
     return converged, k + 1, nonfinite
 
 
+def _correct(t_new, c, y_predict, psi, scale, newton_tol, atol, J, jac_factor, f1, LU, piv,
+             lu_ok, lu_singular, lu_id, current_jac, p, mode, kp, y_new, d, tape_lu,
+             tape_piv, tape_n):
+    """The Newton corrector of a step to ``t_new`` (c = h / α_k) from the predictor
+    ``y_predict``, ``psi``: simplified Newton with the current LU of I − c J (refactored
+    first unless ``lu_ok``); on a failure, unless J is already current (recomputed during
+    this step: ``current_jac``), J is recomputed at the predictor (``jac_factor``
+    adapted, ``f1`` scratch) and Newton tried once more. A singular LU counts as a
+    failure.
+
+    Fills ``y_new`` and the correction ``d`` (n,). Returns ``(converged, n_iter, nonfinite,
+    lu_ok, lu_singular, lu_id, current_jac)``: ``nonfinite`` a failure was caused by
+    non-finite values; the LU's and J's state for the next attempt.
+    """
+    converged = False
+    nonfinite = False
+    n_iter = 1
+    while not converged:
+        if not lu_ok:
+            lu_singular, lu_id = _newton_matrix(J, c, LU, piv, tape_lu, tape_piv, tape_n)
+            lu_ok = True
+        if lu_singular:
+            nonfinite = nonfinite or not all_finite(J.ravel())
+        else:
+            converged, n_iter, bad = _newton(t_new, y_predict, c, psi, LU, piv, scale,
+                                             newton_tol, p, mode, kp, y_new, d)
+            nonfinite = nonfinite or bad
+        if not converged:
+            if current_jac:
+                break
+            rhs(t_new, y_predict, p, mode, kp, f1)
+            _num_jac(t_new, y_predict, f1, atol, jac_factor, p, mode, kp, J)
+            lu_ok = False
+            current_jac = True
+    return converged, n_iter, nonfinite, lu_ok, lu_singular, lu_id, current_jac
+
+
+def _locate_events(t, t_new, h, order, D, g0, g1, mask, p, mode, kp, gt, a, ai, ytau):
+    """The earliest event within the accepted step [t, t_new] (h = t_new − t): event k
+    fires when ``g0[k]`` (start) ≥ 0 and ``g1[k]`` (end) < 0, or, for ``MASK_GRAZE``, when
+    the dense output at 1/4, 1/2 or 3/4 of the step dips below 0 between non-negative
+    ends below ``GRAZE_BELOW``. Its time is found by Illinois regula falsi on the dense
+    output (to 1e-13 max(1, |t|)). Returns ``(event, tau)``: the event (-1: none) and its
+    offset from t [s]. ``gt``, ``a``, ``ai``, ``ytau``: scratch."""
+    best = -1
+    best_tau = h
+    for k in range(g0.shape[0]):
+        hk, gk = h, g1[k]
+        if mask[k] == MASK_GRAZE and g0[k] >= 0.0 and gk >= 0.0 and \
+                min(g0[k], gk) < GRAZE_BELOW:
+            # a dip below 0 between two non-negative ends: look inside the step
+            for q in range(1, 4):
+                _dense(t + 0.25 * q * h, t_new, h, order, D, ytau)
+                mon(ytau, p, mode, kp, gt, ai)
+                if gt[k] < 0.0:
+                    hk, gk = 0.25 * q * h, gt[k]
+                    break
+        if mask[k] != 0 and g0[k] >= 0.0 and gk < 0.0:
+            lo, hi = 0.0, hk
+            glo, ghi = g0[k], gk
+            side = 0
+            tau = h
+            for _ in range(80):
+                if glo - ghi != 0.0:
+                    tau = hi - ghi * (hi - lo) / (ghi - glo)
+                else:
+                    tau = 0.5 * (lo + hi)
+                if not (lo < tau < hi):
+                    tau = 0.5 * (lo + hi)
+                _dense(t + tau, t_new, h, order, D, ytau)
+                mon(ytau, p, mode, kp, gt, a)
+                gv = gt[k]
+                if gv < 0.0:
+                    hi, ghi = tau, gv
+                    if side == -1:
+                        glo *= 0.5
+                    side = -1
+                else:
+                    lo, glo = tau, gv
+                    if side == 1:
+                        ghi *= 0.5
+                    side = 1
+                if gv == 0.0:   # on the root: the event is here
+                    hi = tau
+                    break
+                if hi - lo <= 1e-13 * max(1.0, abs(t)):
+                    break
+            tau = hi
+            if tau < best_tau or best == -1:
+                best_tau = tau
+                best = k
+    return best, best_tau
+
+
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
               n_ev, n_acc, tape_ops, tape_lu, tape_piv, tape_n, max_steps=200000):
     """Integrate y' = rhs from ``t0`` until the first event, ``t_end`` or a failure.
@@ -359,14 +553,11 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         Initial state (not modified).
     t0, t_end : float
         Start and end time (``t_end > t0``; forward integration only).
-    p : ndarray
-        Float parameters passed to ``rhs``/``mon``.
-    mode : ndarray of int
-        Integer mode flags passed to ``rhs``/``mon``.
-    kp : ndarray
-        Float phase parameters passed to ``rhs``/``mon``.
+    p, mode, kp : ndarray
+        The model's arguments, passed to every ``rhs``/``mon`` call.
     mask : ndarray of int (n_ev,)
-        0 event off, 1 on, 2 on with a negative start value counted as 0.
+        0 event off, 1 on, 2 on with a negative start value counted as 0, ``MASK_GRAZE``
+        also looked for inside a step.
     rtol, atol : float
         Relative and absolute tolerance (scalars).
     h_fixed : float
@@ -375,6 +566,8 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         Return the trajectory samples (start, accepted steps, event).
     n_ev, n_acc : int
         Sizes of ``g`` and ``a`` filled by ``mon``.
+    tape_ops, tape_lu, tape_piv, tape_n
+        Tape buffers (:func:`new_tape`, or :func:`no_tape`: record nothing).
     max_steps : int
         Accepted-step limit (``STATUS_MAXSTEPS``).
 
@@ -399,6 +592,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     y = y0.copy()
     t = t0
     f0 = np.empty(n)
+    f1 = np.empty(n)
     g0 = np.empty(n_ev)
     g1 = np.empty(n_ev)
     gt = np.empty(n_ev)
@@ -410,7 +604,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     nrec = 0
 
     rhs(t, y, p, mode, kp, f0)
-    if not (_finite(y) and _finite(f0)):
+    if not (all_finite(y) and all_finite(f0)):
         return STATUS_NONFINITE, -1, t, y, acc, tr_t[:0], tr_y[:0], 0
     mon(y, p, mode, kp, g0, a)
     start_events(g0, a, acc, mask)
@@ -421,31 +615,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     if not (t_end > t):
         return STATUS_TEND, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], 0
 
-    # scipy select_initial_step (order 1), capped at 1e-3
-    scale = np.empty(n)
-    for i in range(n):
-        scale[i] = atol + rtol * abs(y[i])
-    d0 = _rms(y, scale)
-    d1 = _rms(f0, scale)
-    h0 = 1e-6 if (d0 < 1e-5 or d1 < 1e-5) else 0.01 * d0 / d1
-    h0 = min(h0, t_end - t)
-    y1 = np.empty(n)
-    f1 = np.empty(n)
-    for i in range(n):
-        y1[i] = y[i] + h0 * f0[i]
-    rhs(t + h0, y1, p, mode, kp, f1)
-    for i in range(n):
-        y1[i] = f1[i] - f0[i]
-    d2 = _rms(y1, scale) / h0
-    if not np.isfinite(d2):
-        h_abs = h0
-    else:
-        if d1 <= 1e-15 and d2 <= 1e-15:
-            h1 = max(1e-6, h0 * 1e-3)
-        else:
-            h1 = (0.01 / max(d1, d2)) ** 0.5
-        h_abs = min(100.0 * h0, h1, t_end - t)
-    h_abs = min(h_abs, 1e-3)
+    h_abs = _initial_step(t, y, f0, t_end, rtol, atol, p, mode, kp)
     taping = tape_ops.shape[0] > 0
     lu_id = -1
     if taping:
@@ -466,6 +636,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     piv = np.zeros(n, dtype=np.int64)
     lu_ok = False          # LU holds a valid factorisation of I - c J for the current c
     lu_singular = False    # the current LU failed (singular): counts as Newton failure
+    scale = np.empty(n)
     y_predict = np.empty(n)
     psi = np.empty(n)
     y_new = np.empty(n)
@@ -477,16 +648,16 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     while True:
         if steps >= max_steps:
             return STATUS_MAXSTEPS, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
-        if t_end - t <= 1e-14 * max(1.0, abs(t)):   # as integrate.py
+        if t_end - t <= 1e-14 * max(1.0, abs(t)):
             return STATUS_TEND, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         min_step = 10.0 * abs(np.nextafter(t, np.inf) - t)
         if h_abs < min_step:
-            _change_D(D, order, min_step / h_abs)
-            if taping:
-                _tape_op(tape_ops, tape_n, OP_CHANGE, min_step / h_abs, 0.0, 0.0)
+            _rescale(D, order, min_step / h_abs, tape_ops, tape_n)
             h_abs = min_step
             n_equal_steps = 0
-        current_jac = False
+
+        # -- one step: predictor, Newton corrector, error test; smaller until accepted
+        current_jac = False   # J was recomputed during this step
         nonfinite = False   # a rejection of this step was caused by non-finite values
         accepted = False
         n_iter = 1
@@ -506,9 +677,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
                 last = True
                 if t_new > t_end:
                     t_new = t_end
-                    _change_D(D, order, (t_new - t) / h_abs)
-                    if taping:
-                        _tape_op(tape_ops, tape_n, OP_CHANGE, (t_new - t) / h_abs, 0.0, 0.0)
+                    _rescale(D, order, (t_new - t) / h_abs, tape_ops, tape_n)
                     n_equal_steps = 0
                     lu_ok = False
             h = t_new - t
@@ -519,64 +688,33 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             _predict(D, order, y_predict, psi)
             for i in range(n):
                 scale[i] = atol + rtol * abs(y_predict[i])
-
-            converged = False
             c = h / _ALPHA[order]
-            while not converged:
-                if not lu_ok:
-                    for i in range(n):
-                        for j in range(n):
-                            LU[i, j] = -c * J[i, j]
-                        LU[i, i] += 1.0
-                    lu_singular = lu_factor(LU, piv, n, False) != LU_OK
-                    lu_ok = True
-                    if taping:
-                        lu_id = _tape_lu(tape_lu, tape_piv, tape_n, LU, piv)
-                if lu_singular:
-                    nonfinite = nonfinite or not _finite(J.ravel())
-                else:
-                    converged, n_iter, bad = _newton(t_new, y_predict, c, psi, LU, piv,
-                                                     scale, newton_tol, p, mode, kp,
-                                                     y_new, d)
-                    nonfinite = nonfinite or bad
-                if not converged:
-                    if current_jac:
-                        break
-                    rhs(t_new, y_predict, p, mode, kp, f1)
-                    _num_jac(t_new, y_predict, f1, atol, jac_factor, p, mode, kp, J)
-                    lu_ok = False
-                    current_jac = True
-
+            converged, n_iter, bad, lu_ok, lu_singular, lu_id, current_jac = _correct(
+                t_new, c, y_predict, psi, scale, newton_tol, atol, J, jac_factor, f1, LU,
+                piv, lu_ok, lu_singular, lu_id, current_jac, p, mode, kp, y_new, d,
+                tape_lu, tape_piv, tape_n)
+            nonfinite = nonfinite or bad
             if not converged:
                 h_abs *= 0.5
-                _change_D(D, order, 0.5)
-                if taping:
-                    _tape_op(tape_ops, tape_n, OP_CHANGE, 0.5, 0.0, 0.0)
+                _rescale(D, order, 0.5, tape_ops, tape_n)
                 n_equal_steps = 0
                 lu_ok = False
                 continue
 
             safety = 0.9 * (2 * NEWTON_MAXITER + 1) / (2 * NEWTON_MAXITER + n_iter)
-            for i in range(n):
-                scale[i] = atol + rtol * abs(y_new[i])
-                err[i] = _ERROR_CONST[order] * d[i]
-            error_norm = _rms(err, scale)
-            if not (_finite(y_new) and np.isfinite(error_norm)):
+            error_norm = _error_norm(order, d, y_new, rtol, atol, scale, err)
+            if not (all_finite(y_new) and np.isfinite(error_norm)):
                 # not in scipy: never accept a non-finite solution
                 nonfinite = True
                 h_abs *= 0.25
-                _change_D(D, order, 0.25)
-                if taping:
-                    _tape_op(tape_ops, tape_n, OP_CHANGE, 0.25, 0.0, 0.0)
+                _rescale(D, order, 0.25, tape_ops, tape_n)
                 n_equal_steps = 0
                 lu_ok = False
                 continue
             if error_norm > 1.0:
                 factor = max(MIN_FACTOR, safety * error_norm ** (-1.0 / (order + 1)))
                 h_abs *= factor
-                _change_D(D, order, factor)
-                if taping:
-                    _tape_op(tape_ops, tape_n, OP_CHANGE, factor, 0.0, 0.0)
+                _rescale(D, order, factor, tape_ops, tape_n)
                 n_equal_steps = 0
                 # as scipy: Newton converged, so the LU (of the old c) is kept
             else:
@@ -588,55 +726,10 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             _tape_op(tape_ops, tape_n, OP_STEP, t_new, float(n_iter), float(lu_id))
         _update_D(D, d, order)
 
-        # events on the accepted step, located on its dense output
+        # -- events on the accepted step, located on its dense output
         mon(y_new, p, mode, kp, g1, a)
-        best = -1
-        best_tau = h
-        for k in range(n_ev):
-            hk, gk = h, g1[k]
-            if mask[k] == MASK_GRAZE and g0[k] >= 0.0 and gk >= 0.0 and \
-                    min(g0[k], gk) < GRAZE_BELOW:
-                # a dip below 0 between two non-negative ends: look inside the step
-                for q in range(1, 4):
-                    _dense(t + 0.25 * q * h, t_new, h, order, D, ytau)
-                    mon(ytau, p, mode, kp, gt, ai)
-                    if gt[k] < 0.0:
-                        hk, gk = 0.25 * q * h, gt[k]
-                        break
-            if mask[k] != 0 and g0[k] >= 0.0 and gk < 0.0:
-                lo, hi = 0.0, hk
-                glo, ghi = g0[k], gk
-                side = 0
-                tau = h
-                for _ in range(80):
-                    if glo - ghi != 0.0:
-                        tau = hi - ghi * (hi - lo) / (ghi - glo)
-                    else:
-                        tau = 0.5 * (lo + hi)
-                    if not (lo < tau < hi):
-                        tau = 0.5 * (lo + hi)
-                    _dense(t + tau, t_new, h, order, D, ytau)
-                    mon(ytau, p, mode, kp, gt, a)
-                    gv = gt[k]
-                    if gv < 0.0:
-                        hi, ghi = tau, gv
-                        if side == -1:
-                            glo *= 0.5
-                        side = -1
-                    else:
-                        lo, glo = tau, gv
-                        if side == 1:
-                            ghi *= 0.5
-                        side = 1
-                    if gv == 0.0:   # on the root: the event is here
-                        hi = tau
-                        break
-                    if hi - lo <= 1e-13 * max(1.0, abs(t)):
-                        break
-                tau = hi
-                if tau < best_tau or best == -1:
-                    best_tau = tau
-                    best = k
+        best, best_tau = _locate_events(t, t_new, h, order, D, g0, g1, mask, p, mode, kp,
+                                        gt, a, ai, ytau)
         if best >= 0:
             if best_tau >= h:
                 t = t_new
@@ -649,7 +742,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             for i in range(n_acc):
                 acc[i] = max(acc[i], a[i])
             if record:
-                tr_t, tr_y = _record(tr_t, tr_y, nrec, t, y)
+                tr_t, tr_y = record_sample(tr_t, tr_y, nrec, t, y)
                 nrec += 1
             return STATUS_EVENT, best, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         for i in range(n_acc):
@@ -659,39 +752,16 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         for k in range(n_ev):
             g0[k] = g1[k]
         if record:
-            tr_t, tr_y = _record(tr_t, tr_y, nrec, t, y)
+            tr_t, tr_y = record_sample(tr_t, tr_y, nrec, t, y)
             nrec += 1
         if last:
             return STATUS_TEND, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
 
-        # order and step-size selection (scipy)
+        # -- order and step size for the next step, after order + 1 equal steps
         if n_equal_steps < order + 1:
             continue
-        if order > 1:
-            for i in range(n):
-                err[i] = _ERROR_CONST[order - 1] * D[order, i]
-            e_m = _rms(err, scale)
-        else:
-            e_m = np.inf
-        if order < MAX_ORDER:
-            for i in range(n):
-                err[i] = _ERROR_CONST[order + 1] * D[order + 2, i]
-            e_p = _rms(err, scale)
-        else:
-            e_p = np.inf
-        fm = _pow_neg(e_m, order)
-        fk = _pow_neg(error_norm, order + 1)
-        fp = _pow_neg(e_p, order + 2)
-        delta = -1
-        fmax = fm
-        if fk > fmax:
-            delta = 0
-            fmax = fk
-        if fp > fmax:
-            delta = 1
-            fmax = fp
+        delta, factor = _select_order(D, order, error_norm, safety, scale, err)
         order += delta
-        factor = min(MAX_FACTOR, safety * fmax)
         h_abs *= factor
         _change_D(D, order, factor)
         if taping:
@@ -756,7 +826,7 @@ def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n
             _update_D(D, d, order)
             t_prev = t
             t = t_new
-    if not _finite(D[0]):
+    if not all_finite(D[0]):
         return False, t, D[0].copy()
     g = np.empty(n_ev)
     a = np.empty(n_acc)
@@ -775,42 +845,40 @@ def replay(y0, t0, ops, n_ops, tape_lu, tape_piv, ev, tau0, p, mode, kp, n_ev, n
     if status != 1:
         return False, t, yt
     _dense(t_prev + tb, t, h, order, D, yt)
-    return _finite(yt), t_prev + tb, yt
+    return all_finite(yt), t_prev + tb, yt
 
 
 def bind(rhs, mon, tag: str):
-    """Compiled BDF ``integrate`` for the given numba ``rhs`` and ``mon``.
+    """Compiled BDF ``(integrate, replay)`` for the given numba ``rhs`` and ``mon``.
 
     Parameters
     ----------
     rhs : numba function
         ``rhs(t, y, p, mode, kp, out)`` fills ``out`` (n,) with y'.
     mon : numba function
-        ``mon(y, p, mode, kp, g, a)`` fills event values ``g`` (n_ev,) and accumulator
-        samples ``a`` (n_acc,).
+        ``mon(y, p, mode, kp, g, a)`` fills event values ``g`` (n_ev,) and
+        accumulator samples ``a`` (n_acc,).
     tag : str
-        Unique per (rhs, mon) pair: names the compiled functions in numba's disk cache.
+        Unique per (rhs, mon) pair: part of the compiled functions' cache names
+        (:func:`~pipeline.dynamics.numerics.specialise.specialise`).
 
     Returns
     -------
     integrate : numba function
-        ``integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record, n_ev,
-        n_acc, max_steps=200000)`` returning ``(status, event, t, y, acc, traj_t,
-        traj_y, n_steps)``; see the module docstring (``h_fixed`` is ignored).
+        ``integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
+        n_ev, n_acc, tape_ops, tape_lu, tape_piv, tape_n, max_steps=200000)`` returning
+        ``(status, event, t, y, acc, traj_t, traj_y, n_steps)``; see :func:`integrate`.
+    replay : numba function
+        :func:`replay`.
     """
-    import types
+    def compile_(template, **callees):
+        return specialise(template, f"bdf_{tag}", **callees)
 
-    g = dict(globals())
-    g["rhs"] = rhs
-    g["mon"] = mon
-    g["__name__"] = __name__
-    for fn in (_num_jac, _newton):
-        nf = types.FunctionType(fn.__code__, g, fn.__name__)
-        nf.__qualname__ = f"{fn.__name__}_{tag}"
-        g[fn.__name__] = njit(cache=True)(nf)
-    out = []
-    for fn in (integrate, replay):
-        nf = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
-        nf.__qualname__ = f"{fn.__name__}_bdf_{tag}"
-        out.append(njit(cache=True)(nf))
-    return tuple(out)
+    num_jac = compile_(_num_jac, rhs=rhs)
+    newton = compile_(_newton, rhs=rhs)
+    correct = compile_(_correct, rhs=rhs, _num_jac=num_jac, _newton=newton,
+                       _newton_matrix=compile_(_newton_matrix))
+    model = dict(rhs=rhs, mon=mon)
+    return (compile_(integrate, **model, _initial_step=compile_(_initial_step, rhs=rhs),
+                     _num_jac=num_jac, _correct=correct, _locate_events=compile_(_locate_events, mon=mon)),
+            compile_(replay, **model))

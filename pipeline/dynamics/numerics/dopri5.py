@@ -1,11 +1,13 @@
 """Numba Dormand–Prince 5(4) integrator with event location (adaptive or fixed step).
 
 ``bind(rhs, mon, tag)`` returns compiled ``(integrate, replay)`` for the numba-compiled
-``rhs(t, y, p, mode, kp, out)`` and ``mon``: ``integrate(y0, t0, t_end, p, mode, kp, mask,
-rtol, atol, h_fixed, record, n_ev, n_acc, err_weight, tape_h, tape_n)`` integrates y' = rhs
-from ``t0`` until the first event, ``t_end``, a non-finite value or a step-count limit.
-(The functions are bound as globals rather than passed as arguments so that numba can
-cache the compiled code on disk; ``tag`` must be unique per (rhs, mon) pair.)
+``rhs(t, y, p, mode, kp, out)`` and ``mon`` (compiled over them by
+:func:`~pipeline.dynamics.numerics.specialise.specialise`; ``tag`` unique per (rhs, mon)
+pair): ``integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record, n_ev,
+n_acc, err_weight, tape_h, tape_n)`` integrates y' = rhs from ``t0`` until the first
+event, ``t_end``, a non-finite value or a step-count limit. The model's arguments ``p``,
+``mode`` and ``kp`` (parameters, integer flags, phase parameters) are passed through to
+every ``rhs`` and ``mon`` call unchanged.
 
 Tape: with buffers from :func:`new_tape` (:func:`no_tape`: none) ``integrate`` records
 the sizes of its accepted full steps; :func:`replay` re-runs them from a nearby start and
@@ -38,7 +40,22 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from pipeline.dynamics.numerics.specialise import specialise
+
 STATUS_EVENT, STATUS_TEND, STATUS_NONFINITE, STATUS_MAXSTEPS, STATUS_HMIN = 0, 1, 2, 3, 4
+
+
+def rhs(t, y, p, mode, kp, out):
+    """The model's right-hand side: y' (n,) at (t, y) into ``out``. A template callee:
+    :func:`bind` (and :func:`pipeline.dynamics.numerics.bdf.bind`) bind the model's own."""
+    raise NotImplementedError("rhs is bound by bind(rhs, mon, tag)")
+
+
+def mon(y, p, mode, kp, g, a):
+    """The model's monitor: event values ``g`` (n_ev,) and accumulator samples ``a``
+    (n_acc,) at ``y``. A template callee, bound as :func:`rhs`."""
+    raise NotImplementedError("mon is bound by bind(rhs, mon, tag)")
+
 
 # Dormand–Prince 5(4) tableau
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0, 1.0])
@@ -105,7 +122,7 @@ def _err_norm(y, ynew, K, h, rtol, atol, wt):
 
 
 @njit(cache=True)
-def _record(tr_t, tr_y, nrec, t, y):
+def record_sample(tr_t, tr_y, nrec, t, y):
     """Store (t, y) as trajectory sample ``nrec``, doubling the buffers when full."""
     if nrec >= tr_t.shape[0]:
         cap = 2 * tr_t.shape[0]
@@ -131,7 +148,8 @@ def start_events(g0, a, acc, mask):
 
 
 @njit(cache=True)
-def _finite(y):
+def all_finite(y):
+    """Every entry of the 1-d array ``y`` is finite."""
     for v in y:
         if not np.isfinite(v):
             return False
@@ -140,6 +158,14 @@ def _finite(y):
 
 def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
               n_ev, n_acc, err_weight, tape_h, tape_n, max_steps=200000):
+    """Integrate y' = rhs from ``t0`` until the first event, ``t_end`` or a failure (the
+    module docstring; a template: call the version compiled by :func:`bind`).
+
+    ``h_fixed`` > 0: fixed steps of that size, else adaptive at ``rtol``/``atol`` with the
+    component weights ``err_weight`` (n,); ``record``: return the trajectory samples;
+    ``tape_h``, ``tape_n``: :func:`new_tape` or :func:`no_tape`; ``max_steps``: accepted
+    step limit. Returns ``(status, event, t, y, acc, traj_t, traj_y, n_steps)``.
+    """
     n = y0.shape[0]
     y = y0.copy()
     t = t0
@@ -159,7 +185,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
     nrec = 0
 
     rhs(t, y, p, mode, kp, k0)
-    if not (_finite(y) and _finite(k0)):
+    if not (all_finite(y) and all_finite(k0)):
         return STATUS_NONFINITE, -1, t, y, acc, tr_t[:0], tr_y[:0], 0
     mon(y, p, mode, kp, g0, a)
     start_events(g0, a, acc, mask)
@@ -197,11 +223,11 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             return STATUS_HMIN, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         _rk_step(t, y, h, k0, p, mode, kp, K, ynew)
         if h_fixed > 0.0:
-            ok = _finite(ynew)
+            ok = all_finite(ynew)
             if not ok:
                 return STATUS_NONFINITE, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         else:
-            if not _finite(ynew):
+            if not all_finite(ynew):
                 h *= 0.25
                 continue
             err = _err_norm(y, ynew, K, h, rtol, atol, err_weight)
@@ -274,7 +300,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
             for i in range(n_acc):
                 acc[i] = max(acc[i], a[i])
             if record:
-                tr_t, tr_y = _record(tr_t, tr_y, nrec, t, y)
+                tr_t, tr_y = record_sample(tr_t, tr_y, nrec, t, y)
                 nrec += 1
             return STATUS_EVENT, best, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
         for i in range(n_acc):
@@ -287,7 +313,7 @@ def integrate(y0, t0, t_end, p, mode, kp, mask, rtol, atol, h_fixed, record,
         for k in range(n_ev):
             g0[k] = g1[k]
         if record:
-            tr_t, tr_y = _record(tr_t, tr_y, nrec, t, y)
+            tr_t, tr_y = record_sample(tr_t, tr_y, nrec, t, y)
             nrec += 1
         if last:
             return STATUS_TEND, -1, t, y, acc, tr_t[:nrec], tr_y[:nrec], steps
@@ -351,7 +377,7 @@ def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
         t = t + hs[i]
         y[:] = ynew
         k0[:] = K[6]
-    if not (_finite(y) and _finite(k0)):
+    if not (all_finite(y) and all_finite(k0)):
         return False, t, y
     if ev < 0:          # the recording ended at a fixed time: no root to find
         return True, t, y
@@ -371,24 +397,12 @@ def replay(y0, t0, hs, ev, tau0, p, mode, kp, n_ev, n_acc):
     if status != 1:
         return False, t, y
     _rk_step(t, y, tb, k0, p, mode, kp, K, ynew)
-    return _finite(ynew), t + tb, ynew
+    return all_finite(ynew), t + tb, ynew
 
 
 def bind(rhs, mon, tag: str):
     """Compiled ``(integrate, replay)`` for the given numba functions (see the module
-    docstring and :func:`replay`)."""
-    import types
-
-    g = dict(globals())
-    g["rhs"] = rhs
-    g["mon"] = mon
-    g["__name__"] = __name__
-    step = types.FunctionType(_rk_step.__code__, g, "_rk_step")
-    step.__qualname__ = f"_rk_step_{tag}"
-    g["_rk_step"] = njit(cache=True)(step)
-    out = []
-    for fn in (integrate, replay):
-        nf = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__)
-        nf.__qualname__ = f"{fn.__name__}_{tag}"
-        out.append(njit(cache=True)(nf))
-    return tuple(out)
+    docstring and :func:`replay`); ``tag`` is unique per (rhs, mon) pair."""
+    step = specialise(_rk_step, tag, rhs=rhs)
+    return (specialise(integrate, tag, rhs=rhs, mon=mon, _rk_step=step),
+            specialise(replay, tag, rhs=rhs, mon=mon, _rk_step=step))

@@ -39,7 +39,7 @@ from numba import njit
 LU_OK, LU_SINGULAR, LU_NONFINITE = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lu_factor(a, piv, n, divide):
     """Factor ``a[:n, :n]`` in place (P a = L U, partial pivoting).
 
@@ -91,7 +91,7 @@ def lu_factor(a, piv, n, divide):
     return LU_OK
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lu_solve(a, piv, b, n):
     """Overwrite ``b[:n]`` with the solution x of the factored system (``a``, ``piv`` from
     :func:`lu_factor` with status ``LU_OK``): the row swaps, then forward substitution
