@@ -61,10 +61,10 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 from pipeline.model import PlanarWalker, thesis_nominal  # noqa: E402
-from pipeline.dynamics.outcomes import Outcome
 from pipeline.dynamics.gait import find_gait, stances, walks  # noqa: E402
-from pipeline.dynamics.kneed import (_GUESS_SLOPES_DEG, KneedWalker,  # noqa: E402
-                                   table_3_1_state)
+from pipeline.dynamics.kneed import KneedWalker, table_3_1_state  # noqa: E402
+from pipeline.dynamics.kneed_guesses import BILATERAL_SLOPES_DEG  # noqa: E402
+from pipeline.dynamics.outcomes import Outcome  # noqa: E402
 
 EPS = 0.3662
 ARCS = {"eps": None, "printed": (-0.5, 0.5), "ext": (-EPS, 2 * EPS)}
@@ -115,7 +115,7 @@ def make_walker(case: str) -> KneedWalker:
 
 def guesses(w: KneedWalker, extra=()) -> list[np.ndarray]:
     g = [x for x in extra] + [x for _, x in SEEDS]
-    g += [w.default_guess(math.radians(d)) for d in _GUESS_SLOPES_DEG[::2]]
+    g += [w.default_guess(math.radians(d)) for d in BILATERAL_SLOPES_DEG[::2]]
     g.append(table_3_1_state())
     return g
 

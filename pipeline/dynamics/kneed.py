@@ -1,5 +1,13 @@
 """Planar kneed passive walker on circular feet: phases, events, impacts and outcomes.
 
+The walker (:class:`KneedWalker`, a ``StepModel``) and its step's phase logic are here;
+its options and parameter vectors in :mod:`pipeline.dynamics.kneed_model`, the starting
+states in :mod:`pipeline.dynamics.kneed_guesses`, the integration of a phase in
+:mod:`pipeline.dynamics.kneed_phase`, the step's recording and replay in
+:mod:`pipeline.dynamics.kneed_replay`, the equations of motion in
+:mod:`pipeline.dynamics.kneed_eom` (the names other modules use are importable from
+here).
+
 Conventions (all SI; every one is ours where the thesis is silent)
 --------------------------------------------------------------------
 * ``slope`` [rad] is the incline angle α of thesis eq. 3-4 (V = Σ m g (y cos α + x sin α)
@@ -71,24 +79,26 @@ Conventions (all SI; every one is ours where the thesis is silent)
   the stance foot; ignored with ``ignore_early_scuff``, McGeer), ``knee_buckle`` (stance
   hold torque on the wrong side, the stance knee is flexed at the start, or touchdown with
   the swing knee unlocked), ``timeout`` (``t_max``), ``nonfinite``.
-* Integration (``Engine.FAST``): numba DOPRI5 (:mod:`pipeline.dynamics.numerics.dopri5`) at
-  ``rtol``/``atol``. The engaged compliant-stop phase is stiff (a knee-damping mode near
-  −d/I ≈ −6000 1/s holds DOPRI5 to h ≈ 3e-4 s, ~90 % of a step's RK steps); with
-  ``stiff_bdf`` that phase uses the numba BDF (:mod:`pipeline.dynamics.numerics.bdf`), about 3×
-  faster there. Its step map is smooth only to about its tolerance (Newton/order
-  decisions), so finite differences of it are noise; those of a *replayed* step
-  (:meth:`KneedWalker.replayer`, :class:`StepTape`: the recorded step sizes, orders,
-  Newton counts and LUs re-run from a nearby state) are exact for that discretisation,
-  which is how the maps use the BDF (pipeline.stability.maps.MAP_ENGINE_OPTIONS). It is off by
-  default. In that phase DOPRI5's error control weighs the swing knee's rate θ̇wK, the
-  stop's strongly damped component whose local errors die out within a millisecond, with
+* Integration (``Engine.FAST``, :mod:`pipeline.dynamics.kneed_phase`): numba DOPRI5
+  (:mod:`pipeline.dynamics.numerics.dopri5`) at ``rtol``/``atol``. The engaged
+  compliant-stop phase is stiff (a knee-damping mode near −d/I ≈ −6000 1/s holds DOPRI5
+  to h ≈ 3e-4 s there); with ``stiff_bdf`` that phase uses the numba BDF
+  (:mod:`pipeline.dynamics.numerics.bdf`). Its step map is smooth only to about its
+  tolerance (Newton/order decisions), so finite differences of it are noise; those of a
+  *replayed* step (:meth:`KneedWalker.replayer`, :mod:`pipeline.dynamics.kneed_replay`:
+  the recorded step sizes, orders, Newton counts and LUs re-run from a nearby state) are
+  exact for that discretisation, which is how the maps use the BDF
+  (pipeline.stability.maps.MAP_ENGINE_OPTIONS). It is off by default. In that phase
+  DOPRI5's error control weighs the swing knee's rate θ̇wK, the stop's strongly damped
+  component whose local errors die out within a millisecond, with
   ``stop_rate_tol_factor`` (30) × the tolerances: h then nears the stability limit
-  (5e-4 s), a third fewer RK steps per stride, end-of-phase error ~1e-10. With
+  (5e-4 s) instead of the error estimate's, with an end-of-phase error ~1e-10. With
   ``stiff_bdf`` and ``stiff_start_decays`` n > 0 the phase's first n / rate seconds
-  (``rate`` = :func:`stop_rate`, the stop's damping rate d/I_eff at the knee strike:
-  the knee's deceleration) run on DOPRI5 and the rest on the BDF. The stop's
-  torque is on only while the phase logic has it engaged (from the knee strike to the
-  knee leaving the stop), so the RHS is smooth within every phase.
+  (``rate`` = :func:`stop_rate`, the stop's damping rate d/I_eff at the knee strike: the
+  knee's deceleration) run on DOPRI5 and the rest on the BDF. The stop's torque is on
+  only while the phase logic has it engaged (from the knee strike to the knee leaving
+  the stop), so the RHS is smooth within every phase. ``Engine.REFERENCE``: scipy's
+  DOP853 at ``ref_rtol``/``ref_atol`` on the same equations in Python.
 * Metrics: ``step_length`` x_contact(new) − x_contact(old) at heel strike [m];
   ``min_clearance`` height of the swing arc's lowest point at the instant the swing
   foot circle centre passes the stance foot's (x_C2 = x_C1, located as an event) [m]
@@ -96,308 +106,38 @@ Conventions (all SI; every one is ours where the thesis is silent)
   samples in the window |x_C2 − x_C1| ≤ ``clearance_window``·R_swing (approximate);
   ``peak_knee_torque`` max |stop/hold torque| on either knee [N m]; ``friction_ratio``
   max |F_t|/N over integrator samples with N ≥ ``ratio_min_load``·weight (both feet);
-  ``slip_impulse`` [N s] the integrated friction-cone violation; ``double_stance_time`` [s]; ``knee_strike_time``
-  [s]; ``detail`` text.
+  ``slip_impulse`` [N s] the integrated friction-cone violation; ``double_stance_time``
+  [s]; ``knee_strike_time`` [s]; ``detail`` text.
 """
 
 from __future__ import annotations
 
-import enum
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Callable
 
 import numpy as np
 
-from pipeline.model import LEG_NAMES, PlanarLeg, PlanarWalker, TABLE_3_1
-from pipeline.dynamics.numerics import bdf as _bdf
-from pipeline.dynamics.numerics import dopri5 as _dopri
+from pipeline.model import LEG_NAMES, PlanarWalker
 from pipeline.dynamics import kneed_eom as E
-from pipeline.dynamics.numerics.dopri5 import STATUS_EVENT, STATUS_NONFINITE, STATUS_TEND, all_finite
+from pipeline.dynamics.kneed_guesses import default_guess, table_3_1_state
+from pipeline.dynamics.kneed_model import (LEG_FIELDS, Q_NAMES, STATE_NAMES, Engine, HeelStrike,
+                                           KneedOptions, KneeModel, leg_vector,
+                                           n_trivial_multipliers, param_vector)
+from pipeline.dynamics.kneed_phase import (integrate_phase_fast, integrate_phase_reference,
+                                           stop_rate)
+from pipeline.dynamics.kneed_replay import StepTape
+from pipeline.dynamics.numerics.dopri5 import MASK_GRAZE, STATUS_EVENT, STATUS_TEND, all_finite
 from pipeline.dynamics.outcomes import Outcome, StepResult, Trajectory
 
-# Behaviour version of a step (both engines, their integrators and outcomes). Bump it when a
-# step's result or outcome changes; tests/test_engine_version.py fails when behaviour
-# changes without a bump. It keys the maps' cache (pipeline.stability.maps.map_key): an edit that
-# keeps behaviour (a docstring, a refactor) keeps the committed maps.
-ENGINE_VERSION = 4   # 4: the KKT and impulse systems solved for the free coordinates (1e-14)
+ENGINE_VERSION = 4
+"""Behaviour version of a step (both engines, their integrators and outcomes): bump it
+when a step's result changes (tests/test_engine_version.py); it keys the maps' cache
+(pipeline.stability.maps.map_key)."""
 
-STATE_NAMES = ("theta_sU", "theta_sK", "theta_wU", "theta_wK",
-               "dtheta_sU", "dtheta_sK", "dtheta_wU", "dtheta_wK")
-Q_NAMES = ("xH", "yH", "theta_1U", "theta_1K", "theta_2U", "theta_2K")
-
-
-class KneeModel(str, enum.Enum):
-    COMPLIANT = "compliant"
-    PLASTIC = "plastic"
-    LOCKED = "locked"
-
-
-class HeelStrike(str, enum.Enum):
-    """How the trailing foot takes part in the heel-strike impact (module docstring)."""
-
-    BILATERAL = "bilateral"     # thesis DAE: its rolling constraint stays through the impact
-    UNILATERAL = "unilateral"   # complementarity: it leaves unless pressed (normal impulse ≥ 0)
-
-
-class Engine(str, enum.Enum):
-    FAST = "fast"
-    REFERENCE = "reference"
-
-
-@dataclass(frozen=True)
-class KneedOptions:
-    """Simulation options (see the module docstring)."""
-
-    knee: KneeModel = KneeModel.COMPLIANT
-    heel_strike: HeelStrike = HeelStrike.UNILATERAL
-    mu: float = 0.8
-    ignore_early_scuff: bool = False
-    t_max: float = 3.0
-    fall_hip_fraction: float = 0.5
-    foot_arc: tuple[float, float] | None = None
-    clearance_window: float = 0.5
-    contact_tol: float = 1e-4
-    knee_tol: float = 1e-5
-    contact_impulse_tol: float = 0.02
-    knee_impulse_tol: float = 0.005
-    ratio_min_load: float = 0.5
-    rtol: float = 1e-9
-    atol: float = 1e-11
-    h_fixed: float = 0.0
-    stiff_bdf: bool = False
-    stiff_start_decays: float = 0.0
-    stop_rate_tol_factor: float = 30.0
-    ref_rtol: float = 1e-11
-    ref_atol: float = 1e-13
-    max_phases: int = 40
-
-    def __post_init__(self):
-        object.__setattr__(self, "knee", KneeModel(self.knee))
-        object.__setattr__(self, "heel_strike", HeelStrike(self.heel_strike))
-        if not (self.mu > 0 and self.t_max > 0 and 0 <= self.fall_hip_fraction < 1):
-            raise ValueError("mu and t_max must be > 0 and fall_hip_fraction in [0, 1)")
-
-
-# -- parameter vectors --------------------------------------------------------------------
-
-def leg_vector(leg: PlanarLeg) -> np.ndarray:
-    from pipeline.dynamics.kneed_derive import LEG_FIELDS
-
-    return np.array([getattr(leg, f) for f in LEG_FIELDS], dtype=float)
-
-
-def param_vector(params: PlanarWalker, slope: float, stance: str) -> np.ndarray:
-    """p (27,) = [M, g, α, stance leg (12), swing leg (12)]."""
-    other = "inner" if stance == "outer" else "outer"
-    return np.concatenate(([params.M, params.g, slope], leg_vector(params.leg(stance)),
-                           leg_vector(params.leg(other))))
-
-
-def table_3_1_state() -> np.ndarray:
-    """Thesis Table 3-1 as a section state (8,): right leg = stance, in our coordinates
-    (the thesis angles map one to one: θU, θK, ψU, ψK and their rates)."""
-    t = TABLE_3_1
-    keys = ("theta_U", "theta_K", "psi_U", "psi_K")
-    return np.array([t[k][0] for k in keys] + [t[k][1] for k in keys])
-
-
-# -- engines: integrate one phase -----------------------------------------------------------
-
-def _integrate_reference(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
-                         stiff=False, tape=None):
-    from scipy.integrate import solve_ivp
-
-    if tape is not None:
-        raise ValueError("recording and replaying steps needs the fast engine")
-
-    ns = E.PY
-    g = np.empty(E.N_EV)
-    a = np.empty(E.N_ACC)
-
-    def f(t, y):
-        out = np.empty(E.NY)
-        ns.rhs(t, y, p, mode, kp, out)
-        return out
-
-    events = []
-    ids = []
-    for k in range(E.N_EV):
-        if mask[k]:
-            def ev(t, y, k=k):
-                ns.monitor(y, p, mode, kp, g, a)
-                return g[k]
-            ev.terminal = True
-            ev.direction = -1
-            events.append(ev)
-            ids.append(k)
-    try:
-        sol = solve_ivp(f, (t0, t_end), y0, method="DOP853", rtol=opts.ref_rtol,
-                        atol=opts.ref_atol, events=events)
-    except (np.linalg.LinAlgError, ValueError, FloatingPointError):
-        return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
-    acc = np.full(E.N_ACC, -np.inf)
-    ts, ys = sol.t, sol.y.T
-    n_steps = len(sol.t) - 1
-    ev_k, t_ev, y_ev = -1, None, None
-    for i, k in enumerate(ids):
-        if sol.t_events[i].size:
-            if t_ev is None or sol.t_events[i][0] < t_ev:
-                t_ev, y_ev, ev_k = sol.t_events[i][0], sol.y_events[i][0], k
-    if t_ev is not None:
-        keep = ts < t_ev
-        ts = np.append(ts[keep], t_ev)
-        ys = np.vstack([ys[keep], y_ev])
-    for y in ys:
-        if not np.all(np.isfinite(y)):
-            return STATUS_NONFINITE, -1, ts[-1], y, acc, None, None, n_steps
-        ns.monitor(y, p, mode, kp, g, a)
-        acc = np.maximum(acc, a)
-    if t_ev is not None:
-        return STATUS_EVENT, ev_k, t_ev, y_ev, acc, ts, ys, n_steps
-    status = STATUS_TEND if sol.status == 0 else STATUS_NONFINITE
-    return status, -1, ts[-1], ys[-1], acc, ts, ys, n_steps
-
-
-@dataclass
-class _Segment:
-    """The decisions of one integrator call within a phase (see :class:`StepTape`)."""
-
-    bdf: bool
-    event: int            # the event that ended it; -1: it ended at a fixed time
-    tau0: float           # event time − start of the last step [s]
-    steps: tuple          # DOPRI5: (hs,); BDF: (ops, lus, pivs)
-
-
-@dataclass
-class _PhaseTape:
-    mode: np.ndarray
-    acc: np.ndarray
-    segments: list
-
-
-@dataclass
-class StepTape:
-    """What a fast-engine step decided (per phase: step sizes, BDF orders, Newton counts
-    and LUs, the event that ended it), to replay the step from nearby section states
-    (:meth:`KneedWalker.replayer`). ``replaying`` False records, True replays."""
-
-    phases: list = field(default_factory=list)
-    replaying: bool = False
-    cursor: int = 0
-    complete: bool = True       # False: a buffer overflowed, or a phase ended otherwise
-
-
-def _segment(bdf: bool, out, t0: float, buffers) -> _Segment | None:
-    st, ev, t = out[:3]
-    if st not in (STATUS_EVENT, STATUS_TEND):
-        return None
-    event = int(ev) if st == STATUS_EVENT else -1
-    if bdf:
-        ops, lus, pivs, n = buffers
-        if n[2]:
-            return None
-        ops = ops[:n[0]].copy()
-        starts = [t0] + [r[1] for r in ops if r[0] == _bdf.OP_STEP]
-        t_last = starts[-2] if len(starts) > 1 else t0
-        return _Segment(True, event, float(t - t_last),
-                        (ops, lus[:n[1]].copy(), pivs[:n[1]].copy()))
-    hs, n = buffers
-    if n[1]:
-        return None
-    hs = hs[:n[0]].copy()
-    t_last = t0
-    for h in hs:
-        t_last = t_last + h
-    return _Segment(False, event, float(t - t_last), (hs,))
-
-
-def _nonfinite(t0, y0):
-    return STATUS_NONFINITE, -1, t0, y0, np.full(E.N_ACC, -np.inf), None, None, 0
-
-
-def _replay_phase(y0, t0, p, mode, kp, tape: StepTape):
-    if tape.cursor >= len(tape.phases):
-        return _nonfinite(t0, y0)
-    ph = tape.phases[tape.cursor]
-    tape.cursor += 1
-    if not np.array_equal(ph.mode, mode):
-        return _nonfinite(t0, y0)
-    t, y = t0, y0
-    for sg in ph.segments:
-        if sg.bdf:
-            ok, t, y = E.replay_stiff(y, t, *sg.steps, sg.event, sg.tau0, p, mode, kp)
-        else:
-            ok, t, y = E.replay_fast(y, t, sg.steps[0], sg.event, sg.tau0, p, mode, kp)
-        if not ok:
-            return _nonfinite(t0, y0)
-    return STATUS_EVENT, ph.segments[-1].event, t, y, ph.acc.copy(), None, None, 0
-
-
-def stop_rate(y, p, mode, kp) -> float:
-    """−∂θ̈wK/∂θ̇wK [1/s] at state ``y``: the engaged stop's damping rate d/I_eff (the
-    stiff mode of that phase; I_eff the knee's inertia under the active constraints),
-    plus the velocity terms' small share."""
-    f0, f1 = np.empty(E.NY), np.empty(E.NY)
-    E.FAST.rhs(0.0, y, p, mode, kp, f0)
-    y1 = np.array(y, dtype=float)
-    eps = 1e-6 * max(1.0, abs(y1[E.Y_QD2K]))
-    y1[E.Y_QD2K] += eps
-    E.FAST.rhs(0.0, y1, p, mode, kp, f1)
-    return float(-(f1[E.Y_QD2K] - f0[E.Y_QD2K]) / eps)
-
-
-def _integrate_fast(y0, t0, t_end, p, mode, kp, mask, opts: KneedOptions, record,
-                    stiff=False, tape: StepTape | None = None):
-    bdf = stiff and opts.stiff_bdf and opts.h_fixed <= 0
-    try:
-        if tape is not None and tape.replaying:
-            return _replay_phase(y0, t0, p, mode, kp, tape)
-        w = np.ones(E.NY)
-        if stiff:
-            w[E.Y_QD2K] = opts.stop_rate_tol_factor    # the stop's damped rate
-        # (integrator is BDF, end time) of each segment: with stiff_start_decays the
-        # stop's fast transient (e^{-rate t}) on DOPRI5 first
-        plan = [(bdf, t_end)]
-        if bdf and opts.stiff_start_decays > 0:
-            rate = stop_rate(y0, p, mode, kp)
-            if rate > 0:
-                plan = [(False, min(t_end, t0 + opts.stiff_start_decays / rate)), plan[0]]
-        segments, outs = [], []
-        y, t = y0, t0
-        for seg_bdf, seg_end in plan:
-            args = (y, t, seg_end, p, mode, kp, mask, opts.rtol, opts.atol, opts.h_fixed,
-                    record)
-            buffers = None
-            if tape is not None:
-                buffers = _bdf.new_tape(E.NY) if seg_bdf else _dopri.new_tape()
-            if seg_bdf:
-                out = E.integrate_stiff(*args, tape=buffers)
-            else:
-                out = E.integrate_fast(*args, w, tape=buffers)
-            outs.append(out)
-            if tape is not None:
-                segments.append(_segment(seg_bdf, out, t, buffers))
-            if out[0] != STATUS_TEND or out[2] >= t_end:
-                break
-            y, t = out[3], out[2]
-        st, ev, t, y, acc, tt, ty = outs[-1][:7]
-        n_steps = sum(int(o[7]) for o in outs)
-        if len(outs) > 1:
-            acc = np.maximum(outs[0][4], acc)
-            if record:
-                tt = np.concatenate([outs[0][5], tt[1:]])
-                ty = np.vstack([outs[0][6], ty[1:]])
-        if tape is not None:
-            if st != STATUS_EVENT or any(sg is None for sg in segments):
-                tape.complete = False
-            else:
-                tape.phases.append(_PhaseTape(np.array(mode, copy=True), acc.copy(), segments))
-    except Exception as exc:  # singular KKT system etc.
-        return _nonfinite(t0, y0)
-    if st not in (STATUS_EVENT, STATUS_TEND):
-        st = STATUS_NONFINITE
-    return st, ev, t, y, acc, tt, ty, int(n_steps)
+__all__ = ["ENGINE_VERSION", "Engine", "HeelStrike", "KneeModel", "KneedOptions",
+           "KneedWalker", "LEG_FIELDS", "Q_NAMES", "STATE_NAMES", "StepTape", "leg_vector",
+           "param_vector", "stop_rate", "table_3_1_state"]
 
 
 # impact constraint names -> kneed_eom.impulse's rows
@@ -406,8 +146,6 @@ _IMPULSE_ROWS = {"f1": 0, "f2": 1, "k1": 2, "k2": 3}
 _FAILURE_EVENTS = (E.E_FLIGHT1, E.E_SLIP1, E.E_BUCKLE1, E.E_HIP, E.E_ARC1B, E.E_ARC1F,
                    E.E_SLIP2, E.E_ARC2B, E.E_ARC2F)
 
-
-# -- the model ------------------------------------------------------------------------------
 
 @dataclass
 class _Run:
@@ -445,11 +183,11 @@ class KneedWalker:
         self.engine = Engine(engine)
         self.options = options if options is not None else KneedOptions(**kw)
         if options is not None and kw:
-            from dataclasses import replace
             self.options = replace(options, **kw)
         self.symmetric = params.symmetric
         self.ns = E.FAST if self.engine is Engine.FAST else E.PY
-        self._integ = _integrate_fast if self.engine is Engine.FAST else _integrate_reference
+        self._integ = (integrate_phase_fast if self.engine is Engine.FAST
+                       else integrate_phase_reference)
         self._setups: dict = {}     # (slope, stance) -> (p, kp), see setup
 
     @property
@@ -474,7 +212,7 @@ class KneedWalker:
     def n_trivial_multipliers(self) -> int:
         """Structurally zero Floquet multipliers of the 8-dim section map (see the module
         docstring): the image of P has dimension 8 − n."""
-        return _n_trivial(self.options)
+        return n_trivial_multipliers(self.options)
 
     def default_guess(self, slope: float) -> np.ndarray:
         """A starting state (8,) for ``find_gait`` at ``slope`` [rad]: the nominal walker's
@@ -482,9 +220,7 @@ class KneedWalker:
         unilateral: with the printed ±0.5 rad foot arc), interpolated in slope and clamped
         to the slope range they were computed on. (The two conventions' gaits have
         different basins: a bilateral state does not start a unilateral gait.)"""
-        if self.options.heel_strike is HeelStrike.BILATERAL:
-            return _guess_from_table(slope, _GUESS_SLOPES_DEG, _GUESS_STATES)
-        return _guess_from_table(slope, _UNI_GUESS_SLOPES_DEG, _UNI_GUESS_STATES)
+        return default_guess(self.options.heel_strike, slope)
 
     def setup(self, slope: float, stance: str = "outer"):
         """(p (27,), kp (KP_N,)) for a step with ``stance`` in slot 1 (kept per (slope,
@@ -790,7 +526,7 @@ class KneedWalker:
                     ml[k] = 1
             else:
                 # the swing foot's clearance can graze: look inside steps for it
-                ml[E.E_GROUND2] = _dopri.MASK_GRAZE if ground_armed and not ground_up else 0
+                ml[E.E_GROUND2] = MASK_GRAZE if ground_armed and not ground_up else 0
                 ml[E.E_GROUND2UP] = int(ground_armed and ground_up)
                 ml[E.E_PASS] = int(not passed)
             if plastic:
@@ -952,58 +688,3 @@ class KneedWalker:
             "post_impact_qd": qd_p.copy(),
         }
         return Outcome.STEP, x_next, metrics
-
-
-def _n_trivial(o: KneedOptions) -> int:
-    """Image dimension of the section map, counted from the conventions: the post-impact
-    configuration has the new swing foot on the ground (1 constraint) and θ̇sK = 0; with
-    the bilateral heel strike the post-impact velocity is one-dimensional (double stance
-    with a free trailing knee has one degree of freedom), with the unilateral one it is
-    three-dimensional (θ̇sU, θ̇wU, θ̇wK). A plastic knee strike puts θsK on the stop;
-    locked knees also drop θ̇wK and keep both knee angles at their section values."""
-    if o.knee is KneeModel.LOCKED:
-        return 3   # unilateral always; image: θsU, θsK, θwK (θwU from the contact), θ̇sU, θ̇wU
-    n_vel = 1 if o.heel_strike is HeelStrike.BILATERAL else 3
-    n_conf = 3 if o.knee is KneeModel.COMPLIANT else 2
-    return 8 - n_conf - n_vel
-
-
-# Nominal fixed points (thesis_nominal, compliant knee, bilateral heel strike, rtol 1e-9):
-# slope [deg] -> section state; see docs/kneed_model.md (regenerate with
-# benchmarks/kneed_slope_range.py; -1.30 from a 40-step walk, the rest by continuation).
-_GUESS_SLOPES_DEG = np.array([-1.30, -1.50, -1.80, -2.00, -2.20, -2.40, -2.60])
-_GUESS_STATES = np.array([
-    [0.113795, 0.017468, -0.304783, 0.017468, -0.887650, 0.000000, 1.766039, -4.736486],
-    [0.127873, 0.017463, -0.318856, 0.017463, -0.942744, 0.000000, 2.002355, -5.248120],
-    [0.146700, 0.017467, -0.337688, 0.017467, -1.014851, 0.000000, 2.328235, -5.944108],
-    [0.158130, 0.017470, -0.349120, 0.017470, -1.057517, 0.000000, 2.530041, -6.369979],
-    [0.168880, 0.017473, -0.359873, 0.017473, -1.096718, 0.000000, 2.721550, -6.770663],
-    [0.179076, 0.017476, -0.370071, 0.017476, -1.132970, 0.000000, 2.903988, -7.149330],
-    [0.188806, 0.017478, -0.379803, 0.017478, -1.166667, 0.000000, 3.078269, -7.508368],
-])
-
-
-# Nominal fixed points with the unilateral heel strike and the printed foot arc ±0.5 rad
-# (thesis_nominal().with_values({"foot_arc": 0.5}), compliant knee, rtol 1e-9), by
-# continuation in slope from benchmarks/unilateral_search.py's seed at -1.2 deg.
-_UNI_GUESS_SLOPES_DEG = np.array([-0.80, -1.00, -1.20, -1.50, -2.00, -2.50, -3.00, -3.50, -4.00, -4.50])
-_UNI_GUESS_STATES = np.array([
-    [0.120017, 0.017490, -0.311024, 0.017490, -0.950983, 0.000000, -0.401378, -1.040818],
-    [0.144079, 0.017474, -0.335072, 0.017474, -1.048662, 0.000000, -0.338953, -1.326589],
-    [0.163853, 0.017475, -0.354847, 0.017475, -1.126974, 0.000000, -0.265342, -1.594972],
-    [0.188503, 0.017479, -0.379501, 0.017479, -1.222032, 0.000000, -0.144135, -1.973522],
-    [0.221386, 0.017487, -0.412391, 0.017487, -1.344301, 0.000000, 0.070816, -2.557871],
-    [0.247981, 0.017492, -0.438990, 0.017492, -1.439210, 0.000000, 0.291373, -3.099938],
-    [0.270559, 0.017496, -0.461571, 0.017496, -1.516577, 0.000000, 0.512975, -3.610823],
-    [0.290378, 0.017498, -0.481392, 0.017498, -1.581306, 0.000000, 0.734496, -4.098154],
-    [0.308248, 0.017501, -0.499265, 0.017501, -1.636030, 0.000000, 0.956336, -4.567842],
-    [0.324720, 0.017502, -0.515738, 0.017502, -1.682274, 0.000000, 1.179215, -5.024192],
-])
-
-
-def _guess_from_table(slope: float, slopes_deg: np.ndarray, states: np.ndarray) -> np.ndarray:
-    d = math.degrees(slope)
-    if slopes_deg.size == 1:
-        return states[0].copy()
-    order = np.argsort(slopes_deg)
-    return np.array([np.interp(d, slopes_deg[order], states[order, j]) for j in range(8)])

@@ -35,8 +35,10 @@ import sys
 from pathlib import Path
 
 import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
 
-LEG_FIELDS = ("m_U", "I_U", "L_U", "l_U", "l_UX", "m_B", "I_B", "L_B", "l_B", "l_BX", "R", "eps")
+from pipeline.dynamics.kneed_model import LEG_FIELDS
+
 N_P = 3 + 2 * len(LEG_FIELDS)
 GENERATED = Path(__file__).with_name("_kneed_generated.py")
 
@@ -137,8 +139,6 @@ def derive():
 # -- code generation -------------------------------------------------------------------
 
 def _printer():
-    from sympy.printing.pycode import PythonCodePrinter
-
     class P(PythonCodePrinter):
         def _print_Symbol(self, s):
             n = s.name
@@ -163,8 +163,6 @@ def _emit(name, args, assigns, doc):
         lines.append(f"    {s} = {pr.doprint(e)}")
     for (tgt, _), e in zip(assigns, reduced):
         lines.append(f"    {tgt} = {pr.doprint(e)}")
-    if name.startswith("ret_"):
-        pass
     return "\n".join(lines) + "\n"
 
 

@@ -35,6 +35,7 @@ knee-2 compliant stop on]. kp (KP_N,) float: see the KP_* indices.
 from __future__ import annotations
 
 from types import SimpleNamespace
+
 import numpy as np
 from numba import carray, njit
 

@@ -63,7 +63,10 @@ def leg_series(model, walk: Walk) -> dict[str, tuple[np.ndarray, np.ndarray, np.
     return {k: tuple(np.concatenate(v) for v in vals) for k, vals in out.items()}
 
 
-def _hip_velocity(model, walk: Walk):
+def hip_velocity(model, walk: Walk):
+    """``(t (n,), v (n, 2))`` over the walk: time and hip velocity (along, normal to the
+    slope) in the model's units (s, m/s), NaN-separated between steps; from the
+    trajectories' xH, yH rates, else the model's ``hip_velocity``; None without either."""
     if walk.trajectories and {"xH", "yH"} <= set(walk.trajectories[0].names):
         ix = walk.trajectories[0].names.index("xH")
         iy = walk.trajectories[0].names.index("yH")
@@ -103,7 +106,7 @@ def plot_walk(model, walk: Walk, path: Path | str, *, title: str = "") -> Path:
     ax_a.set(xlabel=t_label, ylabel="angle [rad]", title="angles")
     ax_r.set(xlabel=t_label, ylabel=f"angular rate [{rate_unit}]", title="angular rates")
     ax_c.set(xlabel="angle [rad]", ylabel=f"angular rate [{rate_unit}]", title="limit cycles")
-    hv = _hip_velocity(model, walk)
+    hv = hip_velocity(model, walk)
     if hv is not None:
         t, v = hv
         ax_v.plot(t, v[:, 0], label="along slope")
@@ -125,4 +128,4 @@ def plot_walk(model, walk: Walk, path: Path | str, *, title: str = "") -> Path:
     return path
 
 
-__all__ = ["leg_series", "plot_walk"]
+__all__ = ["hip_velocity", "leg_series", "plot_walk"]

@@ -191,7 +191,7 @@ def margins_figure(margins: Sequence[Mapping]) -> bytes:
 def walk_figure(model, walk, title: str) -> bytes:
     """Angles, rates, limit cycles (angle vs rate) and hip velocity of a recorded walk
     (:class:`pipeline.dynamics.gait.Walk`); outer leg blue, inner orange, shank dashed."""
-    from pipeline.dynamics.plots import _hip_velocity, leg_series
+    from pipeline.dynamics.plots import hip_velocity, leg_series
 
     series = leg_series(model, walk)
     fig, axes = plt.subplots(2, 2, figsize=(10, 6.6))
@@ -205,7 +205,7 @@ def walk_figure(model, walk, title: str) -> bytes:
     ax_a.set(xlabel="time [s]", ylabel="angle [rad]", title="angles")
     ax_r.set(xlabel="time [s]", ylabel="angular rate [rad/s]", title="angular rates")
     ax_c.set(xlabel="angle [rad]", ylabel="angular rate [rad/s]", title="limit cycles")
-    hv = _hip_velocity(model, walk)
+    hv = hip_velocity(model, walk)
     if hv is not None:
         t, v = hv
         ax_v.plot(t, v[:, 0], color="k", lw=1.1, label="along slope")
