@@ -23,11 +23,15 @@ from pathlib import Path
 
 import numpy as np
 from numba import njit
+from scipy.integrate import solve_ivp
 
+from pipeline.design.build import compute
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.gait import find_gait
+from pipeline.dynamics.kneed import KneedOptions, KneedWalker
 from pipeline.dynamics.numerics import bdf
 from pipeline.dynamics.numerics import dopri5 as dopri
-from pipeline.dynamics import kneed_eom as E
-from pipeline.dynamics.kneed import KneedOptions
+from pipeline.stability.maps import KneedSpec
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 
@@ -43,11 +47,6 @@ def _counting_rhs(t, y, p, mode, kp, out):
 
 def knee_phase():
     """Arguments of the stiff phase call (as the ``knee_phase`` fixture of tests/test_bdf.py)."""
-    from pipeline.design.build import compute
-    from pipeline.stability.maps import KneedSpec
-    from pipeline.dynamics.gait import find_gait
-    from pipeline.dynamics.kneed import KneedWalker
-
     r = compute(BOM, progress=False)
     spec = KneedSpec(r.derivation.walker)
     m = KneedWalker(r.derivation.walker)     # the engine's defaults: DOPRI5 throughout
@@ -97,7 +96,6 @@ def main(argv=None) -> int:
         print(f"{name:12s} {ms:8.3f} {out[7]:6d} {int(kpc[-1]):6d} {out[1]:5d} "
               f"{out[2] - t0:12.9f} {dt:9.2e} {dy:10.2e}")
 
-    from scipy.integrate import solve_ivp
 
     def fun(t, y):
         o = np.empty(E.NY)

@@ -16,6 +16,7 @@ import time
 import numpy as np
 
 from pipeline.model import thesis_nominal
+from pipeline.dynamics.gait import find_gait
 from pipeline.dynamics.kneed import KneedWalker
 
 
@@ -55,8 +56,6 @@ def main(argv=None) -> int:
 
 def _fixed_points(P) -> bool:
     """Warm-started fixed point (fast engine) and fast vs reference fixed points."""
-    from pipeline.dynamics.gait import find_gait
-
     fast = KneedWalker(P, engine="fast")
     s0, s1 = math.radians(-2.0), math.radians(-2.1)
     g0 = find_gait(fast, s0, fast.default_guess(s0))

@@ -30,8 +30,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from pipeline.stability.maps import (KneedSpec, MapOptions, SeedJob, classify_slopes, run_seed,  # noqa: E402
-                           seed_order)
+from pipeline.design.build import compute  # noqa: E402
+from pipeline.dynamics.gait import find_gait, local_stride_map, stride_map  # noqa: E402
+from pipeline.model import thesis_nominal  # noqa: E402
+from pipeline.stability.maps import (KneedSpec, MapOptions, SeedJob, classify_slopes,  # noqa: E402
+                                     compute_maps, make_executor, requests_from_targets,
+                                     run_seed, seed_order)
 
 
 def _sample(slopes_all, walk, n):
@@ -53,11 +57,9 @@ def _best_ms(f, n=40, repeat=9):
 
 def _stride_times(spec, slope):
     """(stride, replay, recording) [ms] at the fast engine's fixed point at ``slope``."""
-    from pipeline.stability.maps import _solve
-    from pipeline.dynamics.gait import local_stride_map, stride_map
-
     model = spec.model()
-    g = _solve(model, slope, spec.guess(slope))
+    g = find_gait(model, slope, spec.guess(slope), settle_steps=0, try_period_two=False,
+                  central=False)
     if not g.walks:
         return None
     x = np.asarray(g.state)
@@ -91,11 +93,9 @@ def main() -> int:
     ap.add_argument("--stride-deg", type=float, default=-3.5,
                     help="incline of the stride timing (default -3.5)")
     a = ap.parse_args()
-    from pipeline.design.build import compute
     r = compute(Path("bom"), progress=False)
     targets = r.bom.targets
     if a.nominal:
-        from pipeline.model import thesis_nominal
         walker, walk = thesis_nominal(), (math.radians(-1.5), math.radians(-2.5))
     else:
         walker, walk = r.derivation.walker, targets.walk_incline_rad
@@ -121,14 +121,12 @@ def main() -> int:
         same = out["fast"][2] == out["reference"][2]
         print(f"fast / reference speed ratio: {ratio:.1f}x; identical walk/fall labels: "
               f"{same}; identical labels: {out['fast'][1] == out['reference'][1]}")
-    from pipeline.stability.maps import requests_from_targets
     spec = KneedSpec(walker)
     reqs = requests_from_targets(spec, targets, opts)
     full = sum(len(q.axis.values) * len(q.slopes) for q in reqs)
     print(f"full map set: {len(reqs)} maps, {full} cells; at the sample rate on {a.jobs} "
           f"processes: {full / (rate * a.jobs) / 60:.1f} min")
     if a.map or a.all:
-        from pipeline.stability.maps import compute_maps, make_executor
         names = None if a.all else [a.param]
         qs = requests_from_targets(spec, targets, opts, names)
         t0 = time.perf_counter()

@@ -55,6 +55,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 ROOT = Path(__file__).resolve().parents[1]
 if str(ROOT) not in sys.path:
@@ -99,8 +100,6 @@ QUICK_CASES = ("nominal", "nominal_printed_arc", "design_printed_arc")
 def base_params(kind: str) -> PlanarWalker:
     if kind == "nominal":
         return thesis_nominal()
-    import yaml
-
     with open(ROOT / "generated" / "params.yaml") as fh:
         return PlanarWalker.from_params_dict(yaml.safe_load(fh))
 

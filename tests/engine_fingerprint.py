@@ -23,6 +23,14 @@ ROOT = Path(__file__).resolve().parents[1]
 GOLDEN = ROOT / "tests" / "data" / "engine_fingerprint.json"
 sys.path.insert(0, str(ROOT))
 
+from pipeline.dynamics import kneed, simplest  # noqa: E402
+from pipeline.dynamics.gait import find_gait  # noqa: E402
+from pipeline.dynamics.kneed import KneedWalker, table_3_1_state  # noqa: E402
+from pipeline.dynamics.simplest import GARCIA_GAMMA, GARCIA_LONG, SimplestWalker  # noqa: E402
+from pipeline.model import thesis_nominal  # noqa: E402
+from pipeline.stability import maps  # noqa: E402
+from pipeline.stability.maps import KneedSpec, MapOptions, classify_slopes  # noqa: E402
+
 # (name, KneedWalker keyword options, engine, slope [deg], asymmetric walker, start)
 KNEED_CASES = (
     ("unilateral -3", {}, "fast", -3.0, False, "guess"),
@@ -42,8 +50,6 @@ METRICS = ("step_length", "knee_strike_time", "peak_knee_torque", "min_clearance
 
 
 def _walker(asymmetric: bool):
-    from pipeline.model import thesis_nominal
-
     w = thesis_nominal().with_values({"foot_arc": 0.5})   # the printed arc (guess tables)
     return w.with_values({"outer.m_U": w.outer.m_U + 0.03}) if asymmetric else w
 
@@ -56,8 +62,6 @@ def kneed_steps(inputs: dict | None = None, extra_options: dict | None = None) -
     """Each case's step: {name: {x0, outcome, x_next, t_step, metrics}}; ``inputs`` gives
     the stored start states (else they are made from the guess / Table 3-1);
     ``extra_options``: KneedOptions overrides for every case (to test the guard)."""
-    from pipeline.dynamics.kneed import KneedWalker, table_3_1_state
-
     out = {}
     for name, opts, engine, deg, asym, start in KNEED_CASES:
         m = KneedWalker(_walker(asym), engine=engine, **{**opts, **(extra_options or {})})
@@ -76,8 +80,6 @@ def kneed_steps(inputs: dict | None = None, extra_options: dict | None = None) -
 
 
 def simplest_step() -> dict:
-    from pipeline.dynamics.simplest import GARCIA_GAMMA, GARCIA_LONG, SimplestWalker
-
     r = SimplestWalker().step(np.array(GARCIA_LONG), GARCIA_GAMMA)
     return {"outcome": r.outcome.value, "x_next": np.asarray(r.x_next).tolist(),
             "t_step": _num(r.t_step)}
@@ -85,9 +87,6 @@ def simplest_step() -> dict:
 
 def map_column() -> dict:
     """One column of cells of the nominal walker (fast engine), seeded at -3°."""
-    from pipeline.stability.maps import KneedSpec, MapOptions, classify_slopes
-    from pipeline.dynamics.gait import find_gait
-
     spec = KneedSpec(_walker(False))
     m = spec.model()
     slopes = tuple(math.radians(d) for d in MAP_SLOPES_DEG)
@@ -104,11 +103,8 @@ def map_column() -> dict:
 
 
 def versions() -> dict:
-    from pipeline.stability.maps import MAPS_VERSION
-    from pipeline.dynamics import kneed, simplest
-
     return {"kneed_engine": kneed.ENGINE_VERSION, "simplest_engine": simplest.ENGINE_VERSION,
-            "maps": MAPS_VERSION}
+            "maps": maps.MAPS_VERSION}
 
 
 def fingerprint(inputs: dict | None = None) -> dict:

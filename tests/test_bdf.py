@@ -15,9 +15,13 @@ from numba import njit
 from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.gait import find_gait
+from pipeline.dynamics.kneed import KneedOptions, KneedWalker
 from pipeline.dynamics.numerics import bdf
 from pipeline.dynamics.numerics.dopri5 import (STATUS_EVENT, STATUS_HMIN, STATUS_MAXSTEPS,
-                                       STATUS_NONFINITE, STATUS_TEND)
+                                               STATUS_NONFINITE, STATUS_TEND)
+from pipeline.stability.maps import KneedSpec
 
 # -- a linear stiff system y' = A y (eigenvalues -6000, -1 ± 5i) ------------------------
 
@@ -209,11 +213,6 @@ def test_blowup_terminates():
 def knee_phase(built):
     """Arguments of the 4th phase integration of one outer-stance step at a -3° slope
     (the design's gait; ``KneedWalker.phase_calls``)."""
-    from pipeline.stability.maps import KneedSpec
-    from pipeline.dynamics import kneed_eom as E
-    from pipeline.dynamics.gait import find_gait
-    from pipeline.dynamics.kneed import KneedWalker
-
     spec = KneedSpec(built.derivation.walker)
     m = KneedWalker(built.derivation.walker)      # the engine's defaults: DOPRI5 throughout
     s = math.radians(-3.0)
@@ -229,8 +228,6 @@ def knee_phase(built):
 
 
 def test_walker_knee_phase_matches_dopri5(knee_phase):
-    from pipeline.dynamics import kneed_eom as E
-
     rb = E.integrate_stiff(*knee_phase)
     rd = E.integrate_fast(*knee_phase)
     assert rd[0] == STATUS_EVENT
@@ -240,7 +237,7 @@ def test_walker_knee_phase_matches_dopri5(knee_phase):
     fin = np.isfinite(rd[4])
     np.testing.assert_array_equal(np.isfinite(rb[4]), fin)
     assert np.max(np.abs(rb[4][fin] - rd[4][fin]), initial=0.0) < 1e-6
-    # the point of the exercise: the stiff mode no longer limits the step
+    # the point of the BDF: the stiff mode does not limit its step
     assert rb[7] < 0.6 * rd[7]
 
 
@@ -249,8 +246,6 @@ def test_weighting_the_stop_rate_keeps_the_phase_and_saves_steps(knee_phase):
     stiff phase: the same event, time and state as with equal weights to ~1e-9, and the
     step nears the stability limit (−6100 1/s: h ≤ 3.3/6100 s) instead of the error
     estimate's."""
-    from pipeline.dynamics import kneed_eom as E
-
     w = np.ones(E.NY)
     w[11] = 30.0
     rd = E.integrate_fast(*knee_phase)
@@ -264,9 +259,6 @@ def test_weighting_the_stop_rate_keeps_the_phase_and_saves_steps(knee_phase):
 
 def test_walker_step_with_the_stiff_option_matches(built):
     """``KneedOptions(stiff_bdf=True)``: same outcome, next state and step time as DOPRI5."""
-    from pipeline.dynamics.gait import find_gait
-    from pipeline.dynamics.kneed import KneedOptions, KneedWalker
-
     w = built.derivation.walker
     s = math.radians(-3.0)
     ref = KneedWalker(w)

@@ -1,14 +1,15 @@
-"""``pdw gait`` / ``pdw simulate`` on the reduced models (and kneed if it is available)."""
+"""``pdw gait`` / ``pdw simulate`` on the reduced models and the kneed walker."""
 
-import importlib.util
 import json
+import math
+from dataclasses import fields
 
 import pytest
+import yaml
 
 from pipeline.cli import main
 from pipeline.dynamics.simplest import GARCIA_LONG
-
-HAS_KNEED = importlib.util.find_spec("pipeline.dynamics.kneed") is not None
+from pipeline.model import PlanarLeg, thesis_nominal
 
 
 def run(capsys, *argv):
@@ -87,23 +88,14 @@ def test_simulate_writes_plot_and_steps(capsys, tmp_path):
     assert rc == 1 and d["outcome"] == "fall" and d["steps"][0]["outcome"] == "fall"
 
 
-@pytest.mark.skipif(not HAS_KNEED, reason="kneed model not available")
 def test_kneed_rejects_unknown_parameter(capsys):
     rc, _, err = run(capsys, "gait", "--model", "kneed", "--slope-deg", "-3", "--set", "m_X=1")
     assert rc == 2 and "unknown parameter" in err
 
 
-@pytest.mark.skipif(not HAS_KNEED, reason="kneed model not available")
 def test_kneed_heel_strike_conventions(capsys, tmp_path):
     """The thesis's bilateral impact reproduces Table 3-1 (trailing knee folding at about
     -5 rad/s near -1.4 deg); the default physical one is a different, slower-folding gait."""
-    import math
-    from dataclasses import fields
-
-    import yaml
-
-    from pipeline.model import PlanarLeg, thesis_nominal
-
     P = thesis_nominal()
     leg = {f.name: getattr(P.outer, f.name) for f in fields(PlanarLeg)}
     path = tmp_path / "nominal.yaml"

@@ -10,6 +10,11 @@ import json
 import pytest
 
 import engine_fingerprint as F
+from conftest import BOM
+from pipeline.design.build import compute
+from pipeline.dynamics import kneed
+from pipeline.model import thesis_nominal
+from pipeline.stability import maps
 
 BUMP = ("behaviour changed without a version bump: bump {what} (this invalidates the "
         "committed maps: recompute them, README 'Maps'), then rewrite the fingerprint: "
@@ -52,8 +57,9 @@ def test_map_classification_matches_its_version(golden):
 
 
 def test_guard_sees_a_change_of_the_error_control(golden):
-    """Equal error weights in the stiff phase (an earlier engine) change no outcome and
-    move the end states only by about 1e-8, but the RK step counts by +20 … +80 %."""
+    """Equal error weights in the stiff phase (``stop_rate_tol_factor`` 1) change no
+    outcome and move the end states only by about 1e-8, but the RK step counts by
+    +20 … +80 %."""
     inputs = {k: v["x0"] for k, v in golden["kneed"].items()}
     cur = F.kneed_steps(inputs, {"stop_rate_tol_factor": 1.0})
     diff = F.compare_kneed(golden["kneed"], cur)
@@ -73,10 +79,6 @@ def test_guard_tolerates_last_bit_noise(golden):
 
 
 def test_map_key_follows_the_versions_not_the_source(monkeypatch):
-    from pipeline.stability import maps
-    from pipeline.model import thesis_nominal
-    from pipeline.dynamics import kneed
-
     spec = maps.KneedSpec(thesis_nominal())
     opts = maps.MapOptions()
     req = _request(spec, opts)
@@ -89,9 +91,5 @@ def test_map_key_follows_the_versions_not_the_source(monkeypatch):
 
 
 def _request(spec, opts):
-    from pipeline.design.build import compute
-    from pipeline.stability.maps import requests_from_targets
-    from conftest import BOM
-
     targets = compute(BOM, progress=False).bom.targets
-    return requests_from_targets(spec, targets, opts, ["k"])[0]
+    return maps.requests_from_targets(spec, targets, opts, ["k"])[0]

@@ -5,10 +5,12 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.dynamics.gait import (NewtonStop, continue_in_parameter,
-                                  continue_in_slope, find_gait, find_period_two,
-                                  find_slope_range, newton_fixed_point, stride_map, walks)
-from pipeline.dynamics.outcomes import Outcome, StepResult
+from pipeline.dynamics.gait import (Gait, NewtonStop, continuation, continue_in_parameter,
+                                    continue_in_slope, fd_rel_step, find_gait,
+                                    find_period_two, find_slope_range, floquet, map_jacobian,
+                                    newton_fixed_point, stride_map, walks)
+from pipeline.dynamics.outcomes import FAILURES, Outcome, StepResult
+from pipeline.stability.maps import KneedSpec
 
 
 class Linear:
@@ -269,7 +271,6 @@ def test_newton_and_find_gait_stall_at_a_declared_map_noise():
 
 
 def test_forward_difference_multipliers_match_central():
-    from pipeline.dynamics.gait import floquet
     A = np.array([[0.4, 0.2], [-0.1, 0.3]])
     m = Quadratic(A)
     xs = m.xstar(0.0)
@@ -297,8 +298,6 @@ class Overriding(Linear):
 
 
 def test_jacobian_skips_the_inputs_a_model_ignores():
-    from pipeline.dynamics.gait import map_jacobian
-
     A = np.array([[0.4, 0.3], [0.2, -0.1]])
     m = Overriding(A)
     x = np.array([0.3, 0.7])
@@ -311,13 +310,9 @@ def test_jacobian_skips_the_inputs_a_model_ignores():
 
 def test_kneed_walker_ignores_the_inputs_it_declares(built):
     """The declaration is true: perturbing θ̇sK (index 5) does not change the step."""
-    import math as _m
-
-    from pipeline.stability.maps import KneedSpec
-
     spec = KneedSpec(built.derivation.walker)
     m = spec.model()
-    s = _m.radians(-3.0)
+    s = math.radians(-3.0)
     x = spec.guess(s)
     a = m.step(x, s).x_next
     for j in m.ignored_inputs:
@@ -334,8 +329,6 @@ def test_kneed_walker_ignores_the_inputs_it_declares(built):
 def test_continuation_predictor_is_exact_on_a_cubic_branch():
     """The predictor extrapolates the cubic through the last four points: on a branch
     x(v) = (v³, −v) the guesses from the fifth value on are exact."""
-    from pipeline.dynamics.gait import Gait, continuation
-
     guesses = []
 
     def solve(v, guess):
@@ -355,8 +348,6 @@ def test_continuation_predictor_is_exact_on_a_cubic_branch():
 @pytest.mark.parametrize("noise, step", [(None, 3e-7), (1e-11, 1e-6), (1e-9, 1e-5),
                                          (3e-9, 3e-5), (1e-7, 1e-4)])
 def test_fd_rel_step_follows_the_declared_map_noise(noise, step):
-    from pipeline.dynamics.gait import fd_rel_step
-
     m = Linear(A)
     if noise is not None:
         m.map_noise = noise
@@ -367,8 +358,6 @@ def test_default_jacobian_step_is_the_noise_aware_one():
     """map_jacobian's default step is fd_rel_step: on a map with a kink-free quadratic
     term the forward-difference error is the step times the curvature, so the default
     shows in the result."""
-    from pipeline.dynamics.gait import map_jacobian
-
     class Quad(Linear):
         map_noise = 1e-8           # -> step 1e-4
 
@@ -386,8 +375,6 @@ def test_default_jacobian_step_is_the_noise_aware_one():
 def test_one_outcome_enum_names_failures_and_walking_apart():
     """Every step failure is ``failed`` and never ``walks``; only a found gait or a walking
     map cell ``walks``; the values are unique (they are what the JSON outputs hold)."""
-    from pipeline.dynamics.outcomes import FAILURES
-
     assert {o for o in Outcome if o.walks} == {Outcome.CONVERGED, Outcome.PERIOD_TWO,
                                                Outcome.WALKS}
     assert {o for o in Outcome if o.failed} == set(FAILURES)

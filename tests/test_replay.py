@@ -16,9 +16,13 @@ import numpy as np
 import pytest
 from numba import njit
 
+from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.gait import find_gait
+from pipeline.dynamics.kneed import stop_rate
 from pipeline.dynamics.numerics import bdf
 from pipeline.dynamics.numerics import dopri5 as dopri
 from pipeline.dynamics.numerics.dopri5 import STATUS_EVENT
+from pipeline.stability.maps import KneedSpec
 
 # -- a system with a closed-form event map -------------------------------------------------
 # y0' = -a y0; y1' = -6000 (y1 - y0) (stiff); y2' = -1; y3' = y4, y4' = -w² y3.
@@ -165,9 +169,6 @@ def test_replay_fails_cleanly_without_a_root():
 
 @pytest.fixture(scope="module")
 def design_gait(built):
-    from pipeline.stability.maps import KneedSpec
-    from pipeline.dynamics.gait import find_gait
-
     spec = KneedSpec(built.derivation.walker)
     s = math.radians(-3.0)
     g = find_gait(spec.model(), s, spec.guess(s), central=False)
@@ -177,8 +178,6 @@ def design_gait(built):
 
 @pytest.mark.parametrize("options", [{"stiff_bdf": False, "rtol": 1e-9, "atol": 1e-11}, {}])
 def test_kneed_replay_reproduces_the_step_and_is_smooth(design_gait, options):
-    from pipeline.stability.maps import KneedSpec
-
     spec, s, g = design_gait
     m = KneedSpec(spec.walker, options=options).model()
     for stance in ("outer", "inner"):
@@ -210,10 +209,9 @@ def test_kneed_replay_refuses_a_step_that_decides_differently(design_gait):
 
 
 def test_kneed_phase_ends_lie_on_their_events_root(design_gait):
-    """Every phase of a BDF step ends on the root of the event that ended it (regression:
-    an Illinois iterate that hit the root exactly used to return the step's end)."""
-    from pipeline.dynamics import kneed_eom as E
-
+    """Every phase of a BDF step ends on the root of the event that ended it (also when
+    an Illinois iterate hits the root exactly: the event is there, not at the step's
+    end)."""
     spec, s, g = design_gait
     m = spec.model()
     assert m.options.stiff_bdf
@@ -249,9 +247,6 @@ def test_replayed_multipliers_match_the_strict_engine(built, deg):
     differences of its replay (which match the reference engine's: 0.157687 at -3.5°,
     docs/kneed_model.md), also at -3.5° where two multipliers are about to collide and
     max |λ| is ill-conditioned (forward differences of the DOPRI5 map gave 0.190)."""
-    from pipeline.stability.maps import KneedSpec
-    from pipeline.dynamics.gait import find_gait
-
     spec = KneedSpec(built.derivation.walker)
     s = math.radians(deg)
     g = find_gait(spec.model(), s, spec.guess(s), central=False)
@@ -270,9 +265,6 @@ def test_stop_rate_is_the_damping_over_the_constrained_knee_inertia(design_gait)
     1 / I_eff = e5ᵀ (M⁻¹ − M⁻¹Gᵀ (G M⁻¹ Gᵀ)⁻¹ G M⁻¹) e5 (stance foot rolling, stance knee
     held), at the state where the swing knee strikes its stop, up to the velocity
     terms' share."""
-    from pipeline.dynamics import kneed_eom as E
-    from pipeline.dynamics.kneed import stop_rate
-
     spec, s, g = design_gait
     m = spec.model()
     starts = []

@@ -13,6 +13,13 @@ stability; they are still reported as ``trivial_eigenvalues``.
 
 Times and lengths are in the model's units (s and m, or dimensionless for the simplest
 walker: ``model.time_unit``).
+
+Modules: the stride map and its Jacobian (:mod:`pipeline.dynamics.gait_map`), Newton with
+Broyden updates (:mod:`~pipeline.dynamics.gait_newton`), Floquet multipliers
+(:mod:`~pipeline.dynamics.gait_floquet`), gait searches at one slope
+(:mod:`~pipeline.dynamics.gait_search`), continuation (:mod:`~pipeline.dynamics
+.gait_continuation`) and forward walks (:mod:`~pipeline.dynamics.gait_walk`); their
+public names are importable from here.
 """
 
 from pipeline.dynamics.gait_continuation import (Continuation, SlopeRange, continuation,

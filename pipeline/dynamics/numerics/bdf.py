@@ -15,6 +15,16 @@ step its end time, its number of Newton corrections and the LU they used);
 recorded event's root on the last step's dense output: a smooth function of the start
 (the adaptive BDF's own map jumps with its Newton and order decisions).
 
+Code: :func:`integrate` is the step loop. A step is the predictor (:func:`_predict`), the
+Newton corrector (:func:`_correct`: :func:`_newton` with the LU of I − c J from
+:func:`_newton_matrix` and :mod:`~pipeline.dynamics.numerics.lu`, and on a failure the
+finite-difference Jacobian :func:`_num_jac`), error control (:func:`_error_norm`, the
+rejection factor, :func:`_rescale` of the differences), event location on the accepted
+step (:func:`_locate_events`) and, after ``k + 1`` equal steps, the order and step-size
+selection (:func:`_select_order`); the first step size is :func:`_initial_step`'s. The
+functions that call ``rhs``/``mon`` or another file's functions are templates compiled
+per (rhs, mon) pair by :func:`bind`.
+
 What is scipy's
 ---------------
 The stepping algorithm is a faithful port of :class:`scipy.integrate.BDF`
