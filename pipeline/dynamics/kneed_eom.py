@@ -337,6 +337,7 @@ def _compile_fast(template, **callees):
 _GENERATED_PY = {n: getattr(_gen, n) for n in GENERATED_NAMES}
 _GENERATED_FAST = {n: njit(cache=True)(f) for n, f in _GENERATED_PY.items()}
 
+
 def _bind_python(template, **callees):
     return bind_globals(template, stack_f8=py_stack_f8, stack_i8=py_stack_i8,
                         carray=py_carray, **callees)
