@@ -1,7 +1,7 @@
 """Incline range of the nominal kneed walker with the thesis's bilateral heel strike (the
-source of ``kneed_guesses.BILATERAL_STATES``): continuation in slope (0.1° steps, 0 … −6°) from its
-−2° fixed point (``find_slope_range``). Prints each slope's outcome, max|λ|,
-step period/length and the fixed point. Run: ``python benchmarks/kneed_slope_range.py
+source of ``kneed_guesses.BILATERAL_STATES``): continuation in slope (0.1° steps,
+0 … −6°) from its −2° fixed point (``find_slope_range``). Prints each slope's outcome,
+max|λ|, step period/length and the fixed point. Run: ``python benchmarks/kneed_slope_range.py
 [compliant|plastic]`` (about 1 min)."""
 
 import math

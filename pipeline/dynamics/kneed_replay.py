@@ -44,7 +44,8 @@ class PhaseTape:
 class StepTape:
     """What a fast-engine step decided (per phase: step sizes, BDF orders, Newton counts
     and LUs, the event that ended it), to replay the step from nearby section states
-    (:meth:`pipeline.dynamics.kneed.KneedWalker.replayer`). ``replaying`` False records, True replays."""
+    (:meth:`pipeline.dynamics.kneed.KneedWalker.replayer`). ``replaying`` False records,
+    True replays."""
 
     phases: list = field(default_factory=list)
     replaying: bool = False

@@ -885,10 +885,10 @@ def bind(rhs, mon, tag: str):
         return specialise(template, f"bdf_{tag}", **callees)
 
     num_jac = compile_(_num_jac, rhs=rhs)
-    newton = compile_(_newton, rhs=rhs)
-    correct = compile_(_correct, rhs=rhs, _num_jac=num_jac, _newton=newton,
+    correct = compile_(_correct, rhs=rhs, _num_jac=num_jac,
+                       _newton=compile_(_newton, rhs=rhs),
                        _newton_matrix=compile_(_newton_matrix))
-    model = dict(rhs=rhs, mon=mon)
-    return (compile_(integrate, **model, _initial_step=compile_(_initial_step, rhs=rhs),
-                     _num_jac=num_jac, _correct=correct, _locate_events=compile_(_locate_events, mon=mon)),
-            compile_(replay, **model))
+    integrate_ = compile_(integrate, rhs=rhs, mon=mon, _num_jac=num_jac, _correct=correct,
+                          _initial_step=compile_(_initial_step, rhs=rhs),
+                          _locate_events=compile_(_locate_events, mon=mon))
+    return integrate_, compile_(replay, rhs=rhs, mon=mon)
