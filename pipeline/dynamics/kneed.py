@@ -130,10 +130,8 @@ from pipeline.dynamics.kneed_replay import StepTape
 from pipeline.dynamics.numerics.dopri5 import MASK_GRAZE, STATUS_EVENT, STATUS_TEND, all_finite
 from pipeline.dynamics.outcomes import Outcome, StepResult, Trajectory
 
+# Behaviour version of a step (both engines): keys the maps' cache; tests/test_engine_version.py
 ENGINE_VERSION = 4
-"""Behaviour version of a step (both engines, their integrators and outcomes): bump it
-when a step's result changes (tests/test_engine_version.py); it keys the maps' cache
-(pipeline.stability.maps.map_key)."""
 
 __all__ = ["ENGINE_VERSION", "Engine", "HeelStrike", "KneeModel", "KneedOptions",
            "KneedWalker", "LEG_FIELDS", "Q_NAMES", "STATE_NAMES", "StepTape", "leg_vector",
