@@ -27,6 +27,7 @@ def inline_labels():
     return labels
 
 
+@pytest.mark.slow
 def test_local_process_pool_same_labels(inline_labels):
     with LocalExecutor(2) as ex:
         assert _labels(ex) == inline_labels

@@ -211,6 +211,7 @@ def test_stale_map_is_shown_but_the_margins_are_the_gates(built, check, tmp_path
     assert rep.data["maps"]["design_range_deg"] is None   # no fresh map
 
 
+@pytest.mark.slow
 def test_stress_rows_and_table_4_1_come_from_stress_json(built, check, tmp_path):
     """stress.json in pipeline/strength/stress.py's layout; the thesis column and Table 4-1
     are its rows' thesis_mpa; the field picture it lists is shown."""

@@ -231,6 +231,7 @@ fea:
 """
 
 
+@pytest.mark.slow
 def test_worker_processes_and_the_cache_give_the_uncached_serial_result(tmp_path):
     design = design_of(copy_bom(tmp_path, TWO_TPU))
     parallel = stress.run(design, jobs=2)          # both cases pending: two workers
