@@ -34,7 +34,7 @@ stress: $(STAMP)
 compare3d: $(STAMP)
 	$(BIN)/pdw compare3d
 
-# `make test`: the fast tier (every test not marked slow, about 2 min on 2 cores);
+# `make test`: the fast tier (every test not marked slow, under 2 min on 2 idle cores);
 # `make test-all`: every test (CI). pytest exits 5 when it collected no test: that is a
 # failure here, not a pass.
 PYTEST = rc=0; $(BIN)/python -m pytest -q $(1) $(PYTEST_ARGS) || rc=$$?; \
