@@ -1,4 +1,5 @@
-"""pipeline/core: the content-addressed Store, cache digests and atomic writes."""
+"""pipeline/core: the content-addressed Store, cache digests, atomic writes and the YAML
+source with its line map."""
 
 from __future__ import annotations
 
@@ -11,6 +12,7 @@ import pytest
 from pipeline.core.atomic import dumps_json, staged_outputs, write_bytes
 from pipeline.core.cache import digest, jsonable
 from pipeline.core.store import CACHE_ENV, Store, default_root
+from pipeline.core.yamlsrc import format_path, load_yaml_source
 
 
 @dataclass(frozen=True)
@@ -103,3 +105,30 @@ def test_staged_outputs_write_nothing_on_error(tmp_path):
 def test_dumps_json_rejects_nan():
     with pytest.raises(ValueError):
         dumps_json({"x": math.nan})
+
+
+# --- YAML source -----------------------------------------------------------------------
+
+def test_yaml_source_keeps_the_line_of_every_key(tmp_path):
+    p = tmp_path / "a.yaml"
+    p.write_text("parts:\n  shaft:\n    mass_g: 12\n    bores: [1, 2]\n")
+    src = load_yaml_source(p, "a.yaml")
+    assert src.problems == [] and src.data == {"parts": {"shaft": {"mass_g": 12, "bores": [1, 2]}}}
+    assert src.line(("parts", "shaft", "mass_g")) == 3
+    assert src.line(("parts", "shaft", "missing")) == 2       # nearest parent
+    assert format_path(("parts", "shaft", "bores", 1)) == "parts.shaft.bores[1]"
+    assert format_path(()) == "<document>"
+
+
+def test_yaml_source_collects_problems_with_file_and_line(tmp_path):
+    p = tmp_path / "b.yaml"
+    p.write_text("a: 1\nb: !!python/object:os.system x\na: 2\n")
+    src = load_yaml_source(p, "b.yaml")
+    # a Python tag builds nothing: the value is None and the problem names its line
+    assert src.data["b"] is None
+    assert src.problems[0].startswith("b.yaml:2: b: value cannot be read"), src.problems
+    assert "b.yaml:3: a: duplicate key (first at line 1)" in src.problems
+    bad = tmp_path / "c.yaml"
+    bad.write_bytes(b"a: [1, 2\n")
+    (msg,) = load_yaml_source(bad, "c.yaml").problems
+    assert msg.startswith("c.yaml:") and "YAML syntax error" in msg
