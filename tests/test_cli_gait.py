@@ -1,11 +1,15 @@
-"""``pdw gait`` / ``pdw simulate`` on the reduced models (and kneed if it is available)."""
+"""``pdw gait`` / ``pdw simulate`` on the reduced models and the kneed walker."""
 
 import json
+import math
+from dataclasses import fields
 
 import pytest
+import yaml
 
 from pipeline.cli import main
 from pipeline.dynamics.simplest import GARCIA_LONG
+from pipeline.model import PlanarLeg, thesis_nominal
 
 
 def run(capsys, *argv):
@@ -92,13 +96,6 @@ def test_kneed_rejects_unknown_parameter(capsys):
 def test_kneed_heel_strike_conventions(capsys, tmp_path):
     """The thesis's bilateral impact reproduces Table 3-1 (trailing knee folding at about
     -5 rad/s near -1.4 deg); the default physical one is a different, slower-folding gait."""
-    import math
-    from dataclasses import fields
-
-    import yaml
-
-    from pipeline.model import PlanarLeg, thesis_nominal
-
     P = thesis_nominal()
     leg = {f.name: getattr(P.outer, f.name) for f in fields(PlanarLeg)}
     path = tmp_path / "nominal.yaml"

@@ -64,6 +64,9 @@ def leg_series(model, walk: Walk) -> dict[str, tuple[np.ndarray, np.ndarray, np.
 
 
 def hip_velocity(model, walk: Walk):
+    """``(t (n,), v (n, 2))`` over the walk: time and hip velocity (along, normal to the
+    slope) in the model's units (s, m/s), NaN-separated between steps; from the
+    trajectories' xH, yH rates, else the model's ``hip_velocity``; None without either."""
     if walk.trajectories and {"xH", "yH"} <= set(walk.trajectories[0].names):
         ix = walk.trajectories[0].names.index("xH")
         iy = walk.trajectories[0].names.index("yH")
@@ -125,4 +128,4 @@ def plot_walk(model, walk: Walk, path: Path | str, *, title: str = "") -> Path:
     return path
 
 
-__all__ = ["leg_series", "plot_walk"]
+__all__ = ["hip_velocity", "leg_series", "plot_walk"]
