@@ -35,3 +35,7 @@ map_incline_deg: {start: 0.0, stop: -6.0, step: -0.1}
 fall_load_factor: 3              # peak fall load = 3 x weight (thesis section 4.10.2)
 stress_safety_factor: 2          # required strength / peak von Mises stress (our choice)
 total_mass_kg: 3.7               # the as-built robot (thesis section 4.10.2)
+# The least acceptable probability that the robot as printed and assembled walks on every
+# required incline, under the tolerances of bom/tolerances.yaml (`pdw robust`; `pdw check`
+# fails when the whole 95 % interval lies below it). Our choice: nine builds in ten.
+min_walk_probability: 0.9

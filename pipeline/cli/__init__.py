@@ -6,11 +6,11 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pipeline.cli import gait, maps, parts, report, sim3d, stress
+from pipeline.cli import gait, maps, parts, report, robust, sim3d, stress
 from pipeline.core.errors import PdwError, ValidationError
 
 # The modules that define ``register(subparsers)``, in the order of ``pdw --help``.
-COMMAND_MODULES = (parts, gait, stress, maps, report, sim3d)
+COMMAND_MODULES = (parts, gait, stress, maps, robust, report, sim3d)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -337,6 +337,9 @@ class Targets:
     fall_load_factor: float
     stress_safety_factor: float
     total_mass_kg: float
+    # pdw robust: the least acceptable P(walk on every required incline) of the robot as
+    # printed under bom/tolerances.yaml (None: not gated)
+    min_walk_probability: float | None = None
 
     @property
     def walk_incline_rad(self) -> tuple[float, float]:
@@ -1090,7 +1093,8 @@ def _load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
 REQUIRED_TARGETS = ("m_U", "I_U", "L_U", "l_U", "m_B", "I_B", "L_B", "l_B", "l_BX", "k", "d",
                     "I_H", "M", "R", "eps")
 _TARGET_KEYS = ("parameters", "margin_fraction_of_range", "walk_incline_deg", "map_incline_deg",
-                "fall_load_factor", "stress_safety_factor", "total_mass_kg")
+                "fall_load_factor", "stress_safety_factor", "total_mass_kg",
+                "min_walk_probability")
 
 
 def _load_targets(src: YamlSource) -> Targets | None:
@@ -1177,10 +1181,15 @@ def _load_targets(src: YamlSource) -> Targets | None:
     fall = top.number("fall_load_factor", positive=True)
     sf = top.number("stress_safety_factor", lo=1.0, hi=100.0)
     total = top.number("total_mass_kg", positive=True)
+    # pdw robust's gate (optional)
+    p_walk = top.number("min_walk_probability", required=False, lo=0.0, hi=1.0, nullable=True)
+    if p_walk is None and top.has("min_walk_probability") and top.d["min_walk_probability"] is not None:
+        return None
     if not ok or None in (frac, walk, axis, fall, sf, total):
         return None
     return Targets(parameters=MappingProxyType(params), walk_incline_deg=walk, map_incline=axis,
-                   fall_load_factor=fall, stress_safety_factor=sf, total_mass_kg=total)
+                   fall_load_factor=fall, stress_safety_factor=sf, total_mass_kg=total,
+                   min_walk_probability=p_walk)
 
 
 # --------------------------------------------------------------------------- top level
