@@ -17,6 +17,7 @@ from pathlib import Path
 from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
 from pipeline.core.store import Store
+from pipeline.design.bom import load_bom
 from pipeline.design.build import compute
 from pipeline.design.tolerances import (default_tolerances_path, load_tolerances, parse_sigma,
                                         tolerance_model)
@@ -86,20 +87,20 @@ def _options(args) -> RobustOptions:
 
 def cmd_robust(args) -> int:
     opts = _options(args)
-    jobs = args.jobs or os.cpu_count() or 1
+    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     if jobs < 1:
         raise PdwError(f"--jobs must be >= 1, got {args.jobs}")
-    if not Path(args.bom).is_dir():
-        raise PdwError(f"BOM directory {args.bom} does not exist")
-    design = compute(Path(args.bom), progress=False)
     try:
-        sigma = parse_sigma(args.sigma or [], design.walker)
+        sigma = parse_sigma(args.sigma or [])
     except ValueError as e:
         raise PdwError(str(e)) from None
+    if not Path(args.bom).is_dir():
+        raise PdwError(f"BOM directory {args.bom} does not exist")
     tolerances = None
-    if not args.no_bom_tolerances:
+    if not args.no_bom_tolerances:   # validated before the (slower) build of the design
         path = args.tolerances or default_tolerances_path(args.bom)
-        tolerances = load_tolerances(path, design.bom)
+        tolerances = load_tolerances(path, load_bom(Path(args.bom)))
+    design = compute(Path(args.bom), progress=False)
     model = tolerance_model(design, tolerances, sigma)
     out = Path(args.out)
     store = Store("robust", root=None if args.no_cache else True)

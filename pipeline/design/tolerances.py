@@ -528,7 +528,7 @@ def load_tolerances(path: Path | str, bom: Bom) -> Tolerances:
 
 
 # --------------------------------------------------------------------------- planar --sigma
-def parse_sigma(items: Sequence[str], walker: PlanarWalker) -> list[tuple[str, float]]:
+def parse_sigma(items: Sequence[str]) -> list[tuple[str, float]]:
     """``["m_U=0.01", "outer.k=50"]`` → ``[("m_U", 0.01), ("outer.k", 50.0)]`` (SI
     standard deviations of planar parameters by their ``--set`` names).
 
@@ -569,7 +569,7 @@ def _planar_value(walker: PlanarWalker, name: str) -> float:
         return float(getattr(walker.leg(leg), p))
     if name in ("M", "I_H", "g"):
         return float(getattr(walker, name))
-    return float(getattr(walker.leg(LEG_NAMES[0]), name))
+    return float(np.mean([getattr(walker.leg(l), name) for l in LEG_NAMES]))  # as the maps
 
 
 def _planar_floor(walker: PlanarWalker, name: str) -> float | None:
@@ -709,6 +709,14 @@ class ToleranceModel:
         self._build_inputs()
         self._terms = self._build_terms()
         self.design_walker = self.walker(np.zeros(len(self.inputs)))
+        for name, sd in self.sigma:      # planar perturbations act after the BOM
+            spread = Spread(Distribution.NORMAL, sd, False, Correlation.BATCH,
+                            DEFAULT_TRUNCATE_SIGMA, "pdw robust --sigma", "--sigma")
+            self._add(f"sigma:{name}", InputKind.PLANAR, name, spread,
+                      _planar_value(self.design_walker, name),
+                      SPECS[name.partition(".")[2] or name].unit,
+                      _planar_floor(self.design_walker, name), 1,
+                      f"planar parameter {name} (--sigma, normal)")
 
     # -- inputs ------------------------------------------------------------------------
     def _add(self, name, kind, target, spread, nominal, unit, floor, copies, description
@@ -778,12 +786,6 @@ class ToleranceModel:
                 for i, pl in enumerate(seg.placements):
                     self._pieces[(seg_name, i)] = [_Piece(k, pl.quantity)
                                                    for k in range(len(pl.poses()))]
-        for name, sd in self.sigma:
-            spread = Spread(Distribution.NORMAL, sd, False, Correlation.BATCH,
-                            DEFAULT_TRUNCATE_SIGMA, "pdw robust --sigma", "--sigma")
-            self._add(f"sigma:{name}", InputKind.PLANAR, name, spread, float("nan"),
-                      SPECS[name.partition(".")[2] or name].unit, None,
-                      1, f"planar parameter {name} (--sigma, normal)")
 
     def _line_pieces(self, seg_name: SegmentName, seg, i: int, pl: Placement,
                      batch: dict, placed: Mapping[str, int]) -> list[_Piece]:
