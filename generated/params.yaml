@@ -346,4 +346,4 @@ hip_com:
   - 0.0
   unit: m
   note: hip CoM in the hip frame; the planar model puts M on the hip axis
-bom_sha256: c7154568e5142c21b17da4513f062832b2f8a18534ee37b79030ac4dc3bd56b1
+bom_sha256: 37ae4df048e65841f0efa4981b7e79fb518c79f035d0794c9f359199d7bc07e6

@@ -75,8 +75,9 @@ class LinearToy:
 
 def exact_probability(a1, a2, t, trunc=3.0):
     """P(a1 Z1 + a2 Z2 < t) for independent standard normals truncated at +-trunc."""
-    f = lambda z: truncnorm.pdf(z, -trunc, trunc) * truncnorm.cdf((t - a1 * z) / a2, -trunc,  # noqa: E731
-                                                                   trunc)
+    def f(z):
+        return truncnorm.pdf(z, -trunc, trunc) * truncnorm.cdf((t - a1 * z) / a2, -trunc, trunc)
+
     return integrate.quad(f, -trunc, trunc, epsabs=1e-12)[0]
 
 
@@ -297,7 +298,8 @@ def test_a_raised_knee_stop_is_classified_from_guesses_moved_with_it(built, targ
     j = 1
     x = clf.design_states[j]
     shift = knee_stop_shift(model.state_names, built.walker.to_flat(), flat)
-    assert shift[1] == shift[3] == pytest.approx(math.radians(0.4)) and shift.sum() == shift[1] + shift[3]
+    assert shift[1] == shift[3] == pytest.approx(math.radians(0.4))
+    assert shift.sum() == shift[1] + shift[3]
     g = guess_at_stops(dmodel, model, x, required[j], shift)
     assert trailing_clearance(model, g, required[j]) == pytest.approx(
         trailing_clearance(dmodel, x, required[j]), abs=1e-9)
@@ -380,7 +382,8 @@ def test_bad_tolerances_file_exits_2_with_file_line_key(tmp_path, capsys):
     out = tmp_path / "out"
     rc, _, err = _run(capsys, "--out", str(out), "--no-cache", "--tolerances", str(bad))
     assert rc == 2
-    assert f"{bad}:" in err and "defaults.mass.estimate.sigma_pct: -7.5 (float) is not allowed" in err
+    assert f"{bad}:" in err
+    assert "defaults.mass.estimate.sigma_pct: -7.5 (float) is not allowed" in err
     assert "nothing was written" in err and not out.exists()
 
 

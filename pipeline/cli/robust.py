@@ -9,7 +9,6 @@ pipeline (:mod:`pipeline.design.tolerances`, :mod:`pipeline.stability.robust`).
 
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from pathlib import Path

@@ -53,12 +53,11 @@ from scipy.stats import qmc, truncnorm
 
 from pipeline.core.errors import ValidationError
 from pipeline.core.yamlsrc import YamlSource, load_yaml_source
-from pipeline.design.bom import (Bom, BoughtPart, MassSource, Placement, SegmentName,
-                                 FootGeometry)
+from pipeline.design.bom import Bom, BoughtPart, MassSource, Placement, SegmentName
 from pipeline.design.massprops import MassProps
 from pipeline.design.planar import planar_walker
 from pipeline.design.segments import (SegmentProps, bought_props, place, segment_frame)
-from pipeline.model import LEG_NAMES, SPECS, ParameterError, PlanarWalker, param_names
+from pipeline.model import LEG_NAMES, SPECS, PlanarWalker, param_names
 
 TOLERANCES_FILE = "tolerances.yaml"
 DEFAULT_TRUNCATE_SIGMA = 3.0
@@ -1018,11 +1017,9 @@ class ToleranceModel:
                 length = length + self._scalar(delta_row, InputKind.LENGTH, name.value)
             foot = seg.foot
             if foot is not None:
-                foot = replace(foot,
-                               radius_m=foot.radius_m + self._scalar(delta_row, InputKind.FOOT_RADIUS,
-                                                                     name.value),
-                               eps_rad=foot.eps_rad + self._scalar(delta_row, InputKind.FOOT_EPS,
-                                                                   name.value))
+                dr = self._scalar(delta_row, InputKind.FOOT_RADIUS, name.value)
+                de = self._scalar(delta_row, InputKind.FOOT_EPS, name.value)
+                foot = replace(foot, radius_m=foot.radius_m + dr, eps_rad=foot.eps_rad + de)
             segs[name] = replace(seg, length_m=length, foot=foot)
         ks = bom.knee_stop
         knee = replace(
@@ -1105,7 +1102,8 @@ class ToleranceModel:
                     serial += 1
                     if pl.part in self.bom.bought:
                         src = self.bom.bought[pl.part]
-                        bought[name] = replace(src, name=name, mass_kg=src.mass_kg * factor(pc.mass))
+                        bought[name] = replace(src, name=name,
+                                               mass_kg=src.mass_kg * factor(pc.mass))
                     else:
                         pp = self.bom.printed[pl.part]
                         split = self._infill_split(pl.part)
@@ -1139,7 +1137,8 @@ class ToleranceModel:
                            [[c, float(f"{k:.12g}")] for c, k in t.factors],
                            None if t.shift is None else [t.shift[0], r(t.shift[1])]]
                           for t in self._terms],
-                "design_bom": {"lengths": {n.value: s.length_m for n, s in self.bom.segments.items()},
+                "design_bom": {"lengths": {n.value: s.length_m
+                                           for n, s in self.bom.segments.items()},
                                "feet": {n.value: None if s.foot is None else
                                         [s.foot.radius_m, s.foot.eps_rad, s.foot.arc_half_rad]
                                         for n, s in self.bom.segments.items()},

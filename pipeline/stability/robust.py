@@ -185,7 +185,8 @@ def incline_plan(targets, inclines_deg: Sequence[float] | None) -> InclinePlan:
             k += 1
     col = tuple(sorted(column, reverse=True))
     idx = {s: j for j, s in enumerate(col)}
-    return InclinePlan(col, tuple(idx[s] for s in reported), tuple(idx[s] for s in sorted(req, reverse=True)))
+    return InclinePlan(col, tuple(idx[s] for s in reported),
+                       tuple(idx[s] for s in sorted(req, reverse=True)))
 
 
 # ======================================================================= classification
@@ -621,7 +622,7 @@ def robust_document(model: ToleranceModel, plan: InclinePlan, options: RobustOpt
         "all_inclines_walks": k_all,
         "all_inclines_ci95": list(wilson_interval(k_all, n)),
         "outcomes": outcomes,
-        "required_outcomes": dict(sorted({o: req_outcome.count(o) for o in set(req_outcome)}.items())),
+        "required_outcomes": {o: req_outcome.count(o) for o in sorted(set(req_outcome))},
         "metrics": metrics,
         "parameters": params,
         "importance_method": "RBD-FAST first-order index (SALib 1.6, given data, bias "
@@ -1017,11 +1018,12 @@ def tune_robust(design, tolerances: Tolerances | None, targets=None, *, samples:
                             ci95_after=best_r.all_inclines_ci95, evaluations=evals)
 
 
-__all__ = ["CHUNK", "DEFAULT_SAMPLES", "DEFAULT_SEED", "InclinePlan", "MapClassifier",
-           "PATH_STEP_DEG", "ROBUST_FILE", "ROBUST_PNG", "ROBUST_VERSION", "RobustObjective",
-           "RobustOptions", "RobustResult", "RobustTuneResult", "SampleCells", "SampleJob",
-           "classifier_key", "classify_sample", "committed_result", "default_inclines_deg",
-           "guess_at_stops", "incline_plan", "knee_stop_shift", "rbd_fast_importance", "report_section", "robust_criterion",
-           "robust_document", "robust_figure_bytes", "robust_for_check", "robust_key",
-           "robust_score", "run_robust", "run_sample_job", "summary_lines", "trailing_clearance", "tune_robust",
-           "weigh_first_words", "wilson_interval", "write_robust"]
+__all__ = ["CHUNK", "DEFAULT_SAMPLES", "DEFAULT_SEED", "PATH_STEP_DEG", "ROBUST_FILE",
+           "ROBUST_PNG", "ROBUST_VERSION", "classifier_key", "classify_sample",
+           "committed_result", "default_inclines_deg", "guess_at_stops", "incline_plan",
+           "InclinePlan", "knee_stop_shift", "MapClassifier", "rbd_fast_importance",
+           "report_section", "robust_criterion", "robust_document", "robust_figure_bytes",
+           "robust_for_check", "robust_key", "robust_score", "RobustObjective", "RobustOptions",
+           "RobustResult", "RobustTuneResult", "run_robust", "run_sample_job", "SampleCells",
+           "SampleJob", "summary_lines", "trailing_clearance", "tune_robust", "weigh_first_words",
+           "wilson_interval", "write_robust"]
