@@ -42,7 +42,7 @@ def test_default_tolerances_load_with_a_source_for_every_default(tol):
     for s in list(tol.mass.values()) + list(tol.printed.values()) + [tol.position] \
             + list(tol.segment.values()) + list(tol.knee_stop.values()):
         assert len(s.source) > 40, s            # a sentence saying where the number is from
-        assert s.origin.startswith(str(TOL) + ":")
+        assert s.origin.startswith("tolerances.yaml:")   # not the clone's path
     assert set(tol.mass) == set(MassSource)
     # the scale is an assumption and says so; the FDM figure cites the filament tolerance
     assert "assumption" in tol.mass[MassSource.MEASURED].source
@@ -206,7 +206,7 @@ def test_parse_sigma():
         with pytest.raises(ValueError, match=word):
             parse_sigma([bad])
     with pytest.raises(ValueError, match="twice"):
-        parse_sigma(["k=1", "k=2"], w)
+        parse_sigma(["k=1", "k=2"])
 
 
 def test_sigma_on_both_legs_is_one_draw(built):
@@ -306,3 +306,12 @@ def test_a_copied_bom_with_an_override_changes_only_that_line(tmp_path, built):
     assert s.value == pytest.approx(2e-3) and s.source == "set by eye"
     assert s.distribution is Distribution.NORMAL and s.correlation is Correlation.UNIT
     assert t.position_spread(SegmentName.INNER_THIGH, "battery").value == pytest.approx(0.5e-3)
+
+
+def test_the_sampled_inputs_do_not_depend_on_where_the_clone_is(tmp_path, built, tol):
+    """Cache keys and robust.json come from the inputs: a copy of bom/ elsewhere (another
+    clone) gives the same inputs, so a committed result is reused there."""
+    bom = tmp_path / "elsewhere" / "bom"
+    shutil.copytree(REPO / "bom", bom)
+    other = load_tolerances(bom / "tolerances.yaml", built.bom)
+    assert tolerance_model(built, other).key_data() == tolerance_model(built, tol).key_data()

@@ -113,7 +113,8 @@ class Spread:
     ``value``: the standard deviation (normal) or half width (uniform), a fraction of the
     design value when ``relative``, else in the SI unit of the quantity (kg, m, rad).
     ``truncate_sigma``: a normal draw stays within ± that many standard deviations.
-    ``source``: where the number comes from; ``origin``: ``"<file>:<line>"`` of the entry.
+    ``source``: where the number comes from; ``origin``: ``"<file name>:<line>"`` of the
+    entry.
     """
 
     distribution: Distribution
@@ -349,9 +350,10 @@ class _Reader:
             ok = False
         if not ok or dist is None or value is None:
             return None
+        # the file's name, not its path: results must not depend on where the clone is
         line = self.src.line(path)
         return Spread(dist, value, bool(relative), corr, trunc, " ".join(source.split()),
-                      f"{self.src.display}:{line}")
+                      f"{Path(self.src.path).name}:{line}")
 
     @staticmethod
     def _finite(v: Any) -> bool:

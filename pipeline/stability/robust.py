@@ -353,10 +353,6 @@ class MapClassifier:
         self.design_states = [None if g is None else np.asarray(g.state) for g in gaits]
         self.design_stable = [g is not None and g.stable for g in gaits]
 
-    def key(self) -> dict:
-        return {"classifier": "maps", "spec": self.spec.cache_key(), "engine": self.spec.version(),
-                "maps_version": MAPS_VERSION, "options": jsonable(self.options)}
-
     def classify(self, flats: Sequence[Mapping[str, float]], executor=None,
                  progress: bool = False, chunk: int = CHUNK) -> list[SampleCells]:
         """Every sample's cells, in the order of ``flats``."""
@@ -634,7 +630,7 @@ def robust_document(model: ToleranceModel, plan: InclinePlan, options: RobustOpt
         "scatter": scatter,
         "inputs": [i.to_dict() for i in model.inputs],
         "bom_tolerances": model.tolerances is not None,
-        "tolerances_file": None if model.tolerances is None else model.tolerances.path,
+        "tolerances_file": None if model.tolerances is None else Path(model.tolerances.path).name,
         "tolerances_sha256": None if model.tolerances is None else model.tolerances.sha256,
         "sigma": {n_: v for n_, v in model.sigma},
         "design": {"bom_sha256": model.bom.hash, "walker": design},
