@@ -22,7 +22,8 @@ from pipeline.stability.envelope import required_slopes
 from pipeline.stability.maps import (KneedSpec, MapOptions, make_executor, map_key,
                                      requests_from_targets)
 from pipeline.stability.robust import (MapClassifier, RobustOptions, RobustResult, SampleCells,
-                                       committed_result, guess_at_stops, incline_plan,
+                                       committed_result, default_key, guess_at_stops,
+                                       incline_plan, robust_for_check, stored_result,
                                        knee_stop_shift, rbd_fast_importance, report_section,
                                        robust_criterion, robust_score, run_robust,
                                        trailing_clearance, tune_robust, weigh_first_words,
@@ -236,6 +237,22 @@ def test_results_are_cached_and_committed_results_reused(tmp_path, built, target
                                                inclines_deg=(r.doc["inclines_deg"][0],)),
                     store=store)
     assert not r2.cached and r2.key != r.key
+
+
+def test_the_gate_and_the_report_reuse_a_committed_default_run(tmp_path, built, zero_result):
+    """A robust.json whose key is the default run's of this design is taken as it is (no
+    sample is classified); another key is stale."""
+    _, r = zero_result
+    key = default_key(built, bom_dir=REPO / "bom")
+    (tmp_path / "robust.json").write_text(json.dumps(dict(r.doc, cache_key=key)))
+    got = robust_for_check(built, bom_dir=REPO / "bom", out_dir=tmp_path,
+                           store=Store("robust", None))
+    assert got.cached and got.key == key and got.doc["samples"] == 8
+    res, fresh = stored_result(built, tmp_path, REPO / "bom")
+    assert fresh and res.key == key
+    (tmp_path / "robust.json").write_text(json.dumps(r.doc))
+    assert stored_result(built, tmp_path, REPO / "bom")[1] is False
+    assert stored_result(built, tmp_path / "none", REPO / "bom") == (None, False)
 
 
 def test_report_section(zero_result):

@@ -874,9 +874,7 @@ def robust_for_check(design, tolerances: Tolerances | None = None, *, bom_dir: P
     model = tolerance_model(design, tolerances)
     targets = design.bom.targets
     store = store if store is not None else Store("robust")
-    full = RobustOptions()
-    plan = incline_plan(targets, None)
-    key = robust_key(model, plan, full, classifier_key(model, full))
+    key = default_key(design, tolerances)
     committed = None if out_dir is None else Path(out_dir) / ROBUST_FILE
     for hit in (committed_result(committed, key) if committed else None, store.get_json(key)):
         doc = hit.doc if isinstance(hit, RobustResult) else hit
@@ -888,6 +886,34 @@ def robust_for_check(design, tolerances: Tolerances | None = None, *, bom_dir: P
 
 
 # ======================================================================= the report
+def default_key(design, tolerances: Tolerances | None = None,
+                bom_dir: Path | str | None = None) -> str:
+    """The key of ``pdw robust``'s default run (512 samples, seed 0, default inclines) of
+    ``design`` with the tolerances of ``<bom_dir>/tolerances.yaml``."""
+    if tolerances is None:
+        bom_dir = bom_dir if bom_dir is not None else Path(design.bom.source_files[0]).parent
+        tolerances = load_tolerances(default_tolerances_path(bom_dir), design.bom)
+    model = tolerance_model(design, tolerances)
+    opts = RobustOptions()
+    return robust_key(model, incline_plan(design.bom.targets, None), opts,
+                      classifier_key(model, opts))
+
+
+def stored_result(design, out_dir: Path | str, bom_dir: Path | str | None = None
+                  ) -> tuple[RobustResult | None, bool]:
+    """``(<out_dir>/robust.json or None, fresh)``: fresh when it is the default run of this
+    design with its BOM's tolerances (never computed here; for the report)."""
+    import json
+
+    try:
+        doc = json.loads((Path(out_dir) / ROBUST_FILE).read_text())
+    except (OSError, ValueError):
+        return None, False
+    if not isinstance(doc, dict) or "cache_key" not in doc:
+        return None, False
+    return RobustResult(doc, cached=True), doc["cache_key"] == default_key(design, None, bom_dir)
+
+
 def report_section(result: RobustResult | Mapping) -> tuple[dict, bytes]:
     """Data and PNG of the report's robustness section: per-incline rows, P(walk on every
     required incline) with its interval, the target and verdict, the weigh-first list
@@ -1015,11 +1041,11 @@ def tune_robust(design, tolerances: Tolerances | None, targets=None, *, samples:
 
 
 __all__ = ["CHUNK", "DEFAULT_SAMPLES", "DEFAULT_SEED", "PATH_STEP_DEG", "ROBUST_FILE",
-           "ROBUST_PNG", "ROBUST_VERSION", "classifier_key", "classify_sample",
-           "committed_result", "default_inclines_deg", "guess_at_stops", "incline_plan",
-           "InclinePlan", "knee_stop_shift", "MapClassifier", "rbd_fast_importance",
-           "report_section", "robust_criterion", "robust_document", "robust_figure_bytes",
-           "robust_for_check", "robust_key", "robust_score", "RobustObjective", "RobustOptions",
-           "RobustResult", "RobustTuneResult", "run_robust", "run_sample_job", "SampleCells",
-           "SampleJob", "summary_lines", "trailing_clearance", "tune_robust", "weigh_first_words",
-           "wilson_interval", "write_robust"]
+           "ROBUST_PNG", "ROBUST_VERSION", "classifier_key", "classify_sample", "committed_result",
+           "default_inclines_deg", "default_key", "guess_at_stops", "incline_plan", "InclinePlan",
+           "knee_stop_shift", "MapClassifier", "rbd_fast_importance", "report_section",
+           "robust_criterion", "robust_document", "robust_figure_bytes", "robust_for_check",
+           "robust_key", "robust_score", "RobustObjective", "RobustOptions", "RobustResult",
+           "RobustTuneResult", "run_robust", "run_sample_job", "SampleCells", "SampleJob",
+           "stored_result", "summary_lines", "trailing_clearance", "tune_robust",
+           "weigh_first_words", "wilson_interval", "write_robust"]
