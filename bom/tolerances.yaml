@@ -148,9 +148,10 @@ parts:
       distribution: normal
       sigma_pct: 1.0
       source: >-
-        A precision ground shaft is the primitive: diameter h6 (4 mm: 0/-8 um, -0.4 % in
-        mass), length +-0.1 mm; the stainless density lies within 7.75-8.0 g/cm3 (AISI 420
-        to 304) around the 7.93 used: +-1.6 %. sigma 1 %, one order (batch).
+        A precision ground shaft is the primitive: diameter h6 (0/-8 um, at most -0.4 % in
+        mass on the 4 mm shafts), length +-0.1 mm; the stainless density lies within
+        7.75-8.0 g/cm3 (AISI 420 to 304) around the 7.93 used: +-1.6 %. sigma 1 %, one
+        order (batch).
   shaft_4x100:
     mass: *precision_shaft
   shaft_6x200:
