@@ -117,8 +117,8 @@ def test_toy_walker_probability_is_the_normal_probability(built, targets, requir
 
 def test_toy_walker_interval_covers_over_repeated_seeds(built, required, toy_model):
     """Over 200 seeds the 95 % interval contains the exact probability at least 93 % of the
-    time (Sobol samples are better than independent ones, so it is conservative) and the
-    estimates average to it."""
+    time (a Latin hypercube is better than independent samples, so it is conservative) and
+    the estimates average to it."""
     toy = LinearToy(built.walker, {"m_U": 1.0, "k": 0.5}, SIG, 0.6, required)
     p = exact_probability(1.0, 0.5, 0.6)
     cover, est = 0, []
@@ -268,8 +268,8 @@ def test_report_section(zero_result):
 def test_agrees_with_the_probability_mass_of_the_committed_map_interval(built, targets):
     """--sigma on l_BX alone (both legs, one draw): at -0.9 deg the committed l_BX map walks
     on one interval with both edges inside its axis, so P(walk) there is the truncated
-    normal mass of that interval. Scrambled Sobol points of a power of two put one point
-    in each of the n strata, so the estimate of an interval's probability is within 2/n;
+    normal mass of that interval. A Latin hypercube puts one point in each of the n strata
+    of each input, so the estimate of an interval's probability is within 2/n;
     the map's grid adds half a step at each edge."""
     doc = json.loads((REPO / "generated" / "maps" / "maps.json").read_text())["maps"]["l_BX"]
     spec = KneedSpec(built.walker)

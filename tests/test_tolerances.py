@@ -17,7 +17,7 @@ from scipy.stats import truncnorm
 from pipeline.core.errors import ValidationError
 from pipeline.design.bom import MassSource, SegmentName
 from pipeline.design.tolerances import (Correlation, Distribution, InputKind, Spread,
-                                        load_tolerances, parse_sigma, sobol_points,
+                                        load_tolerances, lhs_points, parse_sigma,
                                         tolerance_model, zero_tolerances)
 from pipeline.model import LEG_NAMES
 
@@ -167,16 +167,31 @@ def test_independent_copies_have_1_over_n_the_variance_of_one_batch(built):
 
 
 # --------------------------------------------------------------------------- sampling
-def test_sobol_points_are_seeded_and_deterministic():
-    a, b, c = sobol_points(5, 64, 7), sobol_points(5, 64, 7), sobol_points(5, 64, 8)
+def test_lhs_points_are_seeded_deterministic_and_stratified():
+    a, b, c = lhs_points(5, 50, 7), lhs_points(5, 50, 7), lhs_points(5, 50, 8)
     np.testing.assert_array_equal(a, b)
     assert not np.allclose(a, c)
-    assert a.shape == (64, 5) and (a > 0).all() and (a < 1).all()
-    # a prefix of a larger sample is the smaller sample
-    np.testing.assert_array_equal(sobol_points(5, 40, 7), a[:40])
-    # a power of two is balanced: each of the 64 strata of every column holds one point
+    assert a.shape == (50, 5) and (a > 0).all() and (a < 1).all()
+    # each of the 50 strata of every column holds one point
     for j in range(5):
-        assert sorted(np.floor(a[:, j] * 64).astype(int)) == list(range(64))
+        assert sorted(np.floor(a[:, j] * 50).astype(int)) == list(range(50))
+
+
+def test_the_sample_credits_no_input_with_another_inputs_effect(built, tol):
+    """An outcome of one input only: every other input's RBD-FAST index is ~0. (On a
+    scrambled Sobol sample of the same size the given-data estimator credits some of them
+    with up to half the variance: its columns are structured among themselves.)"""
+    from pipeline.stability.robust import rbd_fast_importance
+
+    m = tolerance_model(built, tol)
+    u = m.sample_unit(512, 0)
+    for k in (0, m.dimension // 2, m.dimension - 1):
+        y = np.sin(2 * np.pi * u[:, k]) + (u[:, k] > 0.5)
+        imp = rbd_fast_importance(u, y, m.names, 0)
+        assert imp[0]["input"] == m.names[k] and imp[0]["index"] > 0.8
+        others = [e for e in imp if e["input"] != m.names[k]]
+        assert max(abs(e["index"]) for e in others) < 0.1
+        assert sum(e["ci95"][0] > 0 for e in others) <= 0.05 * len(others)
 
 
 def test_distributions_truncation_and_floor(built):

@@ -33,7 +33,7 @@ def register(sub) -> None:
                        "which parts to weigh first",
         description="Samples the tolerances of <bom>/tolerances.yaml (masses, printed walls "
                     "and infill, filament, adjustable positions, segment lengths, feet, knee "
-                    "stops) with a seeded Sobol sequence, classifies each sampled robot at "
+                    "stops) on a seeded Latin hypercube, classifies each sampled robot at "
                     "each incline as a stability-map cell is, and reports P(walk) per incline "
                     "with a 95 % interval, P(walk on every required incline) and the "
                     "weigh-first list (RBD-FAST indices). Writes <out>/robust.json and "
@@ -47,7 +47,7 @@ def register(sub) -> None:
     p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, metavar="N",
                    help=f"number of sampled robots (default {DEFAULT_SAMPLES})")
     p.add_argument("--seed", type=int, default=DEFAULT_SEED, metavar="S",
-                   help=f"seed of the scrambled Sobol sequence (default {DEFAULT_SEED})")
+                   help=f"seed of the Latin hypercube (default {DEFAULT_SEED})")
     p.add_argument("--inclines-deg", type=float, nargs="+", metavar="D",
                    help="inclines to report [deg, downhill negative] (default: the required "
                         "interval of targets.yaml widened by 1.5 deg each side, every 0.5 "

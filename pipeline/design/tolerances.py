@@ -28,9 +28,15 @@ full :meth:`pipeline.design.build.Design.rebuilt` (265 placements). :meth:`Toler
 rebuild_args` gives the BOM and printed-part properties of the same sample for
 ``Design.rebuilt``; the two agree to rounding (``tests/test_tolerances.py``).
 
-Sampling: a scrambled Sobol sequence (:mod:`scipy.stats.qmc`, seeded, deterministic) in
-``(0, 1)^d``, mapped through each input's inverse distribution function (normal truncated
-at ±``truncate_sigma`` standard deviations and at the physical limit, or uniform).
+Sampling: a Latin hypercube (:mod:`scipy.stats.qmc`, seeded, deterministic) in
+``(0, 1)^d``: each input's n values fall one in each of n equal-probability strata. (A
+scrambled Sobol sequence is as even in each input, but its columns are structured among
+themselves: the given-data sensitivity estimators of :mod:`pipeline.stability.robust` then
+credit inputs with effects of others, indices up to 0.5 for inputs the outcome does not
+depend on, at 99 inputs and 512 samples; a Latin hypercube's columns are independent
+permutations.) The points are mapped through each input's inverse distribution function
+(normal truncated at ±``truncate_sigma`` standard deviations and at the physical limit, or
+uniform).
 Inputs with a zero spread are constant and not sampled.
 
 Units: every perturbation is SI (kg, m, rad) or, for ``relative`` spreads, a fraction of
@@ -952,11 +958,10 @@ class ToleranceModel:
         return [i.name for i in self.inputs]
 
     def sample_unit(self, n: int, seed: int) -> np.ndarray:
-        """``n`` points of a scrambled Sobol sequence in (0, 1)^d (seeded; the first ``n``
-        of the next power of two, so a prefix of a larger sample is the smaller one)."""
+        """``n`` points of a seeded Latin hypercube in (0, 1)^d (:func:`lhs_points`)."""
         if n < 1:
             raise ValueError(f"the number of samples must be >= 1, got {n}")
-        return sobol_points(self.dimension, n, seed)
+        return lhs_points(self.dimension, n, seed)
 
     def perturbations(self, u: np.ndarray) -> np.ndarray:
         """(n, d) perturbations (each input's ``unit``) of (n, d) points in (0, 1)^d."""
@@ -1150,14 +1155,14 @@ class ToleranceModel:
                 "sigma": [list(s) for s in self.sigma]}
 
 
-def sobol_points(d: int, n: int, seed: int) -> np.ndarray:
-    """``n`` points of a scrambled Sobol sequence in (0, 1)^d (``scipy.stats.qmc``, seeded):
-    the first ``n`` of the next power of two. d = 0 gives an (n, 0) array."""
+def lhs_points(d: int, n: int, seed: int) -> np.ndarray:
+    """``n`` points of a Latin hypercube in (0, 1)^d (``scipy.stats.qmc.LatinHypercube``,
+    scrambled within its strata, seeded): each column holds one point in each of the ``n``
+    strata [k/n, (k+1)/n). d = 0 gives an (n, 0) array."""
     if d == 0:
         return np.zeros((n, 0))
-    m = max(0, int(math.ceil(math.log2(n))))
-    pts = qmc.Sobol(d, scramble=True, rng=np.random.default_rng(int(seed))).random_base2(m)
-    return np.clip(pts[:n], 1e-12, 1.0 - 1e-12)
+    pts = qmc.LatinHypercube(d, rng=np.random.default_rng(int(seed))).random(n)
+    return np.clip(pts, 1e-12, 1.0 - 1e-12)
 
 
 def tolerance_model(design, tolerances: Tolerances | None,
@@ -1176,5 +1181,5 @@ def default_tolerances_path(bom_dir: Path | str) -> Path:
 
 __all__ = ["Correlation", "Distribution", "InputKind", "Spread", "TOLERANCES_FILE",
            "ToleranceInput", "ToleranceModel", "Tolerances", "default_tolerances_path",
-           "load_tolerances", "parse_sigma", "sobol_points", "tolerance_model",
+           "load_tolerances", "parse_sigma", "lhs_points", "tolerance_model",
            "zero_tolerances"]

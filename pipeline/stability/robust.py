@@ -2,7 +2,7 @@
 
 ``pdw robust`` samples the BOM-level inputs of :mod:`pipeline.design.tolerances` (masses,
 printed walls and infill, filament, adjustable positions, segment lengths, feet, knee
-stops; optionally planar parameters by ``--sigma``) with a scrambled Sobol sequence,
+stops; optionally planar parameters by ``--sigma``) on a seeded Latin hypercube,
 derives each sample's planar walker from them, and classifies every sample at every
 incline exactly as a stability-map cell is (:mod:`pipeline.stability.maps`):
 
@@ -26,10 +26,13 @@ Estimates (all from the same samples): P(walk) per incline with a 95 % Wilson sc
 interval, P(walk on every required incline) with its interval, the spread of the planar
 parameters and of max |λ|, step period and speed, and the *weigh-first list*: RBD-FAST
 first-order indices (SALib, given data: any sample design, Plischke 2010; bias corrected,
-Tissot and Prieur 2012) of the walk indicator on every required incline, or, when every
-sample walks there (or none does), of the worst max |λ| on them, each with a 95 %
+Tissot and Prieur 2012) of the walk indicator on every required incline, or of the worst
+max |λ| on them (failures without a gait counted at the largest value), each with a 95 %
 bootstrap interval. An index is the share of the outcome's variance that its input
-explains alone.
+explains alone. The walk indicator is used when each outcome has at least
+:func:`min_class` samples; with fewer failures (or successes) it carries too little
+variance to rank anything, and the worst max |λ| (:func:`stability_figure`) tells which
+inputs move the robot towards losing its gait.
 
 Results are cached (``.cache/pdw/robust/<key>.json``) by a key of the design's sampled
 bodies and inputs, the samples, seed, inclines, map options and the behaviour versions
@@ -477,8 +480,27 @@ def _inc_key(deg: float) -> str:
 _TARGETS = {
     "walk": "walking on every required incline (1 walks, 0 does not)",
     "max_abs_eigenvalue": "the worst max |lambda| on the required inclines (how close the "
-                          "gait is to losing stability)",
+                          "gait is to losing stability; a sample that fails there without a "
+                          "period-one gait counts as the largest value seen, at least 1)",
 }
+
+
+def min_class(n: int) -> int:
+    """The fewest samples of each outcome (walks, does not) for the walk indicator to be
+    the weigh-first list's target: 2 % of the samples and at least 10 (with fewer, the
+    indicator's variance rests on a handful of samples)."""
+    return max(10, int(math.ceil(0.02 * n)))
+
+
+def stability_figure(cells: Sequence[SampleCells], required: Sequence[int]) -> np.ndarray:
+    """(n,) the worst max |λ| over the ``required`` cells of each sample; a cell without a
+    period-one gait counts as the largest max |λ| of all cells, at least 1 (a failure is at
+    least as far from a stable gait as the stability limit)."""
+    lams = [v for c in cells for j in required for v in [c.max_abs_eigenvalue[j]]
+            if v is not None]
+    worst = max([1.0] + lams)
+    return np.array([max((worst if c.max_abs_eigenvalue[j] is None else c.max_abs_eigenvalue[j])
+                         for j in required) if required else 0.0 for c in cells])
 
 
 def _verb(inp: ToleranceInput) -> str:
@@ -571,10 +593,10 @@ def robust_document(model: ToleranceModel, plan: InclinePlan, options: RobustOpt
     names = model.names
     target = None
     y = None
-    if 0 < k_all < n:
+    if min(k_all, n - k_all) >= min_class(n):
         target, y = "walk", all_req.astype(float)
-    elif k_all == n and n > 0:
-        lam = np.array([max(c.max_abs_eigenvalue[j] for j in req) if req else 0.0 for c in cells])
+    elif k_all > 0:
+        lam = stability_figure(cells, req)
         if np.ptp(lam) > 0:
             target, y = "max_abs_eigenvalue", lam
     importance = None if y is None else rbd_fast_importance(u, y, names, options.seed)
@@ -606,7 +628,7 @@ def robust_document(model: ToleranceModel, plan: InclinePlan, options: RobustOpt
         "cache_key": key,
         "samples": n,
         "seed": int(options.seed),
-        "sampler": "scrambled Sobol (scipy.stats.qmc), the first n of the next power of two",
+        "sampler": "Latin hypercube (scipy.stats.qmc.LatinHypercube, seeded)",
         "interval": "Wilson score, 95 %",
         "inclines_deg": plan.reported_deg,
         "required_inclines_deg": plan.required_deg,
@@ -1043,9 +1065,9 @@ def tune_robust(design, tolerances: Tolerances | None, targets=None, *, samples:
 __all__ = ["CHUNK", "DEFAULT_SAMPLES", "DEFAULT_SEED", "PATH_STEP_DEG", "ROBUST_FILE",
            "ROBUST_PNG", "ROBUST_VERSION", "classifier_key", "classify_sample", "committed_result",
            "default_inclines_deg", "default_key", "guess_at_stops", "incline_plan", "InclinePlan",
-           "knee_stop_shift", "MapClassifier", "rbd_fast_importance", "report_section",
-           "robust_criterion", "robust_document", "robust_figure_bytes", "robust_for_check",
-           "robust_key", "robust_score", "RobustObjective", "RobustOptions", "RobustResult",
-           "RobustTuneResult", "run_robust", "run_sample_job", "SampleCells", "SampleJob",
-           "stored_result", "summary_lines", "trailing_clearance", "tune_robust",
+           "knee_stop_shift", "MapClassifier", "min_class", "rbd_fast_importance",
+           "report_section", "robust_criterion", "robust_document", "robust_figure_bytes",
+           "robust_for_check", "robust_key", "robust_score", "RobustObjective", "RobustOptions",
+           "RobustResult", "RobustTuneResult", "run_robust", "run_sample_job", "SampleCells",
+           "SampleJob", "stored_result", "summary_lines", "trailing_clearance", "tune_robust",
            "weigh_first_words", "wilson_interval", "write_robust"]
