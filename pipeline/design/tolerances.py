@@ -617,12 +617,9 @@ class ToleranceInput:
     @property
     def quantity_unit(self) -> str:
         """SI unit of the perturbed quantity."""
-        return {InputKind.POSITION: "m", InputKind.LENGTH: "m", InputKind.FOOT_RADIUS: "m",
-                InputKind.FOOT_EPS: "rad", InputKind.KNEE_HYPEREXTENSION: "rad",
-                InputKind.KNEE_STIFFNESS: "N*m/rad", InputKind.KNEE_DAMPING: "N*m*s/rad",
-                InputKind.PLANAR: SPECS.get(self.target.partition(".")[2] or self.target,
-                                            SPECS["M"]).unit if self.kind is InputKind.PLANAR
-                else "kg"}.get(self.kind, "kg")
+        if self.kind is InputKind.PLANAR:
+            return SPECS[self.target.partition(".")[2] or self.target].unit
+        return _QUANTITY_UNITS.get(self.kind, "kg")
 
     def transform(self, u: np.ndarray) -> np.ndarray:
         """Perturbations (same shape as ``u``, values in (0, 1)) in ``unit``: the inverse
@@ -649,6 +646,11 @@ class ToleranceInput:
                 "nominal": self.nominal, "unit": self.unit,
                 "quantity_unit": self.quantity_unit, "copies": self.copies,
                 "description": self.description, "source": s.source, "origin": s.origin}
+
+
+_QUANTITY_UNITS = {InputKind.POSITION: "m", InputKind.LENGTH: "m", InputKind.FOOT_RADIUS: "m",
+                   InputKind.FOOT_EPS: "rad", InputKind.KNEE_HYPEREXTENSION: "rad",
+                   InputKind.KNEE_STIFFNESS: "N*m/rad", InputKind.KNEE_DAMPING: "N*m*s/rad"}
 
 
 def _side(z: float) -> str:

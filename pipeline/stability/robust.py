@@ -622,7 +622,10 @@ def robust_document(model: ToleranceModel, plan: InclinePlan, options: RobustOpt
             j = names.index(e["input"])
             vals, unit = _display(model.inputs[j], delta[:, j])
             axes.append({"input": e["input"], "unit": unit, "values": vals.tolist()})
-        scatter = {"axes": axes, "outcome": req_outcome}
+        worst = [max(c.max_abs_eigenvalue[j] for j in req)
+                 if o == Outcome.WALKS.value and req else None
+                 for c, o in zip(cells, req_outcome)]
+        scatter = {"axes": axes, "outcome": req_outcome, "max_abs_eigenvalue": worst}
     doc = {
         "version": {"robust": ROBUST_VERSION, "maps": MAPS_VERSION},
         "cache_key": key,
@@ -775,7 +778,10 @@ def robust_figure_bytes(doc: Mapping) -> bytes:
                    label=f"min_walk_probability {target:g}")
     lo, hi = doc["all_inclines_ci95"]
     ax.set_title(f"P(walk on every required incline) = {doc['all_inclines_probability']:.3f} "
-                 f"[{lo:.3f}, {hi:.3f}], {doc['samples']} samples")
+                 f"[{lo:.3f}, {hi:.3f}]\n{doc['samples']} sampled robots (BOM tolerances)"
+                 if doc.get("bom_tolerances") else
+                 f"P(walk on every required incline) = {doc['all_inclines_probability']:.3f} "
+                 f"[{lo:.3f}, {hi:.3f}]\n{doc['samples']} samples", fontsize=10)
     ax.set_xlabel("incline [deg] (negative = downhill)")
     ax.set_ylabel("P(walk)")
     ax.set_ylim(-0.02, 1.02)
@@ -795,15 +801,26 @@ def robust_figure_bytes(doc: Mapping) -> bytes:
             colours.setdefault(o, palette[(len(colours) - 1) % len(palette)])
         xv = np.asarray(xs["values"], dtype=float)
         yv = np.asarray(ys["values"], dtype=float) if ys else np.zeros_like(xv)
+        lam = sc.get("max_abs_eigenvalue")
         for o in kinds:
             m = np.array([x == o for x in outcome])
-            ax2.scatter(xv[m], yv[m], s=12, color=colours[o], label=f"{o} ({int(m.sum())})",
-                        alpha=0.8, lw=0)
+            label = f"{o} ({int(m.sum())})"
+            if o == Outcome.WALKS.value and lam is not None:
+                # walking samples coloured by how close they are to losing their gait
+                v = np.array([np.nan if x is None else x for x in lam], dtype=float)[m]
+                pts = ax2.scatter(xv[m], yv[m], s=12, c=v, cmap="viridis", label=label,
+                                  alpha=0.9, lw=0)
+                fig.colorbar(pts, ax=ax2, label="worst max |λ| on the required inclines")
+            else:
+                ax2.scatter(xv[m], yv[m], s=30 if o != Outcome.WALKS.value else 12,
+                            color=colours[o], marker="x" if o != Outcome.WALKS.value else "o",
+                            label=label, alpha=0.9, lw=1.5 if o != Outcome.WALKS.value else 0)
         ax2.set_xlabel(f"{xs['input']} [{xs['unit']}]")
         ax2.set_ylabel(f"{ys['input']} [{ys['unit']}]" if ys else "")
         ax2.legend(loc="best", fontsize=8, title="on the required inclines")
         tgt = (doc.get("importance_target") or {}).get("name", "")
-        ax2.set_title("the two most important inputs" + (f" (for {tgt})" if tgt else ""))
+        words = {"walk": "walking", "max_abs_eigenvalue": "the worst max |λ|"}.get(tgt, "")
+        ax2.set_title("the two most important inputs" + (f" (for {words})" if words else ""))
     else:
         ax2.axis("off")
         ax2.text(0.5, 0.5, "no importance: the outcome does not vary", ha="center", va="center")
