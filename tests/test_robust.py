@@ -168,7 +168,7 @@ def test_weigh_first_words_name_the_action_the_spread_and_the_share(built):
     assert len(w) == 2      # the third is not distinguishable from zero
     assert w[0] == ("Weigh hip_weight first: its uncertainty (normal sigma 2 %) explains 40 % "
                     "(95 % interval 30 to 50 %) of the variance of walking on every required "
-                    "incline (1 walks, 0 does not).")
+                    "incline.")
     assert w[1].startswith("Measure the knee stops' angle next: its uncertainty (normal "
                            "sigma 0.2 deg)")
 

@@ -477,6 +477,12 @@ def _inc_key(deg: float) -> str:
     return f"{deg:g}"
 
 
+# what the weigh-first sentences call each target
+_TARGET_WORDS = {
+    "walk": "walking on every required incline",
+    "max_abs_eigenvalue": "the worst max |lambda| on the required inclines, how close the gait "
+                          "comes to losing its stability",
+}
 _TARGETS = {
     "walk": "walking on every required incline (1 walks, 0 does not)",
     "max_abs_eigenvalue": "the worst max |lambda| on the required inclines (how close the "
@@ -514,9 +520,9 @@ def _verb(inp: ToleranceInput) -> str:
         InputKind.INFILL: f"print and weigh one {t}",
         InputKind.FILAMENT: f"weigh a printed test part to calibrate the {t} flow",
         InputKind.POSITION: f"set and measure the position of {t}",
-        InputKind.LENGTH: f"measure the {t} length, joint to joint",
+        InputKind.LENGTH: f"measure the {t} length (joint to joint)",
         InputKind.FOOT_RADIUS: f"measure the {t} foot radius",
-        InputKind.FOOT_EPS: f"measure the {t} foot angle",
+        InputKind.FOOT_EPS: f"measure the {t} foot angle (eps)",
         InputKind.KNEE_STIFFNESS: "measure the knee stops' stiffness",
         InputKind.KNEE_DAMPING: "measure the knee stops' damping",
         InputKind.KNEE_HYPEREXTENSION: "measure the knee stops' angle",
@@ -531,7 +537,7 @@ def weigh_first_words(importance: Sequence[Mapping] | None, inputs: Mapping[str,
     if not importance or target is None:
         return ["every sample has the same outcome on the required inclines: no input "
                 "decides it at this sample size"] if target is None else []
-    what = _TARGETS[target]
+    what = _TARGET_WORDS[target]
     sig = [e for e in importance if e["ci95"][0] > 0][:top]
     if not sig:
         e = importance[0]
