@@ -368,6 +368,22 @@ def test_tune_robust_moves_towards_the_better_position_with_common_random_number
     assert robust_score(evaluate(built.bom))[0] == res.probability_before
 
 
+def test_tune_robust_runs_the_real_pipeline_within_the_limits(built):
+    """Two candidates of the real sampling and classification (2 samples each, the same
+    points): the start and one compass move; every position stays within its limits."""
+    from pipeline.design.tolerances import load_tolerances
+
+    tol = load_tolerances(REPO / "bom" / "tolerances.yaml", built.bom)
+    res = tune_robust(built, tol, samples=2, max_evals=2)
+    assert res.evaluations == 2
+    lo = np.array([a.min_m for a in res.adj])
+    hi = np.array([a.max_m for a in res.adj])
+    assert np.all(lo <= res.after_m) and np.all(res.after_m <= hi)
+    assert res.probability_after >= res.probability_before
+    assert 0.0 <= res.probability_before <= 1.0 and res.walker_before == tolerance_model(
+        built, None).design_walker
+
+
 # ======================================================================= the command
 def _run(capsys, *args):
     rc = main(["robust", *args])
