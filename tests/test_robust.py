@@ -33,8 +33,8 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 @pytest.fixture(autouse=True)
-def _caches(monkeypatch, tmp_path):
-    # printed parts from the repository's cache; robust results in a fresh store
+def _caches(monkeypatch):
+    # printed parts from the repository's cache (the commands here run with --no-cache)
     monkeypatch.setenv("PDW_CACHE_DIR", os.environ.get("PDW_CACHE_DIR",
                                                        str(REPO / ".cache" / "pdw")))
 

@@ -534,9 +534,12 @@ def weigh_first_words(importance: Sequence[Mapping] | None, inputs: Mapping[str,
                       target: str | None, samples: int, top: int = 3) -> list[str]:
     """Plain words for the top entries of the weigh-first list (those whose interval
     excludes zero)."""
-    if not importance or target is None:
+    if target is None:
         return ["every sample has the same outcome on the required inclines: no input "
-                "decides it at this sample size"] if target is None else []
+                "decides it at this sample size"]
+    if not importance:
+        return [f"too few samples ({samples}) for the weigh-first list: it needs "
+                f"{MIN_IMPORTANCE_SAMPLES}"]
     what = _TARGET_WORDS[target]
     sig = [e for e in importance if e["ci95"][0] > 0][:top]
     if not sig:
