@@ -22,6 +22,7 @@ from pipeline.core.atomic import dumps_json, write_text
 from pipeline.core.errors import PdwError
 from pipeline.core.executors import make_executor
 from pipeline.design.build import Design, compute
+from pipeline.design.tolerances import default_tolerances_path, load_tolerances
 from pipeline.model import LEG_NAMES, ParameterError, PlanarWalker
 from pipeline.stability import envelope
 from pipeline.stability.envelope import CheckReport, FirstHit, StoredMaps, check_design
@@ -30,6 +31,7 @@ from pipeline.stability.maps import (KneedSpec, MapCache, MapOptions, compute_ma
 from pipeline.stability.plots import write_map_png
 from pipeline.stability.tune import (Objective, Positions, swept_targets, tune_margin,
                                      tune_nominal, write_positions)
+from pipeline.stability.robust import robust_criterion, robust_for_check, tune_robust
 from pipeline.strength import stress
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -97,20 +99,38 @@ def stress_criterion(design: Design) -> envelope.Criterion:
     return envelope.stress_row(value, limit, passed, detail)
 
 
+def robust_gate_criterion(design: Design, bom_dir: Path, out_dir: Path, executor
+                          ) -> envelope.Criterion:
+    """The gate's probability-of-walking row: the default ``pdw robust`` result of the
+    design (the committed ``<out_dir>/robust.json`` or the cache when they match the design,
+    else computed on the required inclines and cached) against ``min_walk_probability``."""
+    try:
+        res = robust_for_check(design, bom_dir=bom_dir, out_dir=out_dir, executor=executor)
+        value, limit, passed, detail = robust_criterion(design, res, design.bom.targets)
+    except ValueError as e:
+        raise PdwError(str(e)) from None
+    return envelope.Criterion(envelope.ROBUST_CRITERION, value, limit, passed, detail,
+                              envelope.Gate.ROBUST)
+
+
 def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None = None
              ) -> CheckReport:
-    """The walking-envelope gate and the stress verdict of ``design`` (``walker``: its
-    planar walker with overrides, default the design's), with the solver options of
-    ``args`` (:func:`add_solver_arguments`, :func:`add_gate_arguments`): what ``pdw check``
-    prints and the report's verdict."""
+    """The walking-envelope gate, the stress verdict and the probability of walking of
+    ``design`` (``walker``: its planar walker with overrides, default the design's; the
+    probability belongs to the BOM's design, so it is left out with overrides or
+    ``--no-robust``), with the solver options of ``args`` (:func:`add_solver_arguments`,
+    :func:`add_gate_arguments`): what ``pdw check`` prints and the report's verdict."""
     opts = map_options(args)
     with _executor(args) as ex:
+        robust = None
+        if not getattr(args, "set", None) and not getattr(args, "no_robust", False):
+            robust = robust_gate_criterion(design, Path(args.bom), Path(maps_dir).parent, ex)
         try:
             return check_design(walker or design.walker, design.bom.targets, options=opts,
                                 engine=args.engine, cache=_map_sources(args, maps_dir),
                                 executor=ex, check_step_deg=args.incline_step,
                                 only=getattr(args, "only", None),
-                                stress=stress_criterion(design))
+                                stress=stress_criterion(design), robust=robust)
         except ValueError as e:
             raise PdwError(str(e)) from None
 
@@ -135,6 +155,9 @@ def add_gate_arguments(p: argparse.ArgumentParser) -> None:
     """``--incline-step`` of the gate's margin search."""
     p.add_argument("--incline-step", type=float, default=0.5, metavar="DEG",
                    help="incline spacing of the margin search (default 0.5 deg)")
+    p.add_argument("--no-robust", action="store_true",
+                   help="leave out the probability of walking under the BOM's tolerances "
+                        "(pdw robust; reused from generated/robust.json when it matches)")
 
 
 def _common(p: argparse.ArgumentParser) -> None:
@@ -180,11 +203,17 @@ def register(sub) -> None:
                        description="Adjust the BOM's adjustable positions within their "
                                    "limits; writes bom/assembly.yaml only with --write.")
     t.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR")
-    t.add_argument("--objective", choices=("nominal", "margin"), default="nominal")
+    t.add_argument("--objective", choices=[o.value for o in Objective], default="nominal",
+                   help="nominal: towards the Table 3-2 nominal; margin: the largest smallest "
+                        "margin; robust: the largest P(walk) under the BOM's tolerances "
+                        "(common random numbers, --samples per candidate)")
+    t.add_argument("--samples", type=int, default=64, metavar="N",
+                   help="robust objective: samples per candidate (default 64)")
     t.add_argument("--write", action="store_true", help="write the new positions into the BOM")
     t.add_argument("--no-margins", action="store_true",
                    help="do not compute the margins before/after (faster)")
-    t.add_argument("--max-evals", type=int, default=20, help="margin objective: evaluations")
+    t.add_argument("--max-evals", type=int, default=20,
+                   help="margin and robust objectives: evaluations")
     t.add_argument("--json", action="store_true")
     t.set_defaults(func=cmd_tune, jobs=None, steps=30, engine="fast", only=None, set=None,
                    no_cache=False)
@@ -264,8 +293,16 @@ def cmd_tune(args) -> int:
     def margins(w):
         return check_design(w, targets, options=opts, cache=map_cache(args)).margins
 
-    if Objective(args.objective) is Objective.NOMINAL:
+    objective = Objective(args.objective)
+    if objective is Objective.NOMINAL:
         res = tune_nominal(design)
+    elif objective is Objective.ROBUST:
+        if args.samples < 1:
+            raise PdwError(f"--samples must be >= 1, got {args.samples}")
+        tolerances = load_tolerances(default_tolerances_path(args.bom), design.bom)
+        with _executor(args) as ex:
+            res = tune_robust(design, tolerances, samples=args.samples,
+                              max_evals=args.max_evals, executor=ex)
     else:
         def score(w):
             return min((m.share for m in margins(w)), default=0.0)

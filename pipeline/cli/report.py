@@ -20,7 +20,7 @@ from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_
 from pipeline.core.errors import PdwError
 from pipeline.design.build import Design, build
 from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
-                                    read_stress, stale_generated)
+                                    read_robust, read_stress, stale_generated)
 from pipeline.report.render import Report, write_report
 from pipeline.sim3d import compare3d
 from pipeline.stability.envelope import stored_maps
@@ -81,6 +81,7 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path) -> ReportInpu
                         f"searched {args.incline_step:g} deg apart"}
     return ReportInputs(design=design, check=check, maps=maps, sweep=sweep,
                         comparison=comparison, stress=read_stress(out_dir),
+                        robust=read_robust(design, out_dir, Path(args.bom)),
                         previous=read_previous(out_dir),
                         provenance=provenance(design, out_dir, maps_dir, settings),
                         stale_generated=stale_generated(design, out_dir),

@@ -22,6 +22,7 @@ from typing import Mapping
 from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, Design
 from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
 from pipeline.stability.envelope import CheckReport, StoredMap
+from pipeline.stability.robust import ROBUST_FILE, RobustResult, stored_result
 from pipeline.stability.sweep import GaitSweep
 from pipeline.strength.stress import STRESS_JSON, StressReport, report_from_document
 
@@ -37,6 +38,15 @@ class NotAvailable:
     """A missing input and why (a sentence)."""
 
     reason: str
+
+
+@dataclass(frozen=True)
+class StoredRobust:
+    """``robust.json`` as ``pdw robust`` wrote it, and whether it is the default run of this
+    design with its BOM's tolerances (``fresh``)."""
+
+    result: RobustResult
+    fresh: bool
 
 
 @dataclass(frozen=True)
@@ -83,6 +93,7 @@ class ReportInputs:
     stress: StoredStress | NotAvailable
     previous: PreviousValues | NotAvailable
     provenance: Provenance
+    robust: StoredRobust | NotAvailable = NotAvailable("no robustness result given")
     stale_generated: tuple[str, ...] = ()
     thumbnails: bool = True
 
@@ -109,6 +120,14 @@ def read_stress(out_dir: Path) -> StoredStress | NotAvailable:
         p = Path(out_dir) / rel
         images.append((str(rel), p.read_bytes() if p.is_file() else None))
     return StoredStress(rep, tuple(images))
+
+
+def read_robust(design: Design, out_dir: Path, bom_dir: Path) -> StoredRobust | NotAvailable:
+    """``out_dir/robust.json`` with its freshness for ``design`` (never computed)."""
+    result, fresh = stored_result(design, out_dir, bom_dir)
+    if result is None:
+        return NotAvailable(f"{ROBUST_FILE} missing or unreadable (run `pdw robust`)")
+    return StoredRobust(result, fresh)
 
 
 def read_previous(out_dir: Path) -> PreviousValues | NotAvailable:
@@ -164,12 +183,13 @@ def provenance(design: Design, out_dir: Path, maps_dir: Path,
         inputs.append((f"{rel} (fresh build)", _sha(design.files[rel])))
     for label, p in ((STRESS_JSON, Path(out_dir) / STRESS_JSON),
                      ("maps/maps.json", Path(maps_dir) / "maps.json"),
-                     (COMPARE_FILE, Path(out_dir) / COMPARE_FILE)):
+                     (COMPARE_FILE, Path(out_dir) / COMPARE_FILE),
+                     (ROBUST_FILE, Path(out_dir) / ROBUST_FILE)):
         if p.is_file():
             inputs.append((label, _sha(p.read_bytes())))
     return Provenance(tuple(inputs), pipeline_sha256(), versions(), dict(settings or {}))
 
 
 __all__ = ["DATA_FILE", "DATA_VERSION", "NotAvailable", "PreviousValues", "Provenance",
-           "ReportInputs", "StoredStress", "pipeline_sha256", "provenance", "read_previous",
-           "read_stress", "stale_generated", "versions"]
+           "ReportInputs", "StoredRobust", "StoredStress", "pipeline_sha256", "provenance",
+           "read_previous", "read_robust", "read_stress", "stale_generated", "versions"]

@@ -24,18 +24,19 @@ from pipeline.core.atomic import dumps_json, write_text
 from pipeline.report.fmt import fmt, passed_word
 from pipeline.report.inputs import DATA_FILE, DATA_VERSION, ReportInputs
 from pipeline.report.sections import (bom, changes, gait, maps, params, parts, provenance,
-                                      stress, threed, verdict)
+                                      robust, stress, threed, verdict)
 
 TEMPLATES = Path(__file__).with_name("templates")
 HTML_FILE, MD_FILE = "report.html", "report.md"
 TITLE = "pdw design report"
-SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "threed", "stress", "parts",
-            "provenance")
+SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "robust", "threed", "stress",
+            "parts", "provenance")
 SECTION_TITLES = {"verdict": "1. Verdict", "changes": "2. What changed since the previous build",
                   "bom": "3. Bill of materials", "segments": "4. Segments and model parameters",
                   "stability": "5. Stability",
-                  "threed": "6. 3D check (MuJoCo) against the planar model",
-                  "stress": "7. Stress", "parts": "8. Parts", "provenance": "9. Provenance"}
+                  "robust": "6. Will the printed robot walk? (the BOM's tolerances)",
+                  "threed": "7. 3D check (MuJoCo) against the planar model",
+                  "stress": "8. Stress", "parts": "9. Parts", "provenance": "10. Provenance"}
 
 
 @dataclass
@@ -67,6 +68,7 @@ def collect(inputs: ReportInputs) -> Report:
     data.update(add(params.section(design, check)))
     data["maps"] = add(maps.section(inputs.maps, check, required))
     data["gait"] = add(gait.section(inputs.sweep))
+    data["robust"] = add(robust.section(inputs.robust))
     data["threed"] = add(threed.section(inputs.comparison))
     data["stress"] = add(stress.section(inputs.stress))
     data["parts"] = add(parts.section(design, inputs.thumbnails))

@@ -500,6 +500,7 @@ class Gate(str, enum.Enum):
 
     ENVELOPE = "envelope"
     STRESS = "stress"
+    ROBUST = "robust"            # the probability of walking under the BOM's tolerances
     EFFICIENCY = "efficiency"
 
 
@@ -515,6 +516,7 @@ WALKS_CRITERION = "walks on the required inclines"
 LAMBDA_CRITERION = "max |lambda| on the required inclines"
 STRESS_CRITERION = "stress (fall load)"
 RANGE_CRITERION = "required parameter ranges"
+ROBUST_CRITERION = "P(walk) under the BOM's tolerances"
 
 
 def margin_criterion(parameter: str) -> str:
@@ -625,9 +627,11 @@ def _fmt(x: float, unit: str) -> str:
 def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOptions(),
                  engine: str = "fast", cache: MapCache | None = None, executor=None,
                  check_step_deg: float = 0.5, only: Sequence[str] | None = None,
-                 stress: Criterion | None = None, progress: bool = False) -> CheckReport:
+                 stress: Criterion | None = None, robust: Criterion | None = None,
+                 progress: bool = False) -> CheckReport:
     """Run the gate (see ``pdw check``): walking on the required inclines, every swept
-    parameter's margin, the stress verdict (when given), and the efficiency report."""
+    parameter's margin, the stress verdict and the probability of walking (when given),
+    and the efficiency report."""
     t0 = time.perf_counter()
     spec = KneedSpec(walker, engine=engine)
     cache = cache or MapCache(None)
@@ -702,6 +706,8 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                                   not outside, "; ".join(outside)))
     # 3. stress
     criteria.append(stress if stress is not None else STRESS_NOT_CHECKED)
+    if robust is not None:
+        criteria.append(robust)
     # 4. efficiency (reported only)
     alignments = {leg: locked_leg_alignment(walker.leg(leg)) for leg in LEG_NAMES}
     for leg, al in alignments.items():
@@ -710,7 +716,8 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
     return CheckReport(criteria, margins, time.perf_counter() - t0, alignments)
 
 
-__all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "RANGE_CRITERION", "STRESS_CRITERION", "STRESS_NOT_CHECKED",
+__all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "RANGE_CRITERION", "ROBUST_CRITERION",
+           "STRESS_CRITERION", "STRESS_NOT_CHECKED",
            "WALKS_CRITERION", "CheckReport", "Criterion", "FirstHit", "Gate", "LegAlignment",
            "Margin", "MarginJob", "MarginSide", "ProbeResult", "Prober", "StoredMap",
            "StoredMaps", "Verdict", "bisect_margin", "check_design", "combine_sides",

@@ -41,6 +41,7 @@ ROUND_MM = 0.1  # positions are written to 0.1 mm
 class Objective(str, enum.Enum):
     NOMINAL = "nominal"
     MARGIN = "margin"
+    ROBUST = "robust"    # P(walk) under the BOM's tolerances (``pipeline.stability.robust``)
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ from pipeline.model import SPECS, TABLE_3_2, TABLE_3_2_KEYS, read_table_row
 
 PARAMETER_KEYS = TABLE_3_2_KEYS + ("margin",)
 TARGET_KEYS = ("parameters", "margin_fraction_of_range", "walk_incline_deg", "map_incline_deg",
-               "fall_load_factor", "stress_safety_factor", "total_mass_kg", "in_range_required")
+               "fall_load_factor", "stress_safety_factor", "total_mass_kg", "in_range_required",
+               "min_walk_probability")
 
 
 def _parameters(src: YamlSource, top: YamlMap, frac: float | None
@@ -121,11 +122,15 @@ def load_targets(src: YamlSource) -> Targets | None:
     fall = top.number("fall_load_factor", positive=True)
     sf = top.number("stress_safety_factor", lo=1.0, hi=100.0)
     total = top.number("total_mass_kg", positive=True)
+    # the probability-of-walking gate (optional)
+    p_walk = top.number("min_walk_probability", required=False, lo=0.0, hi=1.0, nullable=True)
+    if p_walk is None and top.d.get("min_walk_probability") is not None:
+        return None
     if not ok or None in (frac, walk, axis, fall, sf, total, required):
         return None
     return Targets(parameters=MappingProxyType(params), walk_incline_deg=walk, map_incline=axis,
                    fall_load_factor=fall, stress_safety_factor=sf, total_mass_kg=total,
-                   in_range_required=required)
+                   in_range_required=required, min_walk_probability=p_walk)
 
 
 __all__ = ["PARAMETER_KEYS", "TARGET_KEYS", "load_targets"]

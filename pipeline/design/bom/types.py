@@ -348,6 +348,9 @@ class Targets:
     stress_safety_factor: float
     total_mass_kg: float
     in_range_required: tuple[str, ...] = ()
+    # the least acceptable P(walk on every required incline) of the robot as printed under
+    # bom/tolerances.yaml (``pdw robust``; None: not gated)
+    min_walk_probability: float | None = None
 
     @property
     def walk_incline_rad(self) -> tuple[float, float]:

@@ -1,4 +1,4 @@
-"""Section 8, parts: every printed part's modelled, solid, weighed and used mass, its
+"""Section 9, parts: every printed part's modelled, solid, weighed and used mass, its
 print settings and a thumbnail of its STL."""
 
 from __future__ import annotations

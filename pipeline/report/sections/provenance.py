@@ -1,4 +1,4 @@
-"""Section 9, provenance: digests of every input and of the pipeline's sources, package
+"""Section 10, provenance: digests of every input and of the pipeline's sources, package
 versions and the report's settings (no clock, host or path: the same inputs give the
 same report)."""
 

@@ -1,4 +1,4 @@
-"""Section 7, stress: the rows of ``stress.json`` (``pdw stress``; never computed here)
+"""Section 8, stress: the rows of ``stress.json`` (``pdw stress``; never computed here)
 next to the thesis's Table 4-1 peaks they carry (``bom/loads.yaml``), the gate's stress
 verdict and the stored field pictures."""
 

@@ -1,4 +1,4 @@
-"""Section 6, the 3D (MuJoCo) check against the planar model: ``compare3d.json`` as
+"""Section 7, the 3D (MuJoCo) check against the planar model: ``compare3d.json`` as
 ``pdw compare3d`` stored it, with its freshness (never computed here)."""
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """Section 1, the verdict: the gate's criteria exactly as ``pdw check`` prints them (the
-:class:`~pipeline.stability.envelope.CheckReport`), its two answers (walking envelope,
-stress), the design's walking incline range, and a few figures reported for information
+:class:`~pipeline.stability.envelope.CheckReport`), its answers (walking envelope,
+stress, probability of walking), the design's walking incline range, and a few figures reported for information
 (not criteria)."""
 
 from __future__ import annotations
@@ -12,7 +12,7 @@ from pipeline.stability.envelope import CheckReport, Gate
 
 def section(check: CheckReport, targets, params: Mapping, gait: Mapping, maps: Mapping,
             threed: Mapping) -> dict:
-    """``params``, ``gait``, ``maps``, ``threed``: the data of sections 4, 5 and 6."""
+    """``params``, ``gait``, ``maps``, ``threed``: the data of sections 4, 5 and 7."""
     lo, hi = sorted(targets.walk_incline_deg)
     info = []
     if threed.get("available"):
@@ -22,7 +22,7 @@ def section(check: CheckReport, targets, params: Mapping, gait: Mapping, maps: M
                      + f" ({threed['steps']} steps)",
                      "reference": f"thesis Adams {threed['thesis_range_deg'][0]:g} … "
                                   f"{threed['thesis_range_deg'][1]:g} deg",
-                     "detail": "see section 6"})
+                     "detail": "see section 7"})
     info.append({"what": "parameters inside the Table 3-2 ranges",
                  "value": f"{len(params['out_of_range'])} outside", "reference": "0",
                  "detail": ", ".join(params["out_of_range"])})
@@ -31,6 +31,7 @@ def section(check: CheckReport, targets, params: Mapping, gait: Mapping, maps: M
                  "reference": f"target {tm['target']:.4g} kg", "detail": ""})
     return {"envelope": check.verdict(Gate.ENVELOPE).value,
             "stress": check.verdict(Gate.STRESS).value,
+            "robust": check.verdict(Gate.ROBUST).value,
             "criteria": [c.to_dict() for c in check.criteria],
             "failed": [c.to_dict() for c in check.failed],
             "info": info,
