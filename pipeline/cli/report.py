@@ -99,7 +99,8 @@ def cmd_report(args) -> int:
         design = design_of(args.bom)
     rep: Report = write_report(inputs_of(design, args, out_dir, maps_dir), out_dir)
     check = rep.data["verdict"]
-    print(f"walking envelope {check['envelope']}, stress {check['stress']}; "
+    print(f"walking envelope {check['envelope']}, stress {check['stress']}, "
+          f"P(walk) {check['robust']}; "
           f"{len(check['failed'])} failed criteria")
     for c in check["failed"]:
         print(f"  FAIL {c['criterion']}: {c['value']}", file=sys.stderr)
