@@ -80,8 +80,10 @@ def cmd_parts(args) -> int:
     out_of_range = _out_of_range(r)
     print(f"total mass {r.derivation.total_mass_kg:.4f} kg (target "
           f"{r.bom.targets.total_mass_kg:.4f} kg), hip M {w.M:.4f} kg")
+    # Table 3-2's ranges are the thesis's sweep ranges, not requirements (the gate holds only
+    # the parameters of targets.yaml's in_range_required to them): a note, not a warning
     for leg, name, v, rng in out_of_range:
-        print(f"warning: {leg}.{name} = {v:.6g} outside the Table 3-2 range "
+        print(f"note: {leg}.{name} = {v:.6g} is outside the Table 3-2 sweep range "
               f"[{rng[0]:.6g}, {rng[1]:.6g}]", file=sys.stderr)
     return 0
 

@@ -58,6 +58,7 @@ import numpy as np
 from scipy.stats import qmc, truncnorm
 
 from pipeline.core.errors import ValidationError
+from pipeline.core.units import MM
 from pipeline.core.yamlsrc import YamlSource, load_yaml_source
 from pipeline.design.bom import Bom, BoughtPart, MassSource, Placement, SegmentName
 from pipeline.design.massprops import MassProps
@@ -67,7 +68,6 @@ from pipeline.model import LEG_NAMES, SPECS, PlanarWalker, param_names
 
 TOLERANCES_FILE = "tolerances.yaml"
 DEFAULT_TRUNCATE_SIGMA = 3.0
-MM = 1e-3
 G = 1e-3
 MIRROR_Z = np.diag([1.0, 1.0, -1.0])
 

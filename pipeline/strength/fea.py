@@ -43,9 +43,9 @@ import trimesh
 
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
 from pipeline.core.store import Store
+from pipeline.core.units import MM
 from pipeline.strength import stresscache
 
-MM = 1e-3  # metres per millimetre
 
 
 class FeaError(PdwError):

@@ -42,6 +42,7 @@ import numpy as np
 
 from parts.registry import build_part
 from pipeline.core.atomic import Staging, dumps_json
+from pipeline.core.numbers import round_floats
 from pipeline.core.store import Store
 from pipeline.design.bom import Bom, BoughtPart, PrintedPart
 from pipeline.design.build import Design
@@ -362,12 +363,6 @@ class StressReport:
         return min(self.rows, key=lambda r: r.safety_factor)
 
 
-def _r(x: float, sig: int = SIG) -> float:
-    if x == 0 or not math.isfinite(x):
-        return x if math.isfinite(x) else None
-    return float(f"{x:.{sig}g}")
-
-
 def _beam_row(br: BeamResult, required: float) -> Row:
     c, s = br.case, br.stress
     detail = {"axial_mpa": s.axial_pa / 1e6, "bending_mpa": s.bending_pa / 1e6,
@@ -458,27 +453,19 @@ def plotted_outcomes(rep: StressReport, n: int) -> list[FeaOutcome]:
 
 def report_document(rep: StressReport, plots: int = 0) -> dict:
     """stress.json: deterministic (floats to :data:`SIG` digits, sorted keys by dumps_json)."""
-    def rnd(x):
-        if isinstance(x, float):
-            return _r(x)
-        if isinstance(x, dict):
-            return {k: rnd(v) for k, v in x.items()}
-        if isinstance(x, (list, tuple)):
-            return [rnd(v) for v in x]
-        return x
     rows = [{"case": r.case, "part": r.part, "component": r.component, "method": r.method,
              "value": r.value, "unit": r.unit, "thesis_mpa": r.thesis_mpa,
              "strength": r.strength, "safety_factor": r.safety_factor,
              "required_safety_factor": r.required, "passed": r.passed, "detail": r.detail}
             for r in rep.rows]
-    return rnd({"fall_load_n": rep.load_n, "total_mass_kg": rep.total_mass_kg,
+    return round_floats({"fall_load_n": rep.load_n, "total_mass_kg": rep.total_mass_kg,
                 "fall_load_factor": rep.factor, "g_m_s2": rep.g_m_s2,
                 "required_safety_factor": rep.required, "passed": rep.passed,
                 "failed": [r.case for r in rep.failed],
                 "weakest": {"case": rep.weakest.case, "safety_factor": rep.weakest.safety_factor},
                 "rows": rows,
                 "images": [f"{PLOT_DIR}/{o.case.part}.png" for o in plotted_outcomes(rep, plots)],
-                "units": {"stress": "MPa", "strain": "-", "force": "N", "length": "mm"}})
+                "units": {"stress": "MPa", "strain": "-", "force": "N", "length": "mm"}}, SIG)
 
 
 def report_from_document(doc: Mapping) -> StressReport:
