@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.report.inputs import NotAvailable, Provenance, ReportInputs
+from pipeline.report.inputs import NotAvailable, Provenance, ReportInputs, read_robust
 from pipeline.report.render import SECTIONS, write_report
 from pipeline.stability.envelope import (FirstHit, StoredMaps, check_design, stored_maps,
                                          stress_row)
@@ -65,7 +65,8 @@ def test_report_renders_in_chromium(built, tmp_path):
         sweep=NotAvailable("gait section disabled (--no-gait)"),
         comparison=NotAvailable("no compare3d.json"), stress=NotAvailable("no stress.json"),
         previous=NotAvailable("no previous report"),
-        provenance=Provenance((("bom", "0" * 64),), "1" * 64, {"python": "3"}))
+        provenance=Provenance((("bom", "0" * 64),), "1" * 64, {"python": "3"}),
+        robust=read_robust(built, REPO / "generated", REPO / "bom"))
     rep = write_report(inputs, out)
     html = out / "report.html"
     # self-contained: no external resource at all
@@ -80,6 +81,8 @@ def test_report_renders_in_chromium(built, tmp_path):
     for sec in SECTIONS:
         assert f'id="{sec}"' in dom, f"section {sec} missing in the rendered page"
     assert dom.count("<img ") == len(srcs)
+    # the probability-of-walking section with its figure, table and weigh-first list
+    assert 'id="robust-table"' in dom and 'id="weigh-first"' in dom and "robust" in rep.figures
     assert not _console_errors(r.stderr), _console_errors(r.stderr)
     shot = tmp_path / "shot.png"
     r = _chromium(["--window-size=1280,4000", "--hide-scrollbars", f"--screenshot={shot}",

@@ -437,3 +437,33 @@ def test_same_seed_gives_a_byte_identical_robust_json(tmp_path, capsys):
         assert key in doc
     assert doc["samples"] == 4 and doc["seed"] == 3 and len(doc["inputs"]) > 50
     assert doc["inclines_deg"] == [-2.5, -3.0, -3.5]
+
+
+def test_check_has_the_probability_of_walking_row_from_the_committed_result(capsys):
+    """``pdw check`` takes P(walk) from the committed generated/robust.json (its key
+    matches the default design) as a criterion of its own gate; ``--no-robust`` and
+    ``--set`` (a design the result does not belong to) leave it out."""
+    from pipeline.stability.envelope import ROBUST_CRITERION, Gate
+
+    gate = ["--json", "--only", "k", "--jobs", "1"]
+    assert main(["check", *gate]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    row = next(c for c in doc["criteria"] if c["criterion"] == ROBUST_CRITERION)
+    committed = json.loads((REPO / "generated" / "robust.json").read_text())
+    assert row["passed"] is True
+    assert f"{committed['all_inclines_probability']:.3f}" in row["value"]
+    assert Gate.ROBUST.value == "robust"
+    for extra in (["--no-robust"], ["--set", "m_B=0.25"]):
+        main(["check", *gate, *extra])
+        doc = json.loads(capsys.readouterr().out)
+        assert ROBUST_CRITERION not in [c["criterion"] for c in doc["criteria"]]
+
+
+def test_tune_robust_objective_is_offered_and_rejects_bad_samples(capsys):
+    """``pdw tune --objective robust`` is a choice of the tune command; ``--samples 0`` is
+    an argument error (exit 2), before any sampling."""
+    from pipeline.stability.tune import Objective
+
+    assert Objective("robust") is Objective.ROBUST
+    assert main(["tune", "--objective", "robust", "--samples", "0", "--no-margins"]) == 2
+    assert "--samples must be >= 1" in capsys.readouterr().err
