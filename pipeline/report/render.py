@@ -34,7 +34,7 @@ SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "robust", "thr
 SECTION_TITLES = {"verdict": "1. Verdict", "changes": "2. What changed since the previous build",
                   "bom": "3. Bill of materials", "segments": "4. Segments and model parameters",
                   "stability": "5. Stability",
-                  "robust": "6. Will the printed robot walk? (the BOM's tolerances)",
+                  "robust": "6. Will the printed robot walk? (tolerances of the BOM)",
                   "threed": "7. 3D check (MuJoCo) against the planar model",
                   "stress": "8. Stress", "parts": "9. Parts", "provenance": "10. Provenance"}
 
