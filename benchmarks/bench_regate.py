@@ -15,8 +15,10 @@ of the edit ("cold for that change"):
 
 Timed: ``pipeline.design.build.compute`` (the design) + ``pipeline.strength.stress.run`` (the
 verdict), and the FEA solves counted (new entries of the stress store). With ``--check``
-also the whole ``pdw check --bom DIR`` through ``pipeline.cli.main`` (its map cache in a
-fresh temporary folder: the edited walker's maps are not known). Prints the figures only.
+also ``pdw check --bom DIR`` through ``pipeline.cli.main``, first with ``--no-robust`` (the
+walking envelope, the margins and stress), then the whole gate, whose probability of walking
+is sampled anew for the edited design (the seeded cache knows neither the edited walker's
+maps nor its robustness result). Prints the figures only.
 """
 
 from __future__ import annotations
@@ -40,7 +42,6 @@ from pipeline.strength import stress, stresscache
 REPO = Path(__file__).resolve().parents[1]
 BOM = REPO / "bom"
 SEEDED_KINDS = ("parts", stresscache.KIND)
-MAPS_CACHE_ENV = "PDW_MAPS_CACHE_DIR"
 
 
 @dataclass(frozen=True)
@@ -123,16 +124,18 @@ def regate(edit: Edit, tmp: Path, seeded: Path, jobs: int, check: bool) -> None:
           f"F = {rep.load_n:.2f} N, min SF {w.safety_factor:.2f} {w.case}); "
           f"{solves} FEA mesh solves")
     if check:
-        os.environ[MAPS_CACHE_ENV] = str(work / "maps-cache")
-        out, err = io.StringIO(), io.StringIO()
-        t0 = time.perf_counter()
-        with redirect_stdout(out), redirect_stderr(err):
-            rc = pdw(["check", "--bom", str(bom_dir)])
-        dt = time.perf_counter() - t0
-        print(f"  pdw check --bom DIR: {dt:6.2f} s, exit {rc}")
-        tail = (out.getvalue() + err.getvalue()).strip().splitlines()[-3:]
-        for line in tail:
-            print(f"    | {line}")
+        # the envelope, margins and stress first, then the whole gate: the probability of
+        # walking of the edited design is sampled anew (512 samples, the required inclines)
+        for extra in (["--no-robust"], []):
+            out, err = io.StringIO(), io.StringIO()
+            t0 = time.perf_counter()
+            with redirect_stdout(out), redirect_stderr(err):
+                rc = pdw(["check", "--bom", str(bom_dir), *extra])
+            dt = time.perf_counter() - t0
+            print(f"  pdw check --bom DIR {' '.join(extra):11s}: {dt:6.2f} s, exit {rc}")
+            tail = (out.getvalue() + err.getvalue()).strip().splitlines()[-3:]
+            for line in tail:
+                print(f"    | {line}")
 
 
 def main() -> None:
@@ -142,7 +145,7 @@ def main() -> None:
     ap.add_argument("--geometry", choices=sorted(GEOMETRY_EDITS), default="sole",
                     help="the printed part of the geometry edit (default: sole)")
     a = ap.parse_args()
-    env = {k: os.environ.get(k) for k in (CACHE_ENV, MAPS_CACHE_ENV)}
+    env = {CACHE_ENV: os.environ.get(CACHE_ENV)}
     try:
         with tempfile.TemporaryDirectory(prefix="pdw-bench-regate-") as tmp:
             seeded = seed(Path(tmp), a.jobs)
