@@ -79,7 +79,7 @@ def _kneed_setup(args) -> ModelSetup:
         raise PdwError(f"cannot build the kneed walker: {e}") from None
     t31 = np.asarray(kneed.table_3_1_state(), dtype=float)
     guess = getattr(model, "default_guess", None)
-    if guess is None and t31 is not None:
+    if guess is None:
         guess = lambda slope: t31  # noqa: E731
     return ModelSetup("kneed", model, guess, t31, source)
 

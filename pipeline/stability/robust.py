@@ -696,13 +696,20 @@ def classifier_key(model: ToleranceModel, options: RobustOptions) -> dict:
             "maps_version": MAPS_VERSION, "options": jsonable(options.map_options)}
 
 
-def committed_result(path: Path | str, key: str) -> RobustResult | None:
-    """The result in ``path`` (a committed ``robust.json``) when its key is ``key``."""
+def _read_result_doc(path: Path | str) -> dict | None:
+    """The document of a stored ``robust.json`` (None: missing, unreadable, or without a
+    ``cache_key``)."""
     try:
         doc = json.loads(Path(path).read_text())
     except (OSError, ValueError):
         return None
-    if not isinstance(doc, dict) or doc.get("cache_key") != key:
+    return doc if isinstance(doc, dict) and "cache_key" in doc else None
+
+
+def committed_result(path: Path | str, key: str) -> RobustResult | None:
+    """The result in ``path`` (a committed ``robust.json``) when its key is ``key``."""
+    doc = _read_result_doc(path)
+    if doc is None or doc["cache_key"] != key:
         return None
     return RobustResult(doc, cached=True)
 
@@ -918,7 +925,7 @@ def robust_for_check(design, tolerances: Tolerances | None = None, *, bom_dir: P
     model = tolerance_model(design, tolerances)
     targets = design.bom.targets
     store = store if store is not None else Store("robust")
-    key = default_key(design, tolerances)
+    key = _default_key_of(model, targets)
     committed = None if out_dir is None else Path(out_dir) / ROBUST_FILE
     for hit in (committed_result(committed, key) if committed else None, store.get_json(key)):
         doc = hit.doc if isinstance(hit, RobustResult) else hit
@@ -937,21 +944,21 @@ def default_key(design, tolerances: Tolerances | None = None,
     if tolerances is None:
         bom_dir = bom_dir if bom_dir is not None else Path(design.bom.source_files[0]).parent
         tolerances = load_tolerances(default_tolerances_path(bom_dir), design.bom)
-    model = tolerance_model(design, tolerances)
+    return _default_key_of(tolerance_model(design, tolerances), design.bom.targets)
+
+
+def _default_key_of(model: ToleranceModel, targets) -> str:
+    """:func:`default_key` of an already built tolerance model."""
     opts = RobustOptions()
-    return robust_key(model, incline_plan(design.bom.targets, None), opts,
-                      classifier_key(model, opts))
+    return robust_key(model, incline_plan(targets, None), opts, classifier_key(model, opts))
 
 
 def stored_result(design, out_dir: Path | str, bom_dir: Path | str | None = None
                   ) -> tuple[RobustResult | None, bool]:
     """``(<out_dir>/robust.json or None, fresh)``: fresh when it is the default run of this
     design with its BOM's tolerances (never computed here; for the report)."""
-    try:
-        doc = json.loads((Path(out_dir) / ROBUST_FILE).read_text())
-    except (OSError, ValueError):
-        return None, False
-    if not isinstance(doc, dict) or "cache_key" not in doc:
+    doc = _read_result_doc(Path(out_dir) / ROBUST_FILE)
+    if doc is None:
         return None, False
     return RobustResult(doc, cached=True), doc["cache_key"] == default_key(design, None, bom_dir)
 
