@@ -13,8 +13,12 @@ from typing import Callable
 import numpy as np
 import yaml
 
+from pipeline.cli.args import (SweepAction, add_engine, add_json, add_steps, assignment,
+                               check_names, existing_dir, existing_file, integer, number)
 from pipeline.core.atomic import dumps_json
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
+from pipeline.design.build import compute
 from pipeline.dynamics import kneed
 from pipeline.dynamics.compass import CompassParameterError, CompassParams, CompassWalker
 from pipeline.dynamics.gait import find_gait, find_slope_range, walks
@@ -51,9 +55,15 @@ def _slope(args) -> float:
 
 
 def _kneed_setup(args) -> ModelSetup:
-    path = Path(args.params) if args.params else (DEFAULT_PARAMS if DEFAULT_PARAMS.exists() else None)
+    check_names("--set", args.set, param_names())
+    bom = getattr(args, "bom", None)
+    path = Path(args.params) if args.params else (
+        DEFAULT_PARAMS if DEFAULT_PARAMS.exists() and bom is None else None)
     try:
-        if path is not None:
+        if bom is not None:
+            params = compute(Path(bom), progress=False).walker
+            source = f"the design of {bom}"
+        elif path is not None:
             try:
                 data = yaml.safe_load(path.read_text())
             except OSError as e:
@@ -89,13 +99,15 @@ def build_model(args) -> ModelSetup:
     if args.model == "simplest":
         if args.set:
             raise PdwError("the simplest walker has no parameters to --set (it is dimensionless)")
-        if args.params:
-            raise PdwError("--params applies to --model kneed only")
+        if args.params or getattr(args, "bom", None):
+            raise PdwError("--params and --bom apply to --model kneed only")
         m = SimplestWalker()
         return ModelSetup("simplest", m, m.default_guess, source="Garcia et al. 1998")
     if args.model == "compass":
-        if args.params:
-            raise PdwError("--params applies to --model kneed only")
+        if args.params or getattr(args, "bom", None):
+            raise PdwError("--params and --bom apply to --model kneed only")
+        check_names("--set", args.set, [f.name for f in fields(CompassParams)],
+                    "compass parameter")
         try:
             p = CompassParams().with_overrides(args.set or [])
         except CompassParameterError as e:
@@ -122,24 +134,28 @@ def _initial_state(args, setup: ModelSetup, slope: float) -> np.ndarray | None:
 def _common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--model", choices=MODELS, required=True, help="walker model")
     g = p.add_mutually_exclusive_group(required=True)
-    g.add_argument("--slope", type=float, metavar="RAD",
+    g.add_argument("--slope", type=number(Quantity.SLOPE_RAD), metavar="RAD",
                    help="incline [rad], in the model's sign convention")
-    g.add_argument("--slope-deg", type=float, metavar="DEG", help="incline [deg]")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+    g.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG), metavar="DEG",
+                   help="incline [deg]")
+    p.add_argument("--set", action="append", type=assignment(), metavar="NAME=VALUE",
                    help="override a parameter (repeatable); names below")
-    p.add_argument("--params", metavar="FILE",
-                   help="kneed: planar parameters YAML (default generated/params.yaml if "
-                        "present, else the thesis nominal)")
-    p.add_argument("--engine", choices=("fast", "reference"),
-                   help="kneed: integration engine")
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--params", type=existing_file("params file"), metavar="FILE",
+                     help="kneed: planar parameters YAML (default generated/params.yaml if "
+                          "present, else the thesis nominal)")
+    src.add_argument("--bom", type=existing_dir("BOM directory"), metavar="DIR",
+                     help="kneed: the planar walker of this BOM's design (built from DIR, "
+                          "as pdw parts does) instead of a params file")
+    add_engine(p, default=None)
     p.add_argument("--heel-strike", choices=("unilateral", "bilateral"),
                    help="kneed: physical unilateral impact (default) or the thesis's "
                         "bilateral one (reproduces Table 3-1)")
-    p.add_argument("--state", type=float, nargs="+", metavar="X",
+    p.add_argument("--state", type=number(Quantity.STATE), nargs="+", metavar="X",
                    help="initial section state, in the model's state order")
     p.add_argument("--from-table-3-1", action="store_true",
                    help="kneed: start from the thesis's Table 3-1 state")
-    p.add_argument("--json", action="store_true", help="print JSON instead of text")
+    add_json(p, help="print JSON instead of text")
 
 
 def register(subparsers) -> None:
@@ -150,10 +166,11 @@ def register(subparsers) -> None:
                     "heel strike) and its stability. Exit 1 with a named outcome if none.",
         epilog=epilog)
     _common(p)
-    p.add_argument("--sweep-deg", type=float, nargs=3, metavar=("FROM", "TO", "STEP"),
+    p.add_argument("--sweep-deg", type=number(Quantity.SLOPE_DEG), nargs=3,
+                   action=SweepAction, metavar=("FROM", "TO", "STEP"),
                    help="continuation in slope over this range [deg]; reports the range "
                         "that walks")
-    p.add_argument("--settle-steps", type=int, default=20, metavar="N",
+    p.add_argument("--settle-steps", type=integer(Quantity.SETTLE_STEPS), default=20, metavar="N",
                    help="in a sweep, where Newton fails from the continuation's prediction, "
                         "walk N strides and polish (default 20; 0 disables)")
     p.set_defaults(func=run_gait)
@@ -164,7 +181,7 @@ def register(subparsers) -> None:
                     "and hip velocity. Exit 1 if the walker fails before N steps.",
         epilog=epilog)
     _common(s)
-    s.add_argument("--steps", type=int, required=True, metavar="N", help="number of steps")
+    add_steps(s, required=True, help="number of steps")
     s.add_argument("--plot", metavar="FILE.png", help="write the plots to this PNG file")
     s.set_defaults(func=run_simulate)
 
@@ -203,9 +220,7 @@ def run_gait(args) -> int:
     if x0 is None and setup.guess is not None:
         x0 = setup.guess(slope)
     if args.sweep_deg:
-        a, b, h = args.sweep_deg
-        if h == 0 or (b - a) / h < 0:
-            raise PdwError("--sweep-deg FROM TO STEP: STEP must be nonzero and lead from FROM to TO")
+        a, b, h = args.sweep_deg   # checked by SweepAction: finite, STEP from FROM to TO
         n = int(math.floor((b - a) / h + 1e-9)) + 1
         slopes = sorted(math.radians(a + i * h) for i in range(n))
         seed = min(range(n), key=lambda i: abs(slopes[i] - slope))
@@ -248,8 +263,6 @@ def run_gait(args) -> int:
 
 
 def run_simulate(args) -> int:
-    if args.steps < 1:
-        raise PdwError(f"--steps must be >= 1, got {args.steps}")
     setup = build_model(args)
     slope = _slope(args)
     x0 = _initial_state(args, setup, slope)

@@ -18,15 +18,21 @@ import os
 import sys
 from pathlib import Path
 
+from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
+                               add_no_cache, add_out, add_steps, assignment, check_choices,
+                               check_names, integer, number)
 from pipeline.core.atomic import dumps_json, write_text
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.core.executors import make_executor
+from pipeline.design.bom import load_bom
 from pipeline.design.build import Design, compute
 from pipeline.design.tolerances import default_tolerances_path, load_tolerances
-from pipeline.model import LEG_NAMES, ParameterError, PlanarWalker
+from pipeline.model import LEG_NAMES, ParameterError, PlanarWalker, param_names
 from pipeline.stability import envelope
 from pipeline.stability.envelope import CheckReport, FirstHit, StoredMaps, check_design
-from pipeline.stability.maps import (KneedSpec, MapCache, MapOptions, compute_maps,
+from pipeline.stability.maps import (MAP_PARAMETERS, KneedSpec, MapCache, MapOptions,
+                                     compute_maps,
                                      dumps_maps_json, maps_document, requests_from_targets)
 from pipeline.stability.plots import write_map_png
 from pipeline.stability.tune import (Objective, Positions, swept_targets, tune_margin,
@@ -82,9 +88,7 @@ def map_options(args) -> MapOptions:
 
 
 def _executor(args):
-    jobs = args.jobs or os.cpu_count() or 1
-    if jobs < 1:
-        raise PdwError(f"--jobs must be >= 1, got {jobs}")
+    jobs = args.jobs or os.cpu_count() or 1   # --jobs: checked by its argparse type
     try:
         return make_executor(getattr(args, "executor", "local"), jobs,
                              getattr(args, "scheduler", None))
@@ -137,36 +141,45 @@ def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None =
 
 def add_solver_arguments(p: argparse.ArgumentParser, jobs_default=None) -> None:
     """``--jobs``, ``--steps``, ``--confirm-tol``, ``--engine``, ``--no-cache``."""
-    p.add_argument("--jobs", type=int, default=jobs_default, metavar="N",
-                   help="parallel workers (default: all cores)")
-    p.add_argument("--steps", type=int, default=30, metavar="N",
-                   help="steps of the confirming forward walk (default 30)")
-    p.add_argument("--confirm-tol", type=float, default=None, metavar="TOL",
+    add_jobs(p, jobs_default)
+    add_steps(p, default=30, help="steps of the confirming forward walk (default 30)")
+    p.add_argument("--confirm-tol", type=number(Quantity.TOLERANCE), default=None,
+                   metavar="TOL",
                    help="the confirming walk stops early once back within TOL of the fixed "
                         "point and contracting (default 1e-4: the 1e-3 relative perturbation, "
                         "up to 5e-3 in the rates, decayed 10- to 50-fold, where the map is "
                         "linear; 0: always walk all steps)")
-    p.add_argument("--engine", choices=("fast", "reference"), default="fast")
-    p.add_argument("--no-cache", action="store_true",
-                   help="neither read nor write the map cache (.cache/pdw/maps)")
+    add_engine(p)
+    add_no_cache(p, help="neither read nor write the map cache (.cache/pdw/maps)")
 
 
 def add_gate_arguments(p: argparse.ArgumentParser) -> None:
     """``--incline-step`` of the gate's margin search."""
-    p.add_argument("--incline-step", type=float, default=0.5, metavar="DEG",
-                   help="incline spacing of the margin search (default 0.5 deg)")
+    p.add_argument("--incline-step", type=number(Quantity.ANGLE_STEP_DEG), default=0.5,
+                   metavar="DEG", help="incline spacing of the margin search (default 0.5 deg)")
     p.add_argument("--no-robust", action="store_true",
                    help="leave out the probability of walking under the BOM's tolerances "
                         "(pdw robust; reused from generated/robust.json when it matches)")
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
-                   help="BOM directory (default: bom/)")
-    p.add_argument("--set", action="append", metavar="NAME=VALUE",
+    add_bom(p, REPO_ROOT / "bom")
+    p.add_argument("--set", action="append", type=assignment(), metavar="NAME=VALUE",
                    help="override a planar parameter of the design (repeatable)")
     add_solver_arguments(p)
     p.add_argument("--only", nargs="+", metavar="PARAM", help="only these parameters")
+
+
+def check_cheap_arguments(args) -> None:
+    """The names of ``--set`` and ``--only`` (did-you-mean), from the BOM's YAML alone:
+    before the design is built, the stress is solved or a gait is searched."""
+    check_names("--set", getattr(args, "set", None), param_names())
+    only = getattr(args, "only", None)
+    if only:
+        targets = load_bom(Path(args.bom)).targets
+        mapped = [n for n in MAP_PARAMETERS if n in targets.parameters
+                  and targets.parameters[n].range is not None and targets.parameters[n].step]
+        check_choices("--only", only, mapped, "mapped parameter")
 
 
 def register(sub) -> None:
@@ -175,16 +188,15 @@ def register(sub) -> None:
                                    "walk (green) or fail (red), max|lambda|, step length, "
                                    "speed; writes <out>/<param>.png and <out>/maps.json.")
     _common(p)
-    p.add_argument("--executor", choices=("local", "dask"), default="local")
-    p.add_argument("--scheduler", metavar="ADDR",
-                   help="Dask scheduler address (default: a LocalCluster)")
+    add_executor(p)
     p.add_argument("--method", choices=("continuation", "thesis"), default="continuation",
                    help="continuation (default) or the thesis's walk from Table 3-1")
     p.add_argument("--legs", choices=("both", "outer", "inner"), default="both",
                    help="which legs a leg parameter moves (default both, by the same amount)")
     p.add_argument("--centre", choices=("design", "target"), default="design",
                    help="axis centred on the design value (default) or the Table 3-2 range")
-    p.add_argument("--out", type=Path, default=REPO_ROOT / "generated" / "maps", metavar="DIR")
+    add_out(p, REPO_ROOT / "generated" / "maps",
+            help="output directory (default: generated/maps/)")
     p.set_defaults(func=cmd_maps)
 
     c = sub.add_parser("check", help="the walking-envelope gate: gaits on the required "
@@ -192,7 +204,7 @@ def register(sub) -> None:
                        description="Design parameters fresh from the BOM; exits 1 naming "
                                    "every failed criterion.")
     _common(c)
-    c.add_argument("--json", action="store_true", help="print JSON")
+    add_json(c)
     c.add_argument("--maps", type=Path, default=REPO_ROOT / "generated" / "maps", metavar="DIR",
                    help="also take margins from DIR/maps.json where its maps match the "
                         "design and engine exactly (default generated/maps)")
@@ -202,25 +214,26 @@ def register(sub) -> None:
     t = sub.add_parser("tune", help="move the adjustable positions towards the targets",
                        description="Adjust the BOM's adjustable positions within their "
                                    "limits; writes bom/assembly.yaml only with --write.")
-    t.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR")
+    add_bom(t, REPO_ROOT / "bom")
     t.add_argument("--objective", choices=[o.value for o in Objective], default="nominal",
                    help="nominal: towards the Table 3-2 nominal; margin: the largest smallest "
                         "margin; robust: the largest P(walk) under the BOM's tolerances "
                         "(common random numbers, --samples per candidate)")
-    t.add_argument("--samples", type=int, default=64, metavar="N",
+    t.add_argument("--samples", type=integer(Quantity.SAMPLES), default=64, metavar="N",
                    help="robust objective: samples per candidate (default 64)")
     t.add_argument("--write", action="store_true", help="write the new positions into the BOM")
     t.add_argument("--no-margins", action="store_true",
                    help="do not compute the margins before/after (faster)")
-    t.add_argument("--max-evals", type=int, default=20,
+    t.add_argument("--max-evals", type=integer(Quantity.EVALUATIONS), default=20, metavar="N",
                    help="margin and robust objectives: evaluations")
-    t.add_argument("--json", action="store_true")
+    add_json(t)
     t.set_defaults(func=cmd_tune, jobs=None, steps=30, engine="fast", only=None, set=None,
                    no_cache=False)
 
 
 # ----------------------------------------------------------------------------- maps
 def cmd_maps(args) -> int:
+    check_cheap_arguments(args)
     design = design_of(args.bom)
     walker, targets = _walker(design, args.set), design.bom.targets
     opts = map_options(args)
@@ -256,6 +269,7 @@ def cmd_maps(args) -> int:
 
 # ----------------------------------------------------------------------------- check
 def cmd_check(args) -> int:
+    check_cheap_arguments(args)
     design = design_of(args.bom)
     report = run_gate(design, args, args.maps, _walker(design, args.set))
     if args.json:
@@ -297,8 +311,6 @@ def cmd_tune(args) -> int:
     if objective is Objective.NOMINAL:
         res = tune_nominal(design)
     elif objective is Objective.ROBUST:
-        if args.samples < 1:
-            raise PdwError(f"--samples must be >= 1, got {args.samples}")
         tolerances = load_tolerances(default_tolerances_path(args.bom), design.bom)
         with _executor(args) as ex:
             res = tune_robust(design, tolerances, samples=args.samples,

@@ -15,6 +15,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+from pipeline.cli.args import (add_bom, add_jobs, add_json, add_no_cache, add_out,
+                               existing_file, number)
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import GeometryError, PdwError
 from pipeline.design.build import MASSPROPS_FILE, Design, build, compute, stale_files
 from pipeline.core.numbers import round_sig
@@ -23,10 +26,8 @@ from pipeline.design.segments import bought_props
 
 
 def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--bom", type=Path, default=Path("bom"), metavar="DIR",
-                   help="BOM directory (default: bom/)")
-    p.add_argument("--out", type=Path, default=Path("generated"), metavar="DIR",
-                   help="output directory (default: generated/)")
+    add_bom(p)
+    add_out(p)
 
 
 def register(sub) -> None:
@@ -38,25 +39,24 @@ def register(sub) -> None:
     p.add_argument("--check-stale", action="store_true",
                    help="build into a temporary directory and compare with --out byte by "
                         "byte; exit 1 listing the files that differ (writes nothing)")
-    p.add_argument("--jobs", type=int, default=1, metavar="N",
-                   help="parts built in parallel (default 1)")
-    p.add_argument("--no-cache", action="store_true", help="ignore and do not fill the cache")
+    add_jobs(p, default=1, help="parts built in parallel (default 1)")
+    add_no_cache(p, help="ignore and do not fill the cache")
     p.set_defaults(func=cmd_parts)
 
     p = sub.add_parser("massprops", help="table of the mass properties of every part and "
                                          "segment (computed from the BOM)")
     _common(p)
-    p.add_argument("--json", action="store_true", help="print the massprops.json document")
+    add_json(p, help="print the massprops.json document")
     p.add_argument("--contributions", action="store_true",
                    help="also list every placement line of each segment (mass, CoM)")
     p.set_defaults(func=cmd_massprops)
 
     p = sub.add_parser("inertia", help="mass, CoM and inertia tensor of a closed STL mesh (mm)")
     _common(p)
-    p.add_argument("stl", type=Path, metavar="FILE.stl")
-    p.add_argument("--density", type=float, required=True, metavar="KG_PER_M3",
-                   help="uniform density [kg/m^3]")
-    p.add_argument("--json", action="store_true", help="JSON output")
+    p.add_argument("stl", type=existing_file("STL file"), metavar="FILE.stl")
+    p.add_argument("--density", type=number(Quantity.DENSITY_KG_M3), required=True,
+                   metavar="KG_PER_M3", help="uniform density [kg/m^3]")
+    add_json(p, help="JSON output")
     p.set_defaults(func=cmd_inertia)
 
 

@@ -15,8 +15,10 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+from pipeline.cli.args import add_bom, add_out, number
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
                                map_options, run_gate)
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.design.build import Design, build
 from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
@@ -37,16 +39,16 @@ def register(sub) -> None:
                                    "(stored maps, margins, design gait), the stored 3D and "
                                    "stress results, parts and provenance, as one self-contained "
                                    "HTML file and a Markdown file.")
-    p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
-                   help="BOM directory (default: bom/)")
-    p.add_argument("--out", type=Path, default=REPO_ROOT / "generated", metavar="DIR",
-                   help="generated/ directory to report on and write into")
+    add_bom(p, REPO_ROOT / "bom")
+    add_out(p, REPO_ROOT / "generated",
+            help="generated/ directory to report on and write into")
     p.add_argument("--maps", type=Path, default=None, metavar="DIR",
                    help="maps directory (default: OUT/maps)")
     p.add_argument("--build", action="store_true", help="run `pdw parts` first")
     p.add_argument("--no-gait", action="store_true", help="skip the gait sweep and walk plots")
     p.add_argument("--no-thumbnails", action="store_true", help="skip rendering part thumbnails")
-    p.add_argument("--gait-step", type=float, default=1.0, metavar="DEG",
+    p.add_argument("--gait-step", type=number(Quantity.ANGLE_STEP_DEG), default=1.0,
+                   metavar="DEG",
                    help="incline spacing of the design-gait sweep (default 1 deg; at most "
                         "0.5 deg on the required inclines)")
     add_solver_arguments(p)
@@ -89,8 +91,6 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path) -> ReportInpu
 
 
 def cmd_report(args) -> int:
-    if args.gait_step <= 0:
-        raise PdwError(f"--gait-step must be > 0, got {args.gait_step}")
     out_dir = Path(args.out)
     maps_dir = Path(args.maps) if args.maps else out_dir / "maps"
     if args.build:

@@ -13,7 +13,11 @@ import os
 import sys
 from pathlib import Path
 
+from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
+                               add_no_cache, add_out, add_steps, assignment, existing_file,
+                               integer, number)
 from pipeline.core.atomic import dumps_json
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.core.store import Store
 from pipeline.design.bom import load_bom
@@ -39,38 +43,33 @@ def register(sub) -> None:
                     "with a 95 % interval, P(walk on every required incline) and the "
                     "weigh-first list (RBD-FAST indices). Writes <out>/robust.json and "
                     "<out>/robust.png.")
-    p.add_argument("--bom", type=Path, default=REPO_ROOT / "bom", metavar="DIR",
-                   help="BOM directory (default: bom/)")
-    p.add_argument("--out", type=Path, default=REPO_ROOT / "generated", metavar="DIR",
-                   help="where robust.json and robust.png go (default: generated/)")
-    p.add_argument("--tolerances", type=Path, default=None, metavar="FILE",
-                   help="tolerances file (default: <bom>/tolerances.yaml)")
-    p.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, metavar="N",
-                   help=f"number of sampled robots (default {DEFAULT_SAMPLES})")
-    p.add_argument("--seed", type=int, default=DEFAULT_SEED, metavar="S",
+    add_bom(p, REPO_ROOT / "bom")
+    add_out(p, REPO_ROOT / "generated",
+            help="where robust.json and robust.png go (default: generated/)")
+    p.add_argument("--tolerances", type=existing_file("tolerances file"), default=None,
+                   metavar="FILE", help="tolerances file (default: <bom>/tolerances.yaml)")
+    p.add_argument("--samples", type=integer(Quantity.SAMPLES), default=DEFAULT_SAMPLES,
+                   metavar="N", help=f"number of sampled robots (default {DEFAULT_SAMPLES})")
+    p.add_argument("--seed", type=integer(Quantity.SEED), default=DEFAULT_SEED, metavar="S",
                    help=f"seed of the Latin hypercube (default {DEFAULT_SEED})")
-    p.add_argument("--inclines-deg", type=float, nargs="+", metavar="D",
+    p.add_argument("--inclines-deg", type=number(Quantity.SLOPE_DEG), nargs="+", metavar="D",
                    help="inclines to report [deg, downhill negative] (default: the required "
                         "interval of targets.yaml widened by 1.5 deg each side, every 0.5 "
                         "deg); the required inclines are always added")
-    p.add_argument("--sigma", action="append", metavar="NAME=VALUE",
+    p.add_argument("--sigma", action="append", type=assignment("--sigma"), metavar="NAME=VALUE",
                    help="also a normal perturbation of standard deviation VALUE (SI) on a "
                         "planar parameter by its --set name (m_U: both legs with one draw, "
                         "outer.m_U: one leg); repeatable")
     p.add_argument("--no-bom-tolerances", action="store_true",
                    help="sample only the --sigma perturbations, not the BOM's tolerances")
-    p.add_argument("--jobs", type=int, default=None, metavar="N",
-                   help="parallel workers (default: all cores)")
-    p.add_argument("--executor", choices=("local", "dask"), default="local")
-    p.add_argument("--scheduler", metavar="ADDR",
-                   help="Dask scheduler address (default: a LocalCluster)")
-    p.add_argument("--steps", type=int, default=MapOptions.confirm_steps, metavar="N",
-                   help="steps of the confirming forward walk (default 30, as the maps)")
-    p.add_argument("--engine", choices=("fast", "reference"), default="fast")
-    p.add_argument("--no-cache", action="store_true",
-                   help="neither read nor write the cache (.cache/pdw/robust) nor reuse "
-                        "<out>/robust.json")
-    p.add_argument("--json", action="store_true", help="print robust.json")
+    add_jobs(p)
+    add_executor(p)
+    add_steps(p, default=MapOptions.confirm_steps,
+              help="steps of the confirming forward walk (default 30, as the maps)")
+    add_engine(p)
+    add_no_cache(p, help="neither read nor write the cache (.cache/pdw/robust) nor reuse "
+                         "<out>/robust.json")
+    add_json(p, help="print robust.json")
     p.set_defaults(func=cmd_robust)
 
 
@@ -88,14 +87,10 @@ def _options(args) -> RobustOptions:
 def cmd_robust(args) -> int:
     opts = _options(args)
     jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
-    if jobs < 1:
-        raise PdwError(f"--jobs must be >= 1, got {args.jobs}")
     try:
         sigma = parse_sigma(args.sigma or [])
     except ValueError as e:
         raise PdwError(str(e)) from None
-    if not Path(args.bom).is_dir():
-        raise PdwError(f"BOM directory {args.bom} does not exist")
     tolerances = None
     if not args.no_bom_tolerances:   # validated before the (slower) build of the design
         path = args.tolerances or default_tolerances_path(args.bom)

@@ -8,17 +8,16 @@ import math
 import sys
 from pathlib import Path
 
+from pipeline.cli.args import add_bom, add_json, add_out, add_steps, number
 from pipeline.core.atomic import dumps_json
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.design.build import Design, compute
 from pipeline.sim3d import compare3d, mjcf, ramps
 
 
 def _design(args) -> Design:
-    bom = Path(args.bom)
-    if not bom.is_dir():
-        raise PdwError(f"BOM directory {bom} not found")
-    return compute(bom, progress=False)
+    return compute(Path(args.bom), progress=False)   # --bom: an existing directory
 
 
 def cmd_mjcf(args) -> int:
@@ -32,8 +31,6 @@ def cmd_mjcf(args) -> int:
 def cmd_ramp(args) -> int:
     if (args.ramp is None) == (args.slope_deg is None):
         raise PdwError("give either --ramp 1|2|3 or --slope-deg S (with --steps N)")
-    if args.steps is not None and args.steps < 1:
-        raise PdwError(f"--steps must be >= 1, got {args.steps}")
     design = _design(args)
     spec = mjcf.design_spec(design)
     params = design.walker
@@ -76,9 +73,9 @@ def register(sub) -> None:
     p = sub.add_parser("mjcf", help="write the MuJoCo model generated/walker.xml",
                        description="Export the built walker (bom/) as MJCF: bodies, hinges, "
                                    "belt equality, foot spheres, pipeline inertias.")
-    p.add_argument("--bom", default="bom", help="BOM directory (default bom)")
-    p.add_argument("--out", default="generated", help="output directory (default generated)")
-    p.add_argument("--slope-deg", type=float, default=-3.0,
+    add_bom(p)
+    add_out(p)
+    p.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG), default=-3.0,
                    help="incline of the ground plane in the file [deg] (default -3)")
     p.set_defaults(func=cmd_mjcf)
 
@@ -87,11 +84,12 @@ def register(sub) -> None:
                                    "1, 2 or 3 (the thesis's ramps) or on a constant slope. Exit 1 "
                                    "if the walker falls.")
     r.add_argument("--ramp", type=int, choices=(1, 2, 3))
-    r.add_argument("--slope-deg", type=float, help="constant incline [deg] (negative downhill)")
-    r.add_argument("--steps", type=int, help="stop after N steps (constant slope default 20)")
-    r.add_argument("--json", action="store_true", help="print the result as JSON")
+    r.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG),
+                   help="constant incline [deg] (negative downhill)")
+    add_steps(r, help="stop after N steps (constant slope default 20)")
+    add_json(r, help="print the result as JSON")
     r.add_argument("--plot", metavar="FILE.png", help="plot thigh/shank angles and hip velocity")
-    r.add_argument("--bom", default="bom", help="BOM directory (default bom)")
+    add_bom(r)
     r.set_defaults(func=cmd_ramp)
     register_compare3d(sub)
 
@@ -137,12 +135,12 @@ def register_compare3d(sub) -> None:
                                    "model's walk from the planar fixed point; then the thesis's "
                                    "ramps in 3D. Writes <out>/compare3d.json and compare3d.png "
                                    "(read by the report).")
-    c.add_argument("--slopes-deg", type=float, nargs="+", metavar="DEG",
+    c.add_argument("--slopes-deg", type=number(Quantity.SLOPE_DEG), nargs="+", metavar="DEG",
                    help="inclines [deg] (default -0.5 ... -5.5 by 0.5)")
-    c.add_argument("--steps", type=int, default=20, help="3D steps per incline (default 20)")
-    c.add_argument("--ramps", type=int, nargs="*", default=[1, 2, 3], metavar="N",
+    add_steps(c, default=20, help="3D steps per incline (default 20)")
+    c.add_argument("--ramps", type=int, nargs="*", choices=(1, 2, 3), default=[1, 2, 3], metavar="N",
                    help="thesis ramps to walk as well (default 1 2 3; none: --ramps)")
-    c.add_argument("--json", action="store_true", help="print the document as JSON")
-    c.add_argument("--bom", default="bom", help="BOM directory (default bom)")
-    c.add_argument("--out", default="generated", help="output directory (default generated)")
+    add_json(c, help="print the document as JSON")
+    add_bom(c)
+    add_out(c)
     c.set_defaults(func=cmd_compare3d)

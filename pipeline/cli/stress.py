@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 from pathlib import Path
 
 import trimesh
 
+from pipeline.cli.args import (add_bom, add_jobs, add_json, add_no_cache, add_out,
+                               existing_file, integer, number)
 from pipeline.core.atomic import dumps_json
+from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.design.bom import load_bom
 from pipeline.design.build import compute
@@ -23,24 +27,26 @@ def register(subparsers) -> None:
         description="Tetrahedralise FILE.stl (millimetres), clamp the facets on --fix-plane, "
                     "spread --force (N) evenly over the facets on --load-plane, solve with "
                     "quadratic tetrahedra and print the von Mises peaks and displacement.")
-    p.add_argument("file", type=Path, metavar="FILE.stl")
+    p.add_argument("file", type=existing_file("STL file"), metavar="FILE.stl")
     mat = p.add_mutually_exclusive_group(required=True)
     mat.add_argument("--material", metavar="NAME", help="a material of bom/materials.yaml")
-    mat.add_argument("--youngs-modulus-mpa", type=float, metavar="E")
-    p.add_argument("--poisson", type=float, metavar="NU", help="with --youngs-modulus-mpa")
-    p.add_argument("--bom", type=Path, default=DEFAULT_BOM, help="BOM directory (for --material)")
-    p.add_argument("--fix-plane", required=True, metavar="AXIS=min|max")
-    p.add_argument("--load-plane", required=True, metavar="AXIS=min|max")
-    p.add_argument("--force", type=float, nargs=3, required=True, metavar=("FX", "FY", "FZ"),
-                   help="total force, N, in the STL's axes")
-    p.add_argument("--max-volume-mm3", type=float, default=None,
+    mat.add_argument("--youngs-modulus-mpa", type=number(Quantity.YOUNGS_MODULUS_MPA),
+                     metavar="E")
+    p.add_argument("--poisson", type=number(Quantity.POISSON), metavar="NU",
+                   help="with --youngs-modulus-mpa")
+    add_bom(p, DEFAULT_BOM, help="BOM directory (for --material)")
+    p.add_argument("--fix-plane", type=plane, required=True, metavar="AXIS=min|max")
+    p.add_argument("--load-plane", type=plane, required=True, metavar="AXIS=min|max")
+    p.add_argument("--force", type=number(Quantity.FORCE_N), nargs=3, required=True,
+                   metavar=("FX", "FY", "FZ"), help="total force, N, in the STL's axes")
+    p.add_argument("--max-volume-mm3", type=number(Quantity.VOLUME_MM3), default=None,
                    help="largest tetrahedron, mm³ (default: part volume / 3000)")
-    p.add_argument("--refine", type=int, default=1, metavar="LEVELS",
+    p.add_argument("--refine", type=integer(Quantity.REFINE_LEVELS), default=1, metavar="LEVELS",
                    help="solve LEVELS meshes, halving the max volume each time, and report "
                         "whether the robust peak changed by less than --tolerance (default 1)")
-    p.add_argument("--tolerance", type=float, default=0.05)
-    p.add_argument("--no-cache", action="store_true", help="do not read or write .cache/")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--tolerance", type=number(Quantity.TOLERANCE), default=0.05)
+    add_no_cache(p, help="do not read or write .cache/")
+    add_json(p)
     p.set_defaults(func=run_fea)
 
     q = subparsers.add_parser(
@@ -49,21 +55,24 @@ def register(subparsers) -> None:
                     "every case of bom/loads.yaml: shafts by beam theory, printed parts by FEA "
                     "with a mesh-refinement check. Writes OUT/stress.json and "
                     "OUT/stress/<part>.png; exit 1 if a safety factor is below the required one.")
-    q.add_argument("--bom", type=Path, default=DEFAULT_BOM, help="BOM directory (default bom/)")
-    q.add_argument("--out", type=Path, default=REPO_ROOT / "generated",
-                   help="output directory (default generated/)")
-    q.add_argument("--json", action="store_true", help="print stress.json instead of the table")
-    q.add_argument("--jobs", type=int, default=2, help="parallel FEA processes (default 2)")
-    q.add_argument("--no-cache", action="store_true", help="do not read or write the FEA cache")
+    add_bom(q, DEFAULT_BOM)
+    add_out(q, REPO_ROOT / "generated")
+    add_json(q, help="print stress.json instead of the table")
+    add_jobs(q, default=2, help="parallel FEA processes (default 2)")
+    add_no_cache(q, help="do not read or write the FEA cache")
     q.add_argument("--no-write", action="store_true", help="write nothing (just print)")
     q.set_defaults(func=run_stress)
 
 
+def plane(text: str):
+    """argparse ``type`` of ``--fix-plane``/``--load-plane``: ``AXIS=min|max``."""
+    try:
+        return fea.PlaneSelector.parse(text)
+    except (PdwError, ValueError) as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
 def run_stress(args) -> int:
-    if args.jobs < 1:
-        raise PdwError(f"--jobs {args.jobs}: must be >= 1")
-    if not Path(args.bom).is_dir():
-        raise PdwError(f"BOM directory {args.bom} does not exist")
     design = compute(Path(args.bom), progress=False)
     rep = stress.run(design, use_cache=not args.no_cache, jobs=args.jobs)
     if not args.no_write:
@@ -94,15 +103,14 @@ def material_from_args(args):
 
 
 def run_fea(args) -> int:
+    if not any(args.force):   # before reading or meshing anything
+        raise PdwError("--force 0 0 0: a zero force has no direction; give a nonzero load [N]")
     material = material_from_args(args)
-    if not args.file.is_file():
-        raise PdwError(f"{args.file}: no such file")
     try:
         solid = trimesh.load_mesh(args.file, file_type="stl", process=True)
     except Exception as e:  # trimesh raises assorted errors on junk files
         raise PdwError(f"{args.file}: cannot read as STL ({e})") from e
-    case = fea.LoadCase(fea.PlaneSelector.parse(args.fix_plane),
-                        fea.PlaneSelector.parse(args.load_plane), tuple(args.force))
+    case = fea.LoadCase(args.fix_plane, args.load_plane, tuple(args.force))
     options = fea.MeshOptions(args.max_volume_mm3)
     out: dict
     if args.refine > 1:
@@ -117,7 +125,7 @@ def run_fea(args) -> int:
                                  use_cache=not args.no_cache).report_mm_mpa()
     out["material"] = material.name
     if args.json:
-        print(json.dumps(out, indent=2, sort_keys=True))
+        print(json.dumps(out, indent=2, sort_keys=True, allow_nan=False))
     else:
         for k in ("max_von_mises_mpa", "p99_von_mises_mpa", "p99_vertex_von_mises_mpa",
                   "max_displacement_mm", "n_elements"):

@@ -92,6 +92,8 @@ class Quantity(enum.Enum):
     REFINE_LEVELS = "refine_levels"
     TOLERANCE = "tolerance"
     SIGMA_PCT = "sigma_pct"
+    PARAMETER = "parameter"
+    SWEEP_POINTS = "sweep_points"
 
 
 CLI_BOUNDS: dict[Quantity, Bound] = {
@@ -112,14 +114,19 @@ CLI_BOUNDS: dict[Quantity, Bound] = {
     Quantity.YOUNGS_MODULUS_MPA: Bound(1.0e-3, 1.2e6, "MPa", "no material is stiffer than diamond"),
     Quantity.POISSON: Bound(0.0, 0.4999, "", "an isotropic solid's ratio in [0, 0.5)"),
     Quantity.VOLUME_MM3: Bound(1.0e-6, 1.0e9, "mm³", "an element under a cubic metre"),
-    Quantity.REFINE_LEVELS: Bound(0, 6, "levels", "0 to 6 refinement levels"),
-    Quantity.TOLERANCE: Bound(1.0e-6, 1.0, "", "a relative tolerance in (0, 1]"),
+    Quantity.REFINE_LEVELS: Bound(1, 6, "levels", "1 to 6 meshes of halving size"),
+    # 0 is a real choice: "always walk all steps" (--confirm-tol), "never converged" (fea)
+    Quantity.TOLERANCE: Bound(0.0, 1.0, "", "a relative tolerance in [0, 1]"),
     Quantity.SIGMA_PCT: Bound(0.0, 100.0, "%", "a standard deviation of 0 to 100 %"),
+    # a planar parameter (--set, --sigma) in its SI unit: kg, m, kg m², N m/rad, rad, m/s²
+    Quantity.PARAMETER: Bound(-1.0e6, 1.0e6, "SI", "a planar parameter within ±1e6 SI units"),
+    # the inclines of one continuation sweep: ±30° at 0.05° apart
+    Quantity.SWEEP_POINTS: Bound(1, 1201, "inclines", "up to 1201 inclines in one sweep"),
 }
 
 INTEGER_QUANTITIES = frozenset({Quantity.STEPS, Quantity.SETTLE_STEPS, Quantity.SAMPLES,
                                 Quantity.JOBS, Quantity.SEED, Quantity.EVALUATIONS,
-                                Quantity.REFINE_LEVELS})
+                                Quantity.REFINE_LEVELS, Quantity.SWEEP_POINTS})
 
 
 def unit_bound(key: str) -> Bound | None:

@@ -39,6 +39,7 @@ Model (every choice ours; see also :mod:`pipeline.sim3d.ramps`)
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -206,8 +207,15 @@ GROUND_HALF_WIDTH_M = 0.5
 
 
 # -- XML ------------------------------------------------------------------------------------
+# an attribute value with a NaN or an infinity among its numbers
+NON_FINITE_ATTRIBUTE = re.compile(r'\w+="[^"]*\b(?:nan|inf|infinity)\b[^"]*"', re.IGNORECASE)
+
+
 def _f(x: float) -> str:
     x = float(x)
+    if not math.isfinite(x):   # MuJoCo would load "nan" and simulate garbage
+        raise PdwError(f"MJCF: refusing to write the non-finite number {x!r} (a NaN or "
+                       "infinite input reached the model)")
     if x == 0.0:
         return "0"
     return repr(round(x, 12)) if abs(x) >= 1e-3 else f"{x:.12g}"
@@ -320,8 +328,13 @@ def export(design: Design, out_dir: Path | str = "generated",
     """Write the design's ``walker.xml`` (constant slope ``slope_rad``) into ``out_dir``;
     returns the files that changed. Deterministic: identical inputs give byte-identical
     files."""
+    if not math.isfinite(float(slope_rad)):
+        raise PdwError(f"MJCF: the ground slope must be finite, got {slope_rad!r} rad")
     spec = design_spec(design)
     xml = mjcf_xml(spec, slope_rad)
+    bad = NON_FINITE_ATTRIBUTE.search(xml)
+    if bad:   # the last guard before the file: no number of the XML may be NaN or infinite
+        raise PdwError(f"MJCF: refusing to write a non-finite number in {bad.group(0)!r}")
     out_dir = Path(out_dir)
     changed = []
     if write_bytes(out_dir / MJCF_FILE, xml.encode()):

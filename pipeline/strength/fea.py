@@ -384,13 +384,16 @@ class FeaResult:
         the :data:`LOAD_LINEAR_KEYS` (stresses, strains, displacements) × factor, the mesh
         and the areas unchanged; ``fields`` scaled too when present."""
         s = check_scale(factor)
+        values = {k: getattr(self, k) * s for k in LOAD_LINEAR_KEYS}
+        bad = [k for k, v in values.items() if not math.isfinite(v)]
+        if bad:   # a load so large its stresses overflow: no result, never a NaN
+            raise PdwError(f"FEA: the load x {factor:g} overflows {', '.join(bad)}")
         return dataclasses.replace(
-            self, **{k: getattr(self, k) * s for k in LOAD_LINEAR_KEYS},
-            fields=None if self.fields is None else self.fields.scaled(s))
+            self, **values, fields=None if self.fields is None else self.fields.scaled(s))
 
     def report_mm_mpa(self) -> dict[str, float | int]:
-        """Scalars in the CLI's units (MPa, mm)."""
-        return {
+        """Scalars in the CLI's units (MPa, mm); PdwError if one is not finite."""
+        out = {
             "max_von_mises_mpa": self.max_von_mises_pa / 1e6,
             "p99_von_mises_mpa": self.p99_von_mises_pa / 1e6,
             "p99_vertex_von_mises_mpa": self.p99_vertex_von_mises_pa / 1e6,
@@ -402,6 +405,10 @@ class FeaResult:
             "n_dofs": self.n_dofs,
             "max_volume_mm3": self.max_volume_mm3,
         }
+        bad = [k for k, v in out.items() if not math.isfinite(v)]
+        if bad:
+            raise PdwError(f"FEA: the solution is not finite ({', '.join(bad)})")
+        return out
 
 
 SUMMARY_KEYS = ("max_von_mises_pa", "p99_von_mises_pa", "p99_vertex_von_mises_pa",
