@@ -393,14 +393,14 @@ def _run(capsys, *args):
 
 
 @pytest.mark.parametrize("args, words", [
-    (["--samples", "0"], "--samples must be a whole number >= 1"),
-    (["--samples", "-3"], "--samples must be a whole number >= 1"),
-    (["--seed", "-1"], "--seed must be"),
+    (["--samples", "0"], "argument --samples: 0 is outside [1, 1e+06]"),
+    (["--samples", "-3"], "argument --samples: -3 is outside [1, 1e+06]"),
+    (["--seed", "-1"], "argument --seed: -1 is outside [0, "),
     (["--inclines-deg", "2"], "--inclines-deg must be finite inclines in (-45, 0]"),
     (["--sigma", "m_U=-0.1"], "must be a finite number >= 0"),
     (["--sigma", "m_UU=0.1"], "unknown planar parameter 'm_UU' (did you mean 'm_U'?)"),
     (["--sigma", "m_U=lots"], "'lots' is not a number"),
-    (["--jobs", "0"], "--jobs must be >= 1"),
+    (["--jobs", "0"], "argument --jobs: 0 is outside [1, 1024]"),
 ])
 def test_bad_arguments_exit_2_and_write_nothing(tmp_path, capsys, args, words):
     out = tmp_path / "out"
@@ -466,4 +466,4 @@ def test_tune_robust_objective_is_offered_and_rejects_bad_samples(capsys):
 
     assert Objective("robust") is Objective.ROBUST
     assert main(["tune", "--objective", "robust", "--samples", "0", "--no-margins"]) == 2
-    assert "--samples must be >= 1" in capsys.readouterr().err
+    assert "argument --samples: 0 is outside [1, " in capsys.readouterr().err

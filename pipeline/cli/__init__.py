@@ -42,6 +42,20 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _swallowed_value(parser: argparse.ArgumentParser, args) -> str | None:
+    """The flag whose single value argparse replaced by an empty list (``--slope=--``: it
+    drops the ``--`` and never calls the flag's type), else None."""
+    command = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    for action in command.choices[args.command]._actions:
+        if action.nargs is not None or not action.option_strings:
+            continue
+        value = getattr(args, action.dest, None)
+        values = value if isinstance(action, argparse._AppendAction) and value else [value]
+        if any(isinstance(v, list) for v in values):
+            return action.option_strings[0]
+    return None
+
+
 def _run(args) -> int:
     """The command's function; the project's own errors become a message and exit 2."""
     try:
@@ -65,6 +79,11 @@ def main(argv: list[str] | None = None) -> int:
         if e.code in (0, None):
             raise
         return e.code if isinstance(e.code, int) else EXIT_USAGE
+    swallowed = _swallowed_value(parser, args)
+    if swallowed:
+        print(f"pdw {args.command}: error: argument {swallowed}: expected one value",
+              file=sys.stderr)
+        return EXIT_USAGE
     debug = bool(getattr(args, "debug", False))
     try:
         if debug:
