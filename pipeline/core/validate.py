@@ -11,7 +11,14 @@ raised, so every problem of a file is reported at once.
   when it is made (with a "did you mean" for a typo or a wrong unit suffix), and its typed
   getters read a key through the :class:`Validator`;
 - :func:`unknown_name` and :func:`did_you_mean` phrase an unknown name (a part, a
-  parameter) with its closest allowed one.
+  parameter) with its closest allowed one;
+- :func:`name_problem` checks a user-chosen name (a part, a material, a load case) against
+  :data:`NAME_PATTERN`: such names become file names (``stl/<part>.stl``) and keys of
+  output documents, so they are plain ASCII words, never a path.
+
+Every number whose key ends in a unit suffix (``mass_g``, ``length_mm``) is also checked
+against that unit's plausibility bound (:func:`pipeline.core.bounds.unit_bound`), in
+:meth:`Validator.number` and :meth:`Validator.vector`.
 
 A getter returns ``None`` for a bad value, after recording the problem.
 """
@@ -21,10 +28,12 @@ from __future__ import annotations
 import difflib
 import enum
 import math
+import re
 from typing import Any, Iterable
 
 import numpy as np
 
+from pipeline.core.bounds import check_unit_value
 from pipeline.core.yamlsrc import YamlSource
 
 # Closest-name threshold of difflib's ratio: a typo of one or two characters in a name of
@@ -39,6 +48,14 @@ UNIT_SUFFIXES = {
     "nm_per_rad": "N·m/rad", "nms_per_rad": "N·m·s/rad", "n": "newtons",
 }
 _SUFFIX_ORDER = sorted(UNIT_SUFFIXES, key=len, reverse=True)  # "kg_m3" before "m3"
+
+# A user-chosen name: ASCII letters, digits, "_" and "-", starting with a letter or digit,
+# at most NAME_MAX_CHARS long. It becomes a file name and a key, so "..", "/", spaces and
+# look-alike unicode letters are refused where the name is read.
+NAME_MAX_CHARS = 64
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,%d}" % (NAME_MAX_CHARS - 1), re.ASCII)
+NAME_RULE = (f"a name is 1 to {NAME_MAX_CHARS} ASCII letters, digits, '_' or '-', "
+             "starting with a letter or digit")
 
 
 # --------------------------------------------------------------------------- phrasing
@@ -94,6 +111,23 @@ def unknown_name(what: str, name: Any, known: Iterable[Any]) -> str:
     close = close_match(name, known)
     hint = f"did you mean {close!r}? " if close else ""
     return f"unknown {what} {name!r} ({hint}allowed: {', '.join(known)})"
+
+
+def name_problem(name: Any) -> str | None:
+    """Why ``name`` is not a valid user-chosen name (:data:`NAME_PATTERN`), or None."""
+    if not isinstance(name, str):
+        return f"the name {describe(name)} is not text ({NAME_RULE})"
+    if NAME_PATTERN.fullmatch(name) is None:
+        return f"the name {name!r} is not allowed ({NAME_RULE})"
+    return None
+
+
+def unit_key(path: tuple) -> str | None:
+    """The last text key of ``path`` (the one whose suffix gives the value's unit)."""
+    for p in reversed(tuple(path)):
+        if isinstance(p, str):
+            return p
+    return None
 
 
 def unknown_key(key: str, allowed: Iterable[str]) -> tuple[str, str | None]:
@@ -182,7 +216,26 @@ class Validator:
             else:
                 self.reject(path, value, interval)
             return None
-        return v
+        return self.plausible(path, v)
+
+    def plausible(self, path: tuple, value: float) -> float | None:
+        """``value`` if it lies inside the plausibility bound of its key's unit suffix
+        (``path``'s last text key; :func:`pipeline.core.bounds.unit_bound`), else None
+        after reporting. A key without a unit suffix is not bounded here."""
+        key = unit_key(path)
+        problem = None if key is None else check_unit_value(key, value)
+        if problem is not None:
+            self.bad(path, problem, value_line=True)
+            return None
+        return value
+
+    def name(self, path: tuple, name: Any) -> bool:
+        """True if ``name`` (the last key of ``path``) is a valid user-chosen name, else
+        report it at the key's line."""
+        problem = name_problem(name)
+        if problem is not None:
+            self.bad(path, problem)
+        return problem is None
 
     def integer(self, path: tuple, value: Any, minimum: int = 0) -> int | None:
         """A whole number >= ``minimum`` (a float with an integral value is accepted)."""
@@ -230,6 +283,8 @@ class Validator:
             self.reject(path, value, f"must be a list of {n} finite numbers")
             return None
         out = tuple(float(x) for x in value)
+        if any(self.plausible(tuple(path) + (i,), x) is None for i, x in enumerate(out)):
+            return None
         if positive and not all(x > 0 for x in out):
             self.reject(path, value, "every entry must be > 0")
             return None
@@ -348,6 +403,8 @@ class YamlMap:
             return {}
         if not v:
             self.reject(key, v, f"must list at least one {what}")
+        for name in v:
+            self.check.name(self.sub(key) + (name,), name)
         return v
 
 
@@ -362,6 +419,6 @@ def top_mapping(src: YamlSource, allowed: Iterable[str]) -> YamlMap:
     return YamlMap(src, (), data, allowed, what="a mapping with keys " + ", ".join(allowed))
 
 
-__all__ = ["MATCH_CUTOFF", "UNIT_SUFFIXES", "Validator", "YamlMap", "close_match", "describe",
-           "did_you_mean", "is_number", "split_unit", "top_mapping", "unknown_key",
-           "unknown_name"]
+__all__ = ["MATCH_CUTOFF", "NAME_MAX_CHARS", "NAME_PATTERN", "NAME_RULE", "UNIT_SUFFIXES", "Validator", "YamlMap", "close_match", "describe",
+           "did_you_mean", "is_number", "name_problem", "split_unit", "top_mapping", "unknown_key",
+           "unit_key", "unknown_name"]

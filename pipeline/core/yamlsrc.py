@@ -1,7 +1,9 @@
 """Safe YAML loading that keeps the source line of every key and value.
 
-``load_yaml_source(path)`` parses with PyYAML's ``SafeLoader`` only (compose, then the safe
-constructor for scalars), so no Python object can be built from the file. It returns a
+``load_yaml_source(path)`` parses with a subclass of PyYAML's ``SafeLoader`` only (compose,
+then the safe constructor for scalars), so no Python object can be built from the file.
+The subclass (:class:`InputLoader`) reads floats as YAML 1.2 does: ``1e308``, ``1E-3``
+and ``+5e2`` are numbers (YAML 1.1, PyYAML's default, wants a dot and reads them as text). It returns a
 ``YamlSource``: the plain data (dicts, lists, scalars) and a map from a *path* (tuple of
 mapping keys and sequence indices) to the 1-based line of the node. Problems (syntax
 errors, duplicate keys, non-string keys, tags, alias bombs) are collected, not raised.
@@ -24,6 +26,22 @@ MAX_DEPTH = 64
 
 _MAP_TAG = "tag:yaml.org,2002:map"
 _SEQ_TAG = "tag:yaml.org,2002:seq"
+_FLOAT_TAG = "tag:yaml.org,2002:float"
+
+# YAML 1.2 core-schema floats in exponent form without a dot (``1e3``, ``-2E-5``,
+# ``+5e2``), which YAML 1.1's resolver leaves as text. The 1.1 forms with a dot are
+# already floats.
+_EXPONENT_FLOAT = re.compile(r"^[-+]?[0-9]+[eE][-+]?[0-9]+$")
+
+
+class InputLoader(yaml.SafeLoader):
+    """``SafeLoader`` with YAML 1.2's exponent floats; its own resolver table, so the
+    global ``SafeLoader`` is left as it is."""
+
+
+InputLoader.yaml_implicit_resolvers = {k: list(v) for k, v in
+                                       yaml.SafeLoader.yaml_implicit_resolvers.items()}
+InputLoader.add_implicit_resolver(_FLOAT_TAG, _EXPONENT_FLOAT, list("-+0123456789"))
 
 
 def format_path(path: Path_) -> str:
@@ -50,6 +68,7 @@ class YamlSource:
     lines: dict = field(default_factory=dict)      # path → line of the value node
     key_lines: dict = field(default_factory=dict)  # path → line of the key node
     problems: list = field(default_factory=list)
+    read_failed: bool = False  # unreadable, not UTF-8 or not YAML: nothing else is checked
 
     def line(self, path: Path_) -> int:
         """Line of ``path``'s key (if a mapping entry) or value; else of the nearest parent."""
@@ -66,10 +85,14 @@ class YamlSource:
         """Line of ``path``'s value node (falls back to :meth:`line`)."""
         return self.lines.get(tuple(path)) or self.line(path)
 
+    def message(self, path: Path_, message: str, *, value_line: bool = False) -> str:
+        """``"<file>:<line>: <path>: <message>"`` (not recorded)."""
+        line = self.value_line(path) if value_line else self.line(path)
+        return f"{self.display}:{line}: {format_path(path)}: {message}"
+
     def problem(self, path: Path_, message: str, *, value_line: bool = False) -> None:
         """Record ``"<file>:<line>: <path>: <message>"``."""
-        line = self.value_line(path) if value_line else self.line(path)
-        self.problems.append(f"{self.display}:{line}: {format_path(path)}: {message}")
+        self.problems.append(self.message(path, message, value_line=value_line))
 
 
 class _Walker:
@@ -145,16 +168,20 @@ def load_yaml_source(path: Path, display: str | None = None) -> YamlSource:
     try:
         raw = path.read_bytes()
     except OSError as exc:
-        src = YamlSource(path, display, b"")
+        src = YamlSource(path, display, b"", read_failed=True)
         src.problems.append(f"{display}:1: <file>: cannot be read ({exc.strerror or exc})")
         return src
     src = YamlSource(path, display, raw)
     try:
         text = raw.decode("utf-8")
     except UnicodeDecodeError as exc:
-        src.problems.append(f"{display}:1: <file>: not UTF-8 text ({exc.reason} at byte {exc.start})")
+        line = raw.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (raw.rfind(b"\n", 0, exc.start) + 1) + 1
+        src.problems.append(f"{display}:{line}: <file>: not UTF-8 text ({exc.reason}: byte "
+                            f"0x{raw[exc.start]:02x} at column {column})")
+        src.read_failed = True
         return src
-    loader = yaml.SafeLoader(text)
+    loader = InputLoader(text)
     try:
         node = loader.get_single_node()
         if node is None:
@@ -166,10 +193,13 @@ def load_yaml_source(path: Path, display: str | None = None) -> YamlSource:
         line = mark.line + 1 if mark is not None else 1
         what = " ".join(x for x in (exc.context, exc.problem) if x)
         src.problems.append(f"{display}:{line}: <syntax>: YAML syntax error: {what}")
+        src.read_failed = True
     except yaml.YAMLError as exc:
         src.problems.append(f"{display}:1: <syntax>: YAML error: {exc}")
+        src.read_failed = True
     except RecursionError:
         src.problems.append(f"{display}:1: <file>: nested too deeply")
+        src.read_failed = True
     finally:
         loader.dispose()
     return src

@@ -19,6 +19,31 @@ from pipeline.design.bom.targets import load_targets
 from pipeline.design.bom.types import Bom
 
 BOM_FILES = ("materials.yaml", "bought.yaml", "printed.yaml", "assembly.yaml", "targets.yaml")
+# The files whose names each file refers to: when one of them cannot be read at all (not
+# UTF-8, a YAML syntax error), the file is not checked, since every reference would be
+# reported as undefined.
+REFERS_TO = {
+    "materials.yaml": (),
+    "bought.yaml": ("materials.yaml",),
+    "printed.yaml": ("materials.yaml",),
+    "assembly.yaml": ("bought.yaml", "printed.yaml"),
+    "targets.yaml": (),
+}
+
+
+def _skipped(srcs: Mapping[str, YamlSource]) -> set[str]:
+    """The files not checked because a file they refer to could not be read; a note is
+    recorded in each."""
+    out: set[str] = set()
+    for name in BOM_FILES:
+        failed = [f for f in REFERS_TO[name] if srcs[f].read_failed or f in out]
+        if failed and not srcs[name].read_failed:
+            out.add(name)
+            srcs[name].problems.append(
+                f"{srcs[name].display}:1: <file>: not checked: it refers to "
+                + " and ".join(failed) + ", which could not be read (see above); "
+                "fix that first")
+    return out
 
 
 def _entry_names(src: YamlSource, key: str) -> set[str]:
@@ -45,21 +70,22 @@ def load_bom(bom_dir: Path | str, generators: Mapping[str, Any] = GENERATORS) ->
     srcs = {name: load_yaml_source(bom_dir / name, display=str(bom_dir / name))
             for name in BOM_FILES}
     mat_src, bought_src, printed_src, asm_src, tgt_src = (srcs[n] for n in BOM_FILES)
+    skipped = _skipped(srcs)
     # A file is checked against the others only when it parsed; an entry that is declared
     # but invalid still counts as declared (so it is reported once, where it is).
     materials = load_materials(mat_src) if not mat_src.problems else {}
     declared_materials = _entry_names(mat_src, "materials")
     bought, bought_names = {}, _entry_names(bought_src, "parts")
-    if not bought_src.problems:
+    if not bought_src.problems and "bought.yaml" not in skipped:
         bought, bought_names = load_bought(bought_src, materials, declared_materials)
     printed, printed_names = {}, _entry_names(printed_src, "parts")
-    if not printed_src.problems:
+    if not printed_src.problems and "printed.yaml" not in skipped:
         printed, printed_names = load_printed(printed_src, materials, declared_materials,
                                               generators)
     check_unique_names(bought_names, printed_names, printed_src)
     segments, knee, counts, skip = {}, None, {}, None
     placed_lines: dict[str, list[int]] = {}
-    if not asm_src.problems:
+    if not asm_src.problems and "assembly.yaml" not in skipped:
         segments, knee, counts, skip, placed_lines = load_assembly(asm_src, bought_names,
                                                                    printed_names)
     targets = load_targets(tgt_src) if not tgt_src.problems else None
