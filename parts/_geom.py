@@ -17,9 +17,24 @@ CrossSection = m3d.CrossSection
 
 
 # ---------------------------------------------------------------- validation
-def fail(part: str, param: str, value, why: str) -> GeometryError:
-    """A GeometryError naming the part and the parameter responsible."""
-    return GeometryError(f"part '{part}': parameter {param} = {value!r}: {why}")
+class ParameterError(GeometryError):
+    """A generator parameter outside what its generator can build: ``generator`` (its
+    name), ``param`` (the params field responsible), ``value`` and ``why`` (the rule).
+
+    The BOM loader reports it at the part's parameter line in ``printed.yaml``.
+    """
+
+    def __init__(self, generator: str, param: str, value, why: str):
+        super().__init__(f"part '{generator}': parameter {param} = {value!r}: {why}")
+        self.generator, self.param, self.value, self.why = generator, param, value, why
+
+    def __reduce__(self):  # picklable across worker processes with its fields
+        return (type(self), (self.generator, self.param, self.value, self.why))
+
+
+def fail(part: str, param: str, value, why: str) -> ParameterError:
+    """A ParameterError naming the generator and the parameter responsible."""
+    return ParameterError(part, param, value, why)
 
 
 def require_positive(part: str, params, *names: str) -> None:

@@ -131,8 +131,18 @@ def validate(p: FootParams) -> None:
     half_chord = lip_radius(p) * math.sin(p.arc_half_angle_rad)
     require(abs(p.shaft_tilt_deg) <= 15.0, NAME, "shaft_tilt_deg", p.shaft_tilt_deg,
             "must be within ±15°")
-    require(abs(hub_x(p)) + hub + fits.MIN_WALL_MM <= half_chord, NAME, "eps_rad", p.eps_rad,
-            "hub pattern runs off the deck (increase arc_half_angle_rad or move shaft_offset_x_mm)")
+    # The hub pattern (centred on the bore mouth, x = -R sin(eps) + shaft_offset_x_mm) must
+    # stay on the deck: |hub_x| + hub + wall <= half chord. R and eps come from Table 3-2,
+    # so the free choice it constrains is shaft_offset_x_mm; with no room at all, the arc.
+    room = half_chord - hub - fits.MIN_WALL_MM
+    require(room >= 0.0, NAME, "arc_half_angle_rad", p.arc_half_angle_rad,
+            f"the deck (half chord {half_chord:.4g} mm) is too short for the hub pattern "
+            f"(radius {hub:.4g} mm + {fits.MIN_WALL_MM} mm wall)")
+    centre = p.radius_mm * math.sin(p.eps_rad)
+    require(abs(hub_x(p)) <= room, NAME, "shaft_offset_x_mm", p.shaft_offset_x_mm,
+            f"the hub pattern runs off the deck: with radius_mm = {p.radius_mm:g}, eps_rad = "
+            f"{p.eps_rad:g} and arc_half_angle_rad = {p.arc_half_angle_rad:g} it must lie in "
+            f"[{centre - room:.4g}, {centre + room:.4g}] mm")
     require(hub + fits.MIN_WALL_MM <= 0.5 * p.width_mm, NAME, "width_mm", p.width_mm,
             "hub screw pattern does not fit in the width")
     # shaft bore bottom must stay inside the body above the seat

@@ -15,6 +15,7 @@ from pipeline.core.errors import GeometryError
 
 from . import (clamp, clamping_ring, foot, hip_joint_thigh, idler_base, imu_base,
                imu_counterweight, knee_joint_shank, knee_joint_thigh, knee_stop, sole, spacer)
+from ._geom import ParameterError
 from .regions import Region
 
 
@@ -26,12 +27,19 @@ class Generator:
     regions: Callable[[Any], dict[str, Region]]    # named regions (bom/loads.yaml)
     description: str
     suspect_params: tuple[str, ...] = ()           # named when the built solid is invalid
+    validate: Callable[[Any], None] | None = None  # ParameterError for a bad parameter
+
+    def check(self, params: Any) -> None:
+        """Raise :class:`ParameterError` (naming the field) when ``params`` cannot be
+        built, without building (the generator's own parameter rules)."""
+        if self.validate is not None:
+            self.validate(params)
 
 
 def _gen(module, params_type) -> Generator:
     doc = (module.__doc__ or "").strip().splitlines()[0]
     return Generator(module.NAME, params_type, module.build, module.regions, doc,
-                     tuple(module.SUSPECTS))
+                     tuple(module.SUSPECTS), module.validate)
 
 
 GENERATORS: dict[str, Generator] = {g.name: g for g in [
@@ -48,6 +56,10 @@ GENERATORS: dict[str, Generator] = {g.name: g for g in [
     _gen(clamping_ring, clamping_ring.ClampingRingParams),
     _gen(knee_stop, knee_stop.KneeStopParams),
 ]}
+
+
+__all__ = ["GENERATORS", "Generator", "ParameterError", "build_part", "default_params",
+           "generator", "part_regions"]
 
 
 def generator(name: str) -> Generator:

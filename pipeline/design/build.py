@@ -30,11 +30,14 @@ import numpy as np
 from tqdm import tqdm
 
 from parts.mesh import stl_bytes
-from parts.registry import GENERATORS, build_part
+from parts.registry import GENERATORS, ParameterError, build_part
 from pipeline.core.atomic import Staging, dumps_json, dumps_yaml
+from pipeline.core.bounds import WEIGHED_TO_MODELLED
 from pipeline.core.cache import (CACHE_VERSION, PartCache, digest, file_digest,
                                  generator_sources, jsonable, library_versions)
+from pipeline.core.errors import GeometryError, ValidationError
 from pipeline.core.numbers import round_sig
+from pipeline.core.units import GRAM_KG
 from pipeline.design import massprops as mp
 from pipeline.design.bom import Bom, PrintedPart, Segment, SegmentName, load_bom
 from pipeline.design.planar import PlanarDerivation, planar_walker
@@ -43,6 +46,7 @@ from pipeline.design.segments import (Contribution, SegmentProps, bought_props, 
 from pipeline.model import HIP_SPECS, LEG_NAMES, LEG_SPECS, SPECS, PlanarWalker
 
 SIG = 9  # significant digits of every float written
+PRINTED_FILE = "printed.yaml"
 STL_DIR = "stl"
 PARAMS_FILE = "params.yaml"
 MASSPROPS_FILE = "massprops.json"
@@ -116,22 +120,66 @@ def make_part(part: PrintedPart) -> tuple[bytes, mp.FdmResult]:
     return stl_of(solid), fdm
 
 
+def geometry_problem(bom: Bom, name: str, exc: GeometryError) -> str:
+    """The message of part ``name``'s build failure at its ``params`` line of printed.yaml
+    (at the parameter's own line when the generator named it)."""
+    path = ("parts", name, "params")
+    if isinstance(exc, ParameterError):
+        return bom.problem_at(PRINTED_FILE, path + (exc.param,),
+                              f"{exc.value!r} is not allowed by generator "
+                              f"{bom.printed[name].generator!r}: {exc.why}")
+    return bom.problem_at(PRINTED_FILE, path, f"cannot be built: {exc}")
+
+
+def weighed_problem(bom: Bom, name: str, fdm: mp.FdmResult) -> str | None:
+    """Why part ``name``'s weighed mass cannot be right (its ratio to the modelled mass is
+    outside :data:`pipeline.core.bounds.WEIGHED_TO_MODELLED`), or None."""
+    if fdm.weighed_mass_kg is None or WEIGHED_TO_MODELLED.contains(fdm.correction):
+        return None
+    return bom.problem_at(
+        PRINTED_FILE, ("parts", name, "weighed_mass_g"),
+        f"{fdm.weighed_mass_kg / GRAM_KG:g} g is {fdm.correction:.3g} times the modelled "
+        f"{fdm.predicted_mass_kg / GRAM_KG:.4g} g, outside {WEIGHED_TO_MODELLED.phrase()}: "
+        "a wrong unit on the scale, a wrong material or a wrong part, not print variation",
+        value_line=True)
+
+
 def build_parts(bom: Bom, cache: PartCache, jobs: int = 1, progress: bool = True
                 ) -> dict[str, BuiltPart]:
-    """Every printed part of ``bom`` (sorted by name), from the cache where possible."""
+    """Every printed part of ``bom`` (sorted by name), from the cache where possible.
+
+    Raises
+    ------
+    ValidationError
+        at the part's line of printed.yaml: a generator cannot build its parameters, or a
+        weighed mass is implausible for the part built (nothing is cached for it then).
+    """
     names = sorted(bom.printed)
     keys = {n: part_cache_key(bom.printed[n]) for n in names}
     out: dict[str, BuiltPart] = {}
+    problems: list[str] = []
     todo = []
     for n in names:
         hit = cache.get(keys[n])
         if hit is not None:
             out[n] = BuiltPart(n, hit[0], _fdm_from_raw(hit[1]["fdm"]), cached=True)
+            problem = weighed_problem(bom, n, out[n].fdm)
+            if problem is not None:
+                problems.append(problem)
         else:
             todo.append(n)
     bar = _progress(len(todo), progress)
     try:
-        def done(n, stl, fdm):
+        def done(n, result):
+            try:
+                stl, fdm = result()
+            except GeometryError as exc:
+                problems.append(geometry_problem(bom, n, exc))
+                return
+            problem = weighed_problem(bom, n, fdm)
+            if problem is not None:
+                problems.append(problem)
+                return
             cache.put(keys[n], stl, {"part": n, "fdm": _fdm_to_raw(fdm)})
             out[n] = BuiltPart(n, stl, fdm, cached=False)
             bar.set_postfix_str(n)
@@ -141,12 +189,14 @@ def build_parts(bom: Bom, cache: PartCache, jobs: int = 1, progress: bool = True
             with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
                 futures = {n: pool.submit(make_part, bom.printed[n]) for n in todo}
                 for n in todo:
-                    done(n, *futures[n].result())
+                    done(n, futures[n].result)
         else:
             for n in todo:
-                done(n, *make_part(bom.printed[n]))
+                done(n, functools.partial(make_part, bom.printed[n]))
     finally:
         bar.close()
+    if problems:
+        raise ValidationError(problems)
     return {n: out[n] for n in names}
 
 
@@ -527,6 +577,6 @@ def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None
 
 
 __all__ = ["BuildResult", "BuiltPart", "Design", "ParameterEntry", "bom_dir_of", "build",
-           "build_parts", "compute", "entry_document", "hip_parameters", "leg_parameters",
+           "build_parts", "compute", "entry_document", "geometry_problem", "hip_parameters", "leg_parameters",
            "make_part", "massprops_document", "parameter_entry", "params_document",
-           "part_cache_key", "stale_files"]
+           "part_cache_key", "stale_files", "weighed_problem"]

@@ -101,7 +101,8 @@ def load_bom(bom_dir: Path | str, generators: Mapping[str, Any] = GENERATORS) ->
     return Bom(materials=MappingProxyType(materials), bought=MappingProxyType(bought),
                printed=MappingProxyType(printed), segments=MappingProxyType(segments),
                knee_stop=knee, targets=targets,
-               source_files=tuple(bom_dir / n for n in BOM_FILES), hash=digest.hexdigest())
+               source_files=tuple(bom_dir / n for n in BOM_FILES), hash=digest.hexdigest(),
+               sources=MappingProxyType(srcs))
 
 
 __all__ = ["BOM_FILES", "load_bom"]

@@ -10,6 +10,7 @@ import typing
 from dataclasses import fields
 from typing import Any, Mapping
 
+from parts.registry import ParameterError
 from pipeline.core.units import GRAM_KG, MM
 from pipeline.core.validate import YamlMap, did_you_mean, is_number, top_mapping
 from pipeline.core.yamlsrc import YamlSource
@@ -80,6 +81,8 @@ def _check_param(m: YamlMap, key: str, value: Any, hint: Any) -> tuple[bool, Any
             if key.endswith("_mm") and any(w in key for w in DIMENSION_WORDS) and v <= 0:
                 m.reject(key, value, "a dimension must be > 0")
                 return False, None
+            if m.check.plausible(m.sub(key), v) is None:
+                return False, None
             return True, v
         m.reject(key, value, "must be a finite number (mm)" if key.endswith("_mm")
                  else "must be a finite number")
@@ -113,10 +116,20 @@ def load_params(src: YamlSource, path: tuple, body: Any, gen_name: str, generato
     if not ok:
         return None
     try:
-        return ptype(**kwargs)
+        params = ptype(**kwargs)
     except Exception as exc:  # the params dataclass's own checks
         src.problem(path, f"{gen_name} parameters rejected: {exc}", value_line=True)
         return None
+    try:
+        generator.check(params)
+    except ParameterError as exc:  # the generator's rules, at the parameter responsible
+        given = exc.param in m.d
+        src.problem(path + (exc.param,),
+                    f"{exc.value!r} is not allowed by generator {gen_name!r}: {exc.why}"
+                    + ("" if given else " (the generator's default; set it in params)"),
+                    value_line=given)
+        return None
+    return params
 
 
 def load_printed(src: YamlSource, materials: dict[str, Material], declared_materials: set[str],

@@ -14,11 +14,14 @@ from __future__ import annotations
 
 import enum
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, ClassVar, Mapping, Union
 
 import numpy as np
+
+from pipeline.core.yamlsrc import YamlSource, format_path
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]
@@ -371,6 +374,18 @@ class Bom:
     targets: Targets
     source_files: tuple[Path, ...]
     hash: str
+    # the parsed files by name (``"printed.yaml"``), for messages about a value found
+    # wrong after loading (a part that cannot be built, a weighed mass far from its model)
+    sources: Mapping[str, YamlSource] = field(default_factory=lambda: MappingProxyType({}))
+
+    def problem_at(self, file_name: str, path: tuple, message: str, *,
+                   value_line: bool = False) -> str:
+        """``"<file>:<line>: <key path>: <message>"`` for ``path`` of BOM file
+        ``file_name``; without the line when the BOM was not read from files."""
+        src = self.sources.get(file_name)
+        if src is None:
+            return f"{file_name}: {format_path(path)}: {message}"
+        return src.message(path, message, value_line=value_line)
 
     def part(self, name: str) -> BoughtPart | PrintedPart:
         """The bought or printed part called ``name`` (KeyError if none)."""
