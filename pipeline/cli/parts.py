@@ -10,11 +10,12 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
+from parts.mesh import read_stl
 from pipeline.core.errors import GeometryError, PdwError
 from pipeline.design.build import MASSPROPS_FILE, Design, build, compute, stale_files
 from pipeline.core.numbers import round_sig
@@ -142,17 +143,16 @@ def inertia_of_stl(path: Path, density_kg_m3: float):
         raise PdwError(f"--density must be > 0 kg/m^3, got {density_kg_m3!r}")
     if not path.is_file():
         raise PdwError(f"{path}: no such file")
-    try:
-        mesh = trimesh.load_mesh(path, file_type="stl", process=True)
-    except Exception as e:  # trimesh raises many types for bad files
-        raise GeometryError(f"{path}: cannot read as STL: {e}") from None
-    if not isinstance(mesh, trimesh.Trimesh) or len(mesh.faces) == 0:
-        raise GeometryError(f"{path}: no triangles")
-    if not mesh.is_watertight:
-        raise GeometryError(f"{path}: the mesh is not closed (watertight); its volume and "
-                            "inertia are undefined")
-    if not mesh.is_winding_consistent or mesh.volume <= 0:
-        mesh.fix_normals()
+    mesh = read_stl(path)
+    # trimesh's RuntimeWarnings on a user's degenerate facets are noise here: the
+    # watertightness check below is what decides
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        if not mesh.is_watertight:
+            raise GeometryError(f"{path}: the mesh is not closed (watertight); its volume "
+                                "and inertia are undefined")
+        if not mesh.is_winding_consistent or mesh.volume <= 0:
+            mesh.fix_normals()
     return mesh_props(mesh.vertices, mesh.faces, density_kg_m3, frame=f"mesh:{path.name}")
 
 

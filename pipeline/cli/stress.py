@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-import trimesh
-
+from parts.mesh import read_stl
 from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
 from pipeline.design.bom import load_bom
@@ -97,10 +96,7 @@ def run_fea(args) -> int:
     material = material_from_args(args)
     if not args.file.is_file():
         raise PdwError(f"{args.file}: no such file")
-    try:
-        solid = trimesh.load_mesh(args.file, file_type="stl", process=True)
-    except Exception as e:  # trimesh raises assorted errors on junk files
-        raise PdwError(f"{args.file}: cannot read as STL ({e})") from e
+    solid = read_stl(args.file)
     case = fea.LoadCase(fea.PlaneSelector.parse(args.fix_plane),
                         fea.PlaneSelector.parse(args.load_plane), tuple(args.force))
     options = fea.MeshOptions(args.max_volume_mm3)
