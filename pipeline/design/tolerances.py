@@ -57,6 +57,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 from scipy.stats import qmc, truncnorm
 
+from pipeline.core.bounds import check_unit_value
 from pipeline.core.errors import ValidationError
 from pipeline.core.units import MM
 from pipeline.core.yamlsrc import YamlSource, load_yaml_source
@@ -333,6 +334,9 @@ class _Reader:
             elif v < 0:
                 self.src.problem(path + (key,), f"{_describe(v)} is not allowed (an "
                                  "uncertainty must be >= 0)", value_line=True)
+                ok = False
+            elif check_unit_value(key, v) is not None:
+                self.src.problem(path + (key,), check_unit_value(key, v), value_line=True)
                 ok = False
             else:
                 factor, relative = _UNITS[unit]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import html
 import math
 
 from pipeline.design.build import SIG
@@ -46,4 +47,12 @@ def stored_vec(v) -> list[float]:
     return round_vec(v, SIG)
 
 
-__all__ = ["fmt", "na", "passed_word", "stored", "stored_vec"]
+__all__ = ["fmt", "md_text", "na", "passed_word", "stored", "stored_vec"]
+
+
+def md_text(text) -> str:
+    """Text from the input files (names, descriptions, labels) as Markdown shows it:
+    ``&``, ``<`` and ``>`` as HTML entities, since a Markdown viewer passes raw HTML
+    through (the HTML report is escaped by its template engine)."""
+    return html.escape(str(text), quote=False)
+

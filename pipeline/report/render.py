@@ -21,7 +21,7 @@ from pathlib import Path
 import jinja2
 
 from pipeline.core.atomic import dumps_json, write_text
-from pipeline.report.fmt import fmt, passed_word
+from pipeline.report.fmt import fmt, md_text, passed_word
 from pipeline.report.inputs import DATA_FILE, DATA_VERSION, ReportInputs
 from pipeline.report.sections import (bom, changes, gait, maps, params, parts, provenance,
                                       robust, stress, threed, verdict)
@@ -88,6 +88,7 @@ def _env(markdown: bool) -> jinja2.Environment:
     env.filters["word"] = passed_word
     if markdown:
         env.filters["cell"] = lambda s: str(s).replace("|", "\\|").replace("\n", " ")
+        env.filters["text"] = md_text
     return env
 
 

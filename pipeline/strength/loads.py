@@ -398,6 +398,7 @@ def load_cases(bom: Bom, generators: Mapping | None = None) -> LoadCases:
                 ctx.bad((key,), "must be a mapping of case name -> case")
                 continue
             for name, case in body.items():
+                ctx.name((key, name), name)  # a case name becomes a file name (its plot)
                 if key == "fea":
                     c = fn(ctx, name, case, bom, settings, generators)
                     fea_cases.append(c)

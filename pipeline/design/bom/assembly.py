@@ -175,7 +175,8 @@ def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
             lv = s.d["lateral_mm"]
             if not isinstance(lv, list) or not all(is_number(x) and math.isfinite(x) for x in lv):
                 s.reject("lateral_mm", lv, "must be a list of numbers (mm)")
-            else:
+            elif all(s.check.plausible(s.sub("lateral_mm") + (i,), float(x)) is not None
+                     for i, x in enumerate(lv)):
                 lateral = tuple(float(x) * MM for x in lv)
         foot = None
         if seg_name in SHANKS:
