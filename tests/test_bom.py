@@ -374,7 +374,7 @@ def test_foot_arc_comes_from_the_foot_part(bom):
 def test_feet_of_one_leg_must_share_their_arc(tmp_path):
     d = _copy(tmp_path)
     _edit(d, "printed.yaml", "params: {variant: outer, shaft_offset_x_mm: 34.30,",
-          "params: {variant: outer, arc_half_angle_rad: 0.45, shaft_offset_x_mm: 34.30,")
+          "params: {variant: outer, arc_half_angle_rad: 0.55, shaft_offset_x_mm: 34.30,")
     _edit(d, "assembly.yaml", "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 120.0], mirror_z: true}",
           "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 120.0]}\n"
           "      - {part: foot_inner, label: foot, position_mm: [42.97, 211.96, -120.0]}")
