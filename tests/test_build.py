@@ -9,7 +9,7 @@ import pytest
 import yaml
 
 from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, build, stale_files
-from pipeline.core.errors import GeometryError, ValidationError
+from pipeline.core.errors import ValidationError
 from pipeline.model import PlanarWalker
 
 REPO = Path(__file__).resolve().parents[1]
@@ -171,6 +171,9 @@ def test_geometry_error_leaves_output_untouched(first, tmp_path):
     gen = tmp_path / "gen"
     shutil.copytree(out, gen)
     before = tree_digest(gen)
-    with pytest.raises(GeometryError, match="spacer"):
+    # refused where the BOM is read, at the parameter the spacer generator names
+    with pytest.raises(ValidationError,
+                       match=r"printed\.yaml:\d+: parts\.spacer_id6_l10\.params\."
+                             r"inner_diameter_mm: 6\.0 is not allowed by generator 'spacer'"):
         build(bom, gen, cache_dir=cache, progress=False)
     assert tree_digest(gen) == before

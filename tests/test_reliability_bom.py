@@ -12,6 +12,7 @@ import time
 from dataclasses import replace
 from pathlib import Path
 
+import manifold3d as m3d
 import pytest
 
 from parts.registry import GENERATORS
@@ -256,3 +257,18 @@ def test_bom_text_is_escaped_in_markdown():
     assert md_text("<script>alert(1)</script> & co") == \
         "&lt;script&gt;alert(1)&lt;/script&gt; &amp; co"
     assert md_text("outer thigh") == "outer thigh"
+
+
+def test_a_solid_that_cannot_be_built_is_reported_at_the_part_params(bom_copy, monkeypatch):
+    """A generator whose parameters pass its rules but whose solid is empty: the build
+    failure is reported at the part's params line, not as the generator's name only."""
+    monkeypatch.setitem(GENERATORS, "spacer",
+                        replace(GENERATORS["spacer"], build=lambda params: m3d.Manifold()))
+    bom = load_bom(bom_copy)
+    one = replace(bom, printed={"spacer_id6_l2": bom.printed["spacer_id6_l2"]})
+    with pytest.raises(ValidationError) as exc:
+        build_parts(one, PartCache(None), progress=False)
+    (problem,) = exc.value.problems
+    line = spacer_line(bom_copy)
+    assert problem.startswith(f"{bom_copy / 'printed.yaml'}:{line}: parts.spacer_id6_l2.params: "
+                              "cannot be built: part 'spacer': solid is empty")
