@@ -6,8 +6,7 @@ import argparse
 import json
 from pathlib import Path
 
-import trimesh
-
+from parts.mesh import read_stl
 from pipeline.cli.args import (add_bom, add_jobs, add_json, add_no_cache, add_out,
                                existing_file, integer, number)
 from pipeline.core.atomic import dumps_json
@@ -106,10 +105,7 @@ def run_fea(args) -> int:
     if not any(args.force):   # before reading or meshing anything
         raise PdwError("--force 0 0 0: a zero force has no direction; give a nonzero load [N]")
     material = material_from_args(args)
-    try:
-        solid = trimesh.load_mesh(args.file, file_type="stl", process=True)
-    except Exception as e:  # trimesh raises assorted errors on junk files
-        raise PdwError(f"{args.file}: cannot read as STL ({e})") from e
+    solid = read_stl(args.file)
     case = fea.LoadCase(args.fix_plane, args.load_plane, tuple(args.force))
     options = fea.MeshOptions(args.max_volume_mm3)
     out: dict
