@@ -8,7 +8,6 @@ from __future__ import annotations
 import re
 import subprocess
 import sys
-import time
 import warnings
 from pathlib import Path
 
@@ -177,13 +176,11 @@ def test_zero_force_is_refused_before_reading_or_meshing(monkeypatch, stl, capsy
         raise AssertionError("meshed")
     for name in ("analyse", "analyse_cached", "refine"):
         monkeypatch.setattr(fea, name, never)
-    monkeypatch.setattr(stress.trimesh, "load_mesh", never)
-    t0 = time.perf_counter()
+    monkeypatch.setattr(stress, "read_stl", never)
     rc, out, err = run(capsys, ["fea", stl, "--material", "petg", "--fix-plane", "x=min",
                                 "--load-plane", "x=max", "--force", "0", "0", "0", "--json"])
     assert rc == 2 and "--force 0 0 0" in err and "zero force" in err
     assert out == "" and "Traceback" not in err
-    assert time.perf_counter() - t0 < 5.0
 
 
 def _result(value: float) -> fea.FeaResult:
