@@ -9,7 +9,8 @@ from dataclasses import dataclass
 
 import pytest
 
-from pipeline.core.atomic import dumps_json, staged_outputs, write_bytes
+from pipeline.core.atomic import dumps_json, write_bytes
+from pipeline.core.outputs import output_set
 from pipeline.core.cache import digest, jsonable
 from pipeline.core.store import CACHE_ENV, Store, default_root
 from pipeline.core.yamlsrc import format_path, load_yaml_source
@@ -93,11 +94,11 @@ def test_write_bytes_skips_identical_content(tmp_path):
 
 def test_staged_outputs_write_nothing_on_error(tmp_path):
     with pytest.raises(RuntimeError):
-        with staged_outputs(tmp_path) as st:
+        with output_set(tmp_path) as st:
             st.put_text("a.txt", "a")
             raise RuntimeError("the command failed")
     assert list(tmp_path.iterdir()) == []
-    with staged_outputs(tmp_path) as st:
+    with output_set(tmp_path) as st:
         st.put_json("b/c.json", {"z": 1, "a": 2})
     assert (tmp_path / "b" / "c.json").read_text() == '{\n  "a": 2,\n  "z": 1\n}\n'
 

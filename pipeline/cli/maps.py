@@ -18,8 +18,9 @@ import os
 import sys
 from pathlib import Path
 
-from pipeline.core.atomic import dumps_json, write_text
+from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import FolderLock, OutputSet, check_output_dir, output_folder
 from pipeline.core.executors import make_executor
 from pipeline.design.build import Design, compute
 from pipeline.design.tolerances import default_tolerances_path, load_tolerances
@@ -28,7 +29,7 @@ from pipeline.stability import envelope
 from pipeline.stability.envelope import CheckReport, FirstHit, StoredMaps, check_design
 from pipeline.stability.maps import (KneedSpec, MapCache, MapOptions, compute_maps,
                                      dumps_maps_json, maps_document, requests_from_targets)
-from pipeline.stability.plots import write_map_png
+from pipeline.stability.plots import map_figure_bytes
 from pipeline.stability.tune import (Objective, Positions, swept_targets, tune_margin,
                                      tune_nominal, write_positions)
 from pipeline.stability.robust import robust_criterion, robust_for_check, tune_robust
@@ -221,6 +222,7 @@ def register(sub) -> None:
 
 # ----------------------------------------------------------------------------- maps
 def cmd_maps(args) -> int:
+    check_output_dir(args.out)
     design = design_of(args.bom)
     walker, targets = _walker(design, args.set), design.bom.targets
     opts = map_options(args)
@@ -233,23 +235,28 @@ def cmd_maps(args) -> int:
         res = compute_maps(spec, reqs, opts, executor=ex, cache=map_cache(args),
                            progress=sys.stderr.isatty())
     out = Path(args.out)
+    outputs = OutputSet(out)
     for name, r in res.items():
-        write_map_png(r, out / f"{name}.png", targets.walk_incline_deg)
+        outputs.put_bytes(f"{name}.png", map_figure_bytes(r, targets.walk_incline_deg))
+    doc_path = out / "maps.json"
+    doc = maps_document(res, targets)
+    # the PNGs and maps.json are one transaction; the lock is held from reading the old
+    # maps.json (whose maps this run did not recompute are kept) to the commit
+    with FolderLock(output_folder(out)[0]):
+        if args.only and doc_path.is_file():
+            try:
+                old = json.loads(doc_path.read_text())
+                merged = dict(old.get("maps", {}))
+                merged.update(doc["maps"])
+                doc["maps"] = merged
+            except ValueError:
+                pass
+        outputs.put_text("maps.json", dumps_maps_json(doc))
+        outputs.commit()
+    for name, r in res.items():
         n = int(r.walk_mask().sum())
         print(f"{name:5s}: {n:5d}/{r.walk_mask().size} cells walk"
               f"{' (cached)' if r.cached else f' ({r.seconds:.1f} s)'} -> {out / (name + '.png')}")
-    # maps.json keeps the maps of earlier runs that this one did not recompute
-    doc_path = out / "maps.json"
-    doc = maps_document(res, targets)
-    if args.only and doc_path.is_file():
-        try:
-            old = json.loads(doc_path.read_text())
-            merged = dict(old.get("maps", {}))
-            merged.update(doc["maps"])
-            doc["maps"] = merged
-        except ValueError:
-            pass
-    write_text(doc_path, dumps_maps_json(doc))
     print(f"maps.json -> {doc_path}")
     return 0
 

@@ -18,6 +18,7 @@ from pathlib import Path
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
                                map_options, run_gate)
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import check_output_dir, reading
 from pipeline.design.build import Design, build
 from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
                                     read_robust, read_stress, stale_generated)
@@ -92,12 +93,15 @@ def cmd_report(args) -> int:
     if args.gait_step <= 0:
         raise PdwError(f"--gait-step must be > 0, got {args.gait_step}")
     out_dir = Path(args.out)
+    check_output_dir(out_dir)
     maps_dir = Path(args.maps) if args.maps else out_dir / "maps"
     if args.build:
         design = build(args.bom, out_dir, progress=False).design
     else:
         design = design_of(args.bom)
-    rep: Report = write_report(inputs_of(design, args, out_dir, maps_dir), out_dir)
+    with reading(out_dir, maps_dir):  # no commit lands between the reads of stored results
+        inputs = inputs_of(design, args, out_dir, maps_dir)
+    rep: Report = write_report(inputs, out_dir)
     check = rep.data["verdict"]
     print(f"walking envelope {check['envelope']}, stress {check['stress']}, "
           f"P(walk) {check['robust']}; "

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import check_output_dir
 from pipeline.core.store import Store
 from pipeline.design.bom import load_bom
 from pipeline.design.build import compute
@@ -96,6 +97,7 @@ def cmd_robust(args) -> int:
         raise PdwError(str(e)) from None
     if not Path(args.bom).is_dir():
         raise PdwError(f"BOM directory {args.bom} does not exist")
+    check_output_dir(args.out)
     tolerances = None
     if not args.no_bom_tolerances:   # validated before the (slower) build of the design
         path = args.tolerances or default_tolerances_path(args.bom)

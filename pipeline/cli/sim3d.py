@@ -10,6 +10,7 @@ from pathlib import Path
 
 from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import check_output_dir
 from pipeline.design.build import Design, compute
 from pipeline.sim3d import compare3d, mjcf, ramps
 
@@ -22,6 +23,7 @@ def _design(args) -> Design:
 
 
 def cmd_mjcf(args) -> int:
+    check_output_dir(args.out)
     design = _design(args)
     changed = mjcf.export(design, Path(args.out), math.radians(args.slope_deg))
     path = Path(args.out) / mjcf.MJCF_FILE
@@ -97,6 +99,7 @@ def register(sub) -> None:
 
 
 def cmd_compare3d(args) -> int:
+    check_output_dir(args.out)
     design = _design(args)
     try:
         opts = compare3d.CompareOptions(

@@ -9,6 +9,7 @@ import trimesh
 
 from pipeline.core.atomic import dumps_json
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import check_output_dir
 from pipeline.design.bom import load_bom
 from pipeline.design.build import compute
 from pipeline.strength import fea, stress
@@ -64,6 +65,8 @@ def run_stress(args) -> int:
         raise PdwError(f"--jobs {args.jobs}: must be >= 1")
     if not Path(args.bom).is_dir():
         raise PdwError(f"BOM directory {args.bom} does not exist")
+    if not args.no_write:
+        check_output_dir(args.out)
     design = compute(Path(args.bom), progress=False)
     rep = stress.run(design, use_cache=not args.no_cache, jobs=args.jobs)
     if not args.no_write:

@@ -1,9 +1,10 @@
-"""Atomic, deterministic writes into ``generated/``.
+"""Atomic single-file writes and deterministic serialisation.
 
-Every output is written to a temporary file in the destination folder and renamed into
-place, so a reader never sees a half-written file. ``staged_outputs`` goes further: all
-files of one command are staged first and only renamed when the whole command succeeded,
-so an error leaves ``generated/`` exactly as it was.
+:func:`write_bytes` writes one file to a temporary file in its folder and renames it into
+place, so a reader never sees a half-written file: the content-addressed cache
+(:mod:`pipeline.core.store`) and files a user names on the command line use it. An output
+folder (``generated/``, ``--out DIR``) is written only through
+:class:`pipeline.core.outputs.OutputSet`, which swaps in the whole set of files at once.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 import yaml
 
@@ -51,35 +52,3 @@ def dumps_yaml(obj: Any, header: str = "") -> str:
     body = yaml.safe_dump(obj, sort_keys=False, default_flow_style=False, width=100,
                           allow_unicode=True)
     return header + body
-
-
-class Staging:
-    """Collects the files of one command; ``commit`` renames them all into place."""
-
-    def __init__(self, root: Path):
-        self.root = Path(root)
-        self._files: dict[Path, bytes] = {}
-
-    def put_bytes(self, relpath: str | Path, data: bytes) -> None:
-        self._files[self.root / relpath] = data
-
-    def put_text(self, relpath: str | Path, text: str) -> None:
-        self.put_bytes(relpath, text.encode("utf-8"))
-
-    def put_json(self, relpath: str | Path, obj: Any) -> None:
-        self.put_text(relpath, dumps_json(obj))
-
-    def files(self) -> dict[Path, bytes]:
-        return dict(self._files)
-
-    def commit(self) -> list[Path]:
-        """Write every staged file atomically; return the paths whose content changed."""
-        return [p for p, data in sorted(self._files.items()) if write_bytes(p, data)]
-
-
-@contextlib.contextmanager
-def staged_outputs(root: Path | str) -> Iterator[Staging]:
-    """``with staged_outputs(out) as st: st.put_text(...)``: nothing is written on error."""
-    st = Staging(Path(root))
-    yield st
-    st.commit()

@@ -31,10 +31,11 @@ from tqdm import tqdm
 
 from parts.mesh import stl_bytes
 from parts.registry import GENERATORS, build_part
-from pipeline.core.atomic import Staging, dumps_json, dumps_yaml
+from pipeline.core.atomic import dumps_json, dumps_yaml
 from pipeline.core.cache import (CACHE_VERSION, PartCache, digest, file_digest,
                                  generator_sources, jsonable, library_versions)
 from pipeline.core.numbers import round_sig
+from pipeline.core.outputs import OutputSet, check_output_dir
 from pipeline.design import massprops as mp
 from pipeline.design.bom import Bom, PrintedPart, Segment, SegmentName, load_bom
 from pipeline.design.planar import PlanarDerivation, planar_walker
@@ -494,18 +495,17 @@ def _stale_stls(out_dir: Path, files: Mapping[str, bytes]) -> list[Path]:
 def build(bom_dir: Path | str = "bom", out_dir: Path | str = "generated",
           cache_dir: Path | None | bool = True, jobs: int = 1, progress: bool = True
           ) -> BuildResult:
-    """Build ``out_dir`` from ``bom_dir``; nothing is written if anything fails."""
+    """Build ``out_dir`` from ``bom_dir`` as one transaction (:class:`OutputSet`, which owns
+    ``stl/``: an STL no part produces any more is removed in the same swap); nothing is
+    written if anything fails."""
     out_dir = Path(out_dir)
+    check_output_dir(out_dir)
     design = compute(Path(bom_dir), cache_dir, jobs, progress)
-    staging = Staging(out_dir)
+    outputs = OutputSet(out_dir, owns=[STL_DIR])
     for rel, data in design.files.items():
-        staging.put_bytes(rel, data)
-    changed = staging.commit()
-    removed = _stale_stls(out_dir, design.files)
-    for p in removed:
-        p.unlink()
-    return BuildResult(design, tuple(p.relative_to(out_dir).as_posix() for p in changed),
-                       tuple(p.relative_to(out_dir).as_posix() for p in removed))
+        outputs.put_bytes(rel, data)
+    result = outputs.commit()
+    return BuildResult(design, result.changed, result.removed)
 
 
 def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None | bool = True,

@@ -20,7 +20,8 @@ from pathlib import Path
 
 import jinja2
 
-from pipeline.core.atomic import dumps_json, write_text
+from pipeline.core.atomic import dumps_json
+from pipeline.core.outputs import OutputSet
 from pipeline.report.fmt import fmt, passed_word
 from pipeline.report.inputs import DATA_FILE, DATA_VERSION, ReportInputs
 from pipeline.report.sections import (bom, changes, gait, maps, params, parts, provenance,
@@ -110,12 +111,14 @@ def snapshot(report: Report) -> str:
 
 def write_report(inputs: ReportInputs, out_dir: Path) -> Report:
     """Collect, render and write report.html, report.md and report_data.json in
-    ``out_dir``."""
+    ``out_dir``, the three as one transaction."""
     rep = render(collect(inputs))
     out = Path(out_dir)
     rep.paths = (out / HTML_FILE, out / MD_FILE, out / DATA_FILE)
-    for path, text in zip(rep.paths, (rep.html, rep.md, snapshot(rep))):
-        write_text(path, text)
+    outputs = OutputSet(out)
+    for name, text in zip((HTML_FILE, MD_FILE, DATA_FILE), (rep.html, rep.md, snapshot(rep))):
+        outputs.put_text(name, text)
+    outputs.commit()
     return rep
 
 

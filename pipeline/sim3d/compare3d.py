@@ -37,7 +37,8 @@ import matplotlib
 import numpy as np
 from tqdm import tqdm
 
-from pipeline.core.atomic import dumps_json, write_bytes
+from pipeline.core.atomic import dumps_json
+from pipeline.core.outputs import OutputSet
 from pipeline.core.cache import digest
 from pipeline.core.errors import PdwError
 from pipeline.core.numbers import round_sig_or_none
@@ -337,13 +338,12 @@ def figure(doc: Mapping, planar_trace, run, ramp=None) -> bytes:
 
 
 def write(doc: Mapping, png: bytes, out_dir: Path | str) -> list[Path]:
-    """Write the JSON and PNG atomically; returns the files that changed."""
-    out = Path(out_dir)
-    changed = []
-    for name, data in ((COMPARE_FILE, dumps_json(doc).encode()), (COMPARE_PNG, png)):
-        if write_bytes(out / name, data):
-            changed.append(out / name)
-    return changed
+    """Write the JSON and PNG into ``out_dir`` as one transaction; returns the files that
+    changed."""
+    outputs = OutputSet(out_dir)
+    outputs.put_bytes(COMPARE_FILE, dumps_json(doc).encode())
+    outputs.put_bytes(COMPARE_PNG, png)
+    return outputs.commit().changed_paths
 
 
 # -- the stored comparison ------------------------------------------------------------------

@@ -45,7 +45,7 @@ from typing import Mapping, Sequence
 
 import numpy as np
 
-from pipeline.core.atomic import write_bytes
+from pipeline.core.outputs import OutputSet
 from pipeline.core.errors import PdwError
 from pipeline.design.bom import Bom, SegmentName
 from pipeline.design.build import Design
@@ -322,11 +322,9 @@ def export(design: Design, out_dir: Path | str = "generated",
     files."""
     spec = design_spec(design)
     xml = mjcf_xml(spec, slope_rad)
-    out_dir = Path(out_dir)
-    changed = []
-    if write_bytes(out_dir / MJCF_FILE, xml.encode()):
-        changed.append(out_dir / MJCF_FILE)
-    return changed
+    outputs = OutputSet(out_dir)
+    outputs.put_bytes(MJCF_FILE, xml.encode())
+    return outputs.commit().changed_paths
 
 
 __all__ = ["Body", "Foot", "GroundPiece", "KneeStopSpec", "MJCF_FILE", "WalkerSpec", "export",

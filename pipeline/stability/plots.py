@@ -10,7 +10,6 @@ shaded.
 from __future__ import annotations
 
 import io
-from pathlib import Path
 
 import matplotlib
 
@@ -19,7 +18,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import ListedColormap  # noqa: E402
 
-from pipeline.core.atomic import write_bytes  # noqa: E402
 from pipeline.stability.maps import MapResult  # noqa: E402
 
 
@@ -82,12 +80,4 @@ def map_figure_bytes(result: MapResult, walk_incline_deg: tuple[float, float] | 
     return buf.getvalue()
 
 
-def write_map_png(result: MapResult, path: Path | str,
-                  walk_incline_deg: tuple[float, float] | None = None) -> Path:
-    """Write the map's PNG to ``path``; returns the path."""
-    path = Path(path)
-    write_bytes(path, map_figure_bytes(result, walk_incline_deg))
-    return path
-
-
-__all__ = ["map_figure_bytes", "write_map_png"]
+__all__ = ["map_figure_bytes"]

@@ -61,7 +61,7 @@ from SALib.analyze import rbd_fast  # noqa: E402
 from scipy.stats import norm  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
-from pipeline.core.atomic import Staging
+from pipeline.core.outputs import OutputSet
 from pipeline.core.cache import digest, jsonable
 from pipeline.core.executors import InlineExecutor
 from pipeline.core.numbers import round_floats
@@ -844,11 +844,11 @@ def robust_figure_bytes(doc: Mapping) -> bytes:
 
 def write_robust(out_dir: Path | str, result: RobustResult) -> list[Path]:
     """Write ``robust.json`` and ``robust.png`` into ``out_dir`` together (staged: both or
-    neither); returns the paths whose content changed."""
-    st = Staging(Path(out_dir))
-    st.put_text(ROBUST_FILE, dumps_maps_json(result.doc))
-    st.put_bytes(ROBUST_PNG, robust_figure_bytes(result.doc))
-    return st.commit()
+    neither, one transaction); returns the paths whose content changed."""
+    outputs = OutputSet(out_dir)
+    outputs.put_text(ROBUST_FILE, dumps_maps_json(result.doc))
+    outputs.put_bytes(ROBUST_PNG, robust_figure_bytes(result.doc))
+    return outputs.commit().changed_paths
 
 
 def summary_lines(doc: Mapping, top: int = 5) -> list[str]:

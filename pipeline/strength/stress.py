@@ -41,7 +41,8 @@ import matplotlib
 import numpy as np
 
 from parts.registry import build_part
-from pipeline.core.atomic import Staging, dumps_json
+from pipeline.core.atomic import dumps_json
+from pipeline.core.outputs import OutputSet
 from pipeline.core.numbers import round_floats
 from pipeline.core.store import Store
 from pipeline.design.bom import Bom, BoughtPart, PrintedPart
@@ -541,17 +542,14 @@ def plot_fields(rep: StressReport, n: int) -> dict[str, bytes]:
 
 
 def write_outputs(rep: StressReport, out_dir: Path | str, plots: int) -> list[Path]:
-    """stress.json and stress/<part>.png into ``out_dir`` (staged, atomic)."""
-    st = Staging(Path(out_dir))
-    st.put_text(STRESS_JSON, dumps_json(report_document(rep, plots)))
-    pngs = plot_fields(rep, plots)
-    for rel, data in pngs.items():
-        st.put_bytes(rel, data)
-    changed = st.commit()
-    for old in sorted((Path(out_dir) / PLOT_DIR).glob("*.png")):  # parts no longer plotted
-        if f"{PLOT_DIR}/{old.name}" not in pngs:
-            old.unlink()
-    return changed
+    """stress.json and stress/<part>.png into ``out_dir`` as one transaction (the set owns
+    ``stress/``: the PNG of a part no longer plotted is removed with it); returns the paths
+    whose content changed."""
+    outputs = OutputSet(out_dir, owns=[PLOT_DIR])
+    outputs.put_text(STRESS_JSON, dumps_json(report_document(rep, plots)))
+    for rel, data in plot_fields(rep, plots).items():
+        outputs.put_bytes(rel, data)
+    return outputs.commit().changed_paths
 
 
 # --------------------------------------------------------------------------- gate
