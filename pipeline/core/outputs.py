@@ -165,7 +165,10 @@ def _check_folder(folder: Path) -> None:
                        f"(no {MARKER} marker; it holds {shown}): choose a new or empty folder")
     for d in LEGACY_DIRS:
         p = folder / d
-        if p.is_symlink() or (p.exists() and not p.is_dir()):
+        if p.is_symlink():
+            raise PdwError(f"output folder {folder}: {p} is a symbolic link where pdw writes "
+                           "a folder")
+        if p.exists() and not p.is_dir():
             raise PdwError(f"output folder {folder}: {p} is a file where pdw writes a folder")
 
 
