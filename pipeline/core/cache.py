@@ -117,8 +117,9 @@ class PartCache:
         return blob, data
 
     def put(self, key: str, stl: bytes, data: dict) -> None:
-        self.store.put_bytes(key, "stl", stl)
-        self.store.put_json(key, dict(data, stl_sha256=hashlib.sha256(stl).hexdigest()))
+        with self.store.writing():   # the STL and its metadata as one entry
+            self.store.put_bytes(key, "stl", stl)
+            self.store.put_json(key, dict(data, stl_sha256=hashlib.sha256(stl).hexdigest()))
 
 
 __all__ = ["CACHE_VERSION", "PART_KIND", "PartCache", "digest", "file_digest",

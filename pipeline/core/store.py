@@ -6,19 +6,23 @@ on (:func:`pipeline.core.cache.digest`), so an entry is never stale: a change to
 gives another key. The root is ``$PDW_CACHE_DIR`` when set, else ``.cache/pdw/`` in the
 repository (``.cache/`` is gitignored). Deleting the root is always safe.
 
-Writes are atomic (:func:`pipeline.core.atomic.write_bytes`), and an entry that cannot be
-read (missing, torn, corrupted) is a miss, never an error. A store whose root is ``None``
-holds nothing (``--no-cache``).
+Writes are atomic per file (:func:`pipeline.core.atomic.write_bytes`), an entry of several
+files is written under the kind's lock (:meth:`Store.writing`, the lock of
+:mod:`pipeline.core.outputs` on ``<root>/.<kind>.pdw-lock``) and verified when read, and an
+entry that cannot be read (missing, torn, corrupted) is a miss, never an error. A store whose
+root is ``None`` holds nothing (``--no-cache``).
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 from pipeline.core.atomic import dumps_json, write_bytes
+from pipeline.core.outputs import FolderLock
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 CACHE_ENV = "PDW_CACHE_DIR"
@@ -73,6 +77,24 @@ class Store:
             write_bytes(p, data)
         except OSError:
             pass  # a cache that cannot be written is not an error
+
+    @contextlib.contextmanager
+    def writing(self) -> Iterator[None]:
+        """Hold the kind's exclusive lock while the files of one entry are written (a lock
+        that cannot be created, e.g. a read-only cache, is skipped: the cache is optional)."""
+        if self.dir is None:
+            yield
+            return
+        lock = FolderLock(self.dir)
+        try:
+            lock.__enter__()
+        except OSError:
+            yield
+            return
+        try:
+            yield
+        finally:
+            lock.__exit__(None, None, None)
 
     def get_json(self, key: str) -> Any | None:
         data = self.get_bytes(key, "json")
