@@ -416,24 +416,43 @@ def test_pdw_parts_refuses_a_bad_out_before_building(tmp_path, capsys, monkeypat
     assert (marked / "stl").read_bytes() == b"not a folder"
 
 
+REPORT_SCRIPT = textwrap.dedent("""
+    import sys
+    from types import SimpleNamespace
+    from pipeline.report import render
+    out, tag = sys.argv[1], sys.argv[2]
+    # the rendering is not under test here: a report of three known texts
+    render.collect = lambda inputs: inputs
+    render.render = lambda rep: rep
+    rep = SimpleNamespace(html=f"<p>{tag}</p>", md=f"# {tag}", data={"values": {"tag": tag}})
+    render.write_report(rep, out)
+""")
+
+
 @pytest.mark.slow
-@pytest.mark.parametrize("stage", ["file-2", "staged", "swapped"])
-def test_pdw_report_killed_leaves_all_three_files_old_or_new(tmp_path, two_boms, stage):
-    bom, edited, env = two_boms
+@pytest.mark.parametrize("stage", ["file-1", "file-2", "staged", "swapped"])
+def test_write_report_killed_leaves_all_three_files_old_or_new(tmp_path, stage):
+    """report.html, report.md and report_data.json of `pdw report` are one set."""
     out = tmp_path / "gen"
-    fast = ["--no-gait", "--no-thumbnails", "--no-cache"]
-    names = ("report.html", "report.md", "report_data.json")
-    r = _pdw("report", "--bom", bom, "--out", out, "--build", *fast, env=env)
-    assert r.returncode == 0, r.stderr
-    old = {k: v for k, v in snapshot(out).items() if k in names}
-    r = _pdw("report", "--bom", edited, "--out", out, "--build", *fast,
-             env=dict(env, **{KILL_ENV: stage}))
+    names = {"report.html", "report.md", "report_data.json"}
+
+    def run(tag, env=None):
+        return subprocess.run([sys.executable, "-c", REPORT_SCRIPT, str(out), tag], cwd=REPO,
+                              env=dict(os.environ, **(env or {})), capture_output=True,
+                              text=True, timeout=120)
+
+    assert run("old").returncode == 0
+    commit(out, {"massprops.json": b"m"})          # a report beside other outputs
+    old = snapshot(out)
+    assert names <= old.keys()
+    r = run("new", {KILL_ENV: stage})
     assert r.returncode == -signal.SIGKILL, r.stderr
-    got = {k: v for k, v in snapshot(out).items() if k in names}
+    got = snapshot(out)
     if stage == "swapped":
-        assert got != old and got.keys() == old.keys()   # all three new
+        assert all(got[n] != old[n] for n in names) and got["massprops.json"] == old[
+            "massprops.json"]
+        assert (out / "report.md").read_text() == "# new"
     else:
         assert got == old
-    assert _pdw("report", "--bom", edited, "--out", out, "--build", *fast,
-                env=env).returncode == 0
-    assert leftovers(out) == []
+    assert run("new").returncode == 0 and leftovers(out) == []
+    assert (out / "report.html").read_text() == "<p>new</p>"
