@@ -24,6 +24,7 @@ from typing import Callable, Iterable, Sequence
 
 from pipeline.core.bounds import CLI_BOUNDS, INTEGER_QUANTITIES, Quantity, check_quantity
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import check_output_dir
 from pipeline.core.validate import unknown_name
 
 ENGINES = ("fast", "reference")
@@ -165,10 +166,22 @@ def add_bom(p: argparse.ArgumentParser, default: Path | str = Path("bom"),
                    metavar="DIR", help=help or "BOM directory (default: bom/)")
 
 
+def output_dir(text: str) -> Path:
+    """argparse ``type`` of ``--out``: a folder :func:`check_output_dir` accepts (the path
+    is returned as given, so messages show it as the user wrote it)."""
+    try:
+        check_output_dir(text)
+    except PdwError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+    return Path(text)
+
+
 def add_out(p: argparse.ArgumentParser, default: Path | str = Path("generated"),
             help: str | None = None) -> None:
-    """``--out DIR``: where the command writes."""
-    p.add_argument("--out", type=Path, default=Path(default), metavar="DIR",
+    """``--out DIR``: where the command writes (refused at once when it is a file, a
+    non-empty folder that is not a pdw output folder, or holds a file where pdw writes a
+    folder: before any work)."""
+    p.add_argument("--out", type=output_dir, default=Path(default), metavar="DIR",
                    help=help or "output directory (default: generated/)")
 
 

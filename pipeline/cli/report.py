@@ -20,6 +20,7 @@ from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_
                                map_options, run_gate)
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
+from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
                                     read_robust, read_stress, stale_generated)
@@ -97,7 +98,9 @@ def cmd_report(args) -> int:
         design = build(args.bom, out_dir, progress=False).design
     else:
         design = design_of(args.bom)
-    rep: Report = write_report(inputs_of(design, args, out_dir, maps_dir), out_dir)
+    with reading(out_dir, maps_dir):  # no commit lands between the reads of stored results
+        inputs = inputs_of(design, args, out_dir, maps_dir)
+    rep: Report = write_report(inputs, out_dir)
     check = rep.data["verdict"]
     print(f"walking envelope {check['envelope']}, stress {check['stress']}, "
           f"P(walk) {check['robust']}; "
