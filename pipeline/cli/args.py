@@ -114,26 +114,25 @@ def check_choices(flag: str, names: Iterable[str] | None, known: Sequence[str],
 
 
 # ----------------------------------------------------------------------------- paths
-def existing_dir(what: str = "directory") -> Callable[[str], Path]:
-    """An argparse ``type``: a path that is an existing directory."""
+def _existing(what: str, exists: Callable[[Path], bool], missing: str
+              ) -> Callable[[str], Path]:
     def parse(text: str) -> Path:
         path = Path(text)
-        if not str(text) or not path.is_dir():
-            raise argparse.ArgumentTypeError(f"{what} {text!r} does not exist")
+        if not str(text) or not exists(path):
+            raise argparse.ArgumentTypeError(f"{what} {text!r}{missing}")
         return path
     parse.__name__ = what
     return parse
+
+
+def existing_dir(what: str = "directory") -> Callable[[str], Path]:
+    """An argparse ``type``: a path that is an existing directory."""
+    return _existing(what, Path.is_dir, " does not exist")
 
 
 def existing_file(what: str = "file") -> Callable[[str], Path]:
     """An argparse ``type``: a path that is an existing file."""
-    def parse(text: str) -> Path:
-        path = Path(text)
-        if not str(text) or not path.is_file():
-            raise argparse.ArgumentTypeError(f"{what} {text!r}: no such file")
-        return path
-    parse.__name__ = what
-    return parse
+    return _existing(what, Path.is_file, ": no such file")
 
 
 # ----------------------------------------------------------------------------- sweeps
