@@ -456,3 +456,35 @@ def test_write_report_killed_leaves_all_three_files_old_or_new(tmp_path, stage):
         assert got == old
     assert run("new").returncode == 0 and leftovers(out) == []
     assert (out / "report.html").read_text() == "<p>new</p>"
+
+
+@pytest.mark.slow
+def test_pdw_report_killed_by_a_signal_mid_commit_leaves_the_old_report(tmp_path):
+    """The real `pdw report`, paused after the second of its three files is written into the
+    staging copy and sent SIGKILL there: all three files stay the old ones; the next run
+    removes the leftovers and replaces all three."""
+    out = tmp_path / "gen"
+    args = ["report", "--out", out, "--no-gait", "--no-thumbnails", "--jobs", "1"]
+    r = _pdw(*args, "--steps", "5")          # the settings line differs with --steps 6
+    assert r.returncode == 0, r.stderr
+    old = snapshot(out)
+    go = tmp_path / "go"
+    proc = subprocess.Popen([sys.executable, "-c", PDW, *map(str, args), "--steps", "6"],
+                            cwd=REPO, env=dict(os.environ, **{PAUSE_ENV: f"file-2:{go}"}),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 900
+        while not Path(f"{go}.reached").exists():
+            assert proc.poll() is None, "pdw report ended before its commit"
+            assert time.monotonic() < deadline
+            time.sleep(0.2)
+        assert leftovers(out)                 # the staging copy is there, half-written
+    finally:
+        proc.kill()
+        proc.wait()
+    assert snapshot(out) == old
+    r = _pdw(*args, "--steps", "6")
+    assert r.returncode == 0, r.stderr
+    new = snapshot(out)
+    assert leftovers(out) == []
+    assert all(new[n] != old[n] for n in ("report.html", "report.md", "report_data.json"))
