@@ -78,7 +78,7 @@ def cache_env(tmp_path_factory, monkeypatch):
 def test_parts_then_check_stale_then_massprops(tmp_path, capsys, cache_env):
     bom = Path(__file__).resolve().parents[1] / "bom"
     out = tmp_path / "gen"
-    assert main(["parts", "--bom", str(bom), "--out", str(out)]) == 0
+    assert main(["parts", "--no-check", "--bom", str(bom), "--out", str(out)]) == 0
     assert "file(s) written" in capsys.readouterr().out
     assert main(["parts", "--bom", str(bom), "--out", str(out), "--check-stale"]) == 0
     capsys.readouterr()
@@ -93,7 +93,7 @@ def test_parts_then_check_stale_then_massprops(tmp_path, capsys, cache_env):
     assert set(doc["segments"]) == {"hip", "outer_thigh", "outer_shank", "inner_thigh",
                                     "inner_shank"}
     assert "stale" in cap.err
-    assert main(["parts", "--bom", str(bom), "--out", str(out)]) == 0
+    assert main(["parts", "--no-check", "--bom", str(bom), "--out", str(out)]) == 0
     assert "built 0 part(s)" in capsys.readouterr().out
     assert main(["massprops", "--bom", str(bom), "--out", str(out), "--json"]) == 0
     cap = capsys.readouterr()

@@ -377,7 +377,7 @@ def two_boms(tmp_path_factory):
     p.write_text(text.replace(old, old.replace("21.0", "22.0")))
     env = {"PDW_CACHE_DIR": str(root / "cache")}
     for bom in (REPO / "bom", edited):
-        r = _pdw("parts", "--bom", bom, "--out", root / "warm", env=env)
+        r = _pdw("parts", "--no-check", "--bom", bom, "--out", root / "warm", env=env)
         assert r.returncode == 0, r.stderr
     return REPO / "bom", edited, env
 
@@ -387,17 +387,17 @@ def two_boms(tmp_path_factory):
 def test_pdw_parts_killed_leaves_the_old_or_the_new_build(tmp_path, two_boms, stage):
     bom, edited, env = two_boms
     out = tmp_path / "gen"
-    assert _pdw("parts", "--bom", edited, "--out", out, env=env).returncode == 0
+    assert _pdw("parts", "--no-check", "--bom", edited, "--out", out, env=env).returncode == 0
     new = snapshot(out)
     shutil.rmtree(out)
-    assert _pdw("parts", "--bom", bom, "--out", out, env=env).returncode == 0
+    assert _pdw("parts", "--no-check", "--bom", bom, "--out", out, env=env).returncode == 0
     old = snapshot(out)
     changed = {k for k in old if old[k] != new.get(k)}
     assert {"params.yaml", "massprops.json", "stl/spacer_id4_l21.stl"} <= changed
-    r = _pdw("parts", "--bom", edited, "--out", out, env=dict(env, **{KILL_ENV: stage}))
+    r = _pdw("parts", "--no-check", "--bom", edited, "--out", out, env=dict(env, **{KILL_ENV: stage}))
     assert r.returncode == -signal.SIGKILL, r.stderr
     assert snapshot(out) == (new if stage == "swapped" else old)
-    r = _pdw("parts", "--bom", edited, "--out", out, env=env)
+    r = _pdw("parts", "--no-check", "--bom", edited, "--out", out, env=env)
     assert r.returncode == 0, r.stderr
     assert snapshot(out) == new and leftovers(out) == []
 
@@ -487,4 +487,4 @@ def test_pdw_report_killed_by_a_signal_mid_commit_leaves_the_old_report(tmp_path
     assert r.returncode == 0, r.stderr
     new = snapshot(out)
     assert leftovers(out) == []
-    assert all(new[n] != old[n] for n in ("report.html", "report.md", "report_data.json"))
+    assert all(new[n] != old[n] for n in ("report.html", "report.md"))   # its settings line

@@ -13,9 +13,11 @@ the gate ``pdw check`` prints and the report's verdict.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import sys
+from importlib import metadata
 from pathlib import Path
 
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
@@ -23,9 +25,11 @@ from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_
                                check_names, integer, number)
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
+from pipeline.core.cache import digest, library_versions, sources_sha256
 from pipeline.core.errors import PdwError
 from pipeline.core.outputs import FolderLock, OutputSet, output_folder
 from pipeline.core.executors import make_executor
+from pipeline.core.store import Store
 from pipeline.design.bom import load_bom
 from pipeline.design.build import Design, compute
 from pipeline.design.tolerances import default_tolerances_path, load_tolerances
@@ -38,10 +42,15 @@ from pipeline.stability.maps import (MAP_PARAMETERS, KneedSpec, MapCache, MapOpt
 from pipeline.stability.plots import map_figure_bytes
 from pipeline.stability.tune import (Objective, Positions, swept_targets, tune_margin,
                                      tune_nominal, write_positions)
-from pipeline.stability.robust import robust_criterion, robust_for_check, tune_robust
+from pipeline.stability.robust import (ROBUST_FILE, robust_criterion, robust_for_check,
+                                      tune_robust)
 from pipeline.strength import stress
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
+GATE_STORE = "gate"          # the cache kind of stored gate results
+GATE_VERSION = 1             # layout of a stored gate result (CheckReport.to_record)
+# The code a gate result depends on (with the BOM, the stored results and the options).
+CODE_PATTERNS = ("pipeline/**/*.py", "pipeline/report/templates/*.j2", "parts/*.py")
 
 
 def design_of(bom_dir: Path) -> Design:
@@ -118,13 +127,65 @@ def robust_gate_criterion(design: Design, bom_dir: Path, out_dir: Path, executor
                               envelope.Gate.ROBUST)
 
 
+def _bytes_sha256(path: Path) -> str:
+    # read every time: these files change while a process runs (tune, tests), unlike the
+    # sources that core.cache.file_digest memoises
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def gate_key(args, maps_dir: Path) -> str:
+    """The key of a gate result: the bytes of every input file of ``--bom``, of the stored
+    maps and robustness result the gate may reuse, the sources of ``pipeline/`` and
+    ``parts/``, the numerical libraries' versions and every option that changes a row
+    (``--jobs``, the executor and the scheduler do not)."""
+    bom_dir, maps_dir = Path(args.bom), Path(maps_dir)
+    stored = {"maps.json": maps_dir / "maps.json", ROBUST_FILE: maps_dir.parent / ROBUST_FILE}
+    return digest({
+        "version": GATE_VERSION,
+        "bom": {p.name: _bytes_sha256(p) for p in sorted(bom_dir.glob("*.yaml"))},
+        "stored": {name: _bytes_sha256(p) if p.is_file() else None
+                   for name, p in stored.items()},
+        "code": sources_sha256(REPO_ROOT, CODE_PATTERNS),
+        "versions": {**library_versions(), "numba": metadata.version("numba"),
+                     "scipy": metadata.version("scipy")},
+        "options": {"steps": args.steps, "confirm_tol": getattr(args, "confirm_tol", None),
+                    "engine": args.engine, "incline_step": args.incline_step,
+                    "no_robust": bool(getattr(args, "no_robust", False)),
+                    "only": getattr(args, "only", None), "set": getattr(args, "set", None)},
+    })
+
+
 def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None = None
              ) -> CheckReport:
     """The walking-envelope gate, the stress verdict and the probability of walking of
     ``design`` (``walker``: its planar walker with overrides, default the design's; the
     probability belongs to the BOM's design, so it is left out with overrides or
     ``--no-robust``), with the solver options of ``args`` (:func:`add_solver_arguments`,
-    :func:`add_gate_arguments`): what ``pdw check`` prints and the report's verdict."""
+    :func:`add_gate_arguments`): what ``pdw check`` prints and the report's verdict.
+
+    The result is stored under :func:`gate_key` (the ``gate`` kind of the cache; not with
+    ``--no-cache``), so ``pdw parts`` followed by ``pdw report`` runs the gate once; the
+    stored wall time is the one of the run that computed it."""
+    store = None if getattr(args, "no_cache", False) else Store(GATE_STORE)
+    key = gate_key(args, maps_dir) if store is not None else None
+    if store is not None:
+        record = store.get_json(key)
+        if isinstance(record, dict):
+            try:
+                return CheckReport.from_record(record)
+            except (KeyError, TypeError, ValueError):
+                pass   # an entry of another layout: computed again below
+    report = _compute_gate(design, args, maps_dir, walker)
+    if store is not None:
+        try:
+            store.put_json(key, report.to_record())
+        except ValueError:
+            pass   # a non-finite figure in a row: kept out of the cache, computed next time
+    return report
+
+
+def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None
+                  ) -> CheckReport:
     opts = map_options(args)
     with _executor(args) as ex:
         robust = None
@@ -151,7 +212,8 @@ def add_solver_arguments(p: argparse.ArgumentParser, jobs_default=None) -> None:
                         "up to 5e-3 in the rates, decayed 10- to 50-fold, where the map is "
                         "linear; 0: always walk all steps)")
     add_engine(p)
-    add_no_cache(p, help="neither read nor write the map cache (.cache/pdw/maps)")
+    add_no_cache(p, help="neither read nor write the caches (.cache/pdw: parts, maps, gate "
+                         "results)")
 
 
 def add_gate_arguments(p: argparse.ArgumentParser) -> None:
@@ -282,7 +344,8 @@ def cmd_check(args) -> int:
         print(dumps_json(report.to_dict()), end="")
     else:
         print(report.table())
-        print(f"({report.seconds:.1f} s)")
+        print(f"({report.seconds:.1f} s" + ("; the stored result of that run)" if report.stored
+                                            else ")"))
     if report.failed:
         print("pdw check FAILED: " + "; ".join(c.name for c in report.failed), file=sys.stderr)
         return 1

@@ -1,6 +1,12 @@
 """``pdw parts``, ``pdw massprops`` and ``pdw inertia``.
 
-    pdw parts [--bom DIR] [--out DIR] [--check-stale] [--jobs N] [--no-cache]
+    pdw parts [--bom DIR] [--out DIR] [--check-stale] [--no-check] [--jobs N] [--no-cache]
+              [--steps N] [--engine fast|reference] [--incline-step DEG] [--no-robust]
+
+``pdw parts`` builds the design of ``--bom``, runs the gate of ``pdw check`` on it and
+releases its files (STL, params.yaml, massprops.json) into ``--out`` only when it passes; a
+design that fails goes to ``<out>/candidate/`` and the command exits 1 naming the failed
+criteria.
     pdw massprops [--bom DIR] [--out DIR] [--json] [--contributions]
     pdw inertia FILE.stl --density KG_PER_M3 [--json] [--bom DIR] [--out DIR]
 """
@@ -9,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import warnings
 from pathlib import Path
@@ -16,11 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from parts.mesh import read_stl
-from pipeline.cli.args import (add_bom, add_jobs, add_json, add_no_cache, add_out,
-                               existing_file, number)
+from pipeline.cli.args import add_bom, add_json, add_out, existing_file, number
+from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import GeometryError, PdwError
-from pipeline.design.build import MASSPROPS_FILE, Design, build, compute, stale_files
+from pipeline.design.build import (CANDIDATE_DIR, MASSPROPS_FILE, Design, compute, release,
+                                   stale_files)
 from pipeline.core.numbers import round_sig
 from pipeline.design.massprops import mesh_props
 from pipeline.design.segments import bought_props
@@ -35,13 +43,19 @@ def register(sub) -> None:
     p = sub.add_parser("parts", help="build the printed parts, mass properties and planar "
                                      "parameters into generated/",
                        description="Build every printed part (STL), the mass properties of "
-                                   "parts and segments and the planar walker parameters.")
+                                   "parts and segments and the planar walker parameters, run "
+                                   "the gate of `pdw check` on the design and release the "
+                                   "files into --out only when it passes; a design that fails "
+                                   "goes to OUT/candidate/ and the command exits 1.")
     _common(p)
     p.add_argument("--check-stale", action="store_true",
                    help="build into a temporary directory and compare with --out byte by "
                         "byte; exit 1 listing the files that differ (writes nothing)")
-    add_jobs(p, default=1, help="parts built in parallel (default 1)")
-    add_no_cache(p, help="ignore and do not fill the cache")
+    p.add_argument("--no-check", action="store_true",
+                   help="release without the gate (for exploration; the report then says "
+                        "the design was not checked)")
+    add_solver_arguments(p)
+    add_gate_arguments(p)
     p.set_defaults(func=cmd_parts)
 
     p = sub.add_parser("massprops", help="table of the mass properties of every part and "
@@ -63,8 +77,9 @@ def register(sub) -> None:
 
 def cmd_parts(args) -> int:
     cache = None if args.no_cache else True
+    jobs = args.jobs or os.cpu_count() or 1
     if args.check_stale:
-        differ = stale_files(args.bom, args.out, cache, jobs=args.jobs)
+        differ = stale_files(args.bom, args.out, cache, jobs=jobs)
         if differ:
             print(f"pdw parts --check-stale: {len(differ)} file(s) in {args.out} differ from "
                   f"what {args.bom} and the code produce (run `make parts`):", file=sys.stderr)
@@ -73,20 +88,33 @@ def cmd_parts(args) -> int:
             return 1
         print(f"{args.out} is up to date with {args.bom}")
         return 0
-    result = build(args.bom, args.out, cache, jobs=args.jobs)
-    r = result.design
-    w = r.derivation.walker
+    design = compute(args.bom, cache, jobs)
+    gate = None if args.no_check else run_gate(design, args, Path(args.out) / "maps")
+    passed = gate is None or gate.passed
+    result = release(design, args.out, candidate=not passed)
+    w = design.derivation.walker
+    where = args.out if passed else Path(args.out) / CANDIDATE_DIR
     print(f"built {len(result.built)} part(s), {len(result.cached)} from cache; "
-          f"{len(result.changed)} file(s) written, {len(result.removed)} removed in {args.out}")
-    out_of_range = _out_of_range(r)
-    print(f"total mass {r.derivation.total_mass_kg:.4f} kg (target "
-          f"{r.bom.targets.total_mass_kg:.4f} kg), hip M {w.M:.4f} kg")
+          f"{len(result.changed)} file(s) written, {len(result.removed)} removed in {where}")
+    print(f"total mass {design.derivation.total_mass_kg:.4f} kg (target "
+          f"{design.bom.targets.total_mass_kg:.4f} kg), hip M {w.M:.4f} kg")
     # Table 3-2's ranges are the thesis's sweep ranges, not requirements (the gate holds only
     # the parameters of targets.yaml's in_range_required to them): a note, not a warning
-    for leg, name, v, rng in out_of_range:
+    for leg, name, v, rng in _out_of_range(design):
         print(f"note: {leg}.{name} = {v:.6g} is outside the Table 3-2 sweep range "
               f"[{rng[0]:.6g}, {rng[1]:.6g}]", file=sys.stderr)
-    return 0
+    if gate is None:
+        print(f"released into {args.out} without the gate (--no-check)")
+        return 0
+    if passed:
+        print(f"gate passed: released into {args.out}")
+        return 0
+    print(f"pdw parts: the gate FAILED ({'; '.join(c.name for c in gate.failed)}): the "
+          f"released outputs in {args.out} are unchanged (those of the last passing design); "
+          f"this design's files are in {where}/", file=sys.stderr)
+    for c in gate.failed:
+        print(f"  FAIL {c.name}: {c.value} (limit {c.limit})", file=sys.stderr)
+    return 1
 
 
 def _out_of_range(r: Design) -> list[tuple[str, str, float, tuple[float, float]]]:

@@ -23,10 +23,10 @@ from pipeline.core.errors import PdwError
 from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
-                                    read_robust, read_stress, stale_generated)
+                                    read_robust, read_stress, release_of, stale_generated)
 from pipeline.report.render import Report, write_report
 from pipeline.sim3d import compare3d
-from pipeline.stability.envelope import stored_maps
+from pipeline.stability.envelope import GATE_NOT_RUN, CheckReport, stored_maps
 from pipeline.stability.sweep import SWEEP_CONFIRM_STEPS, gait_sweep
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
@@ -45,7 +45,12 @@ def register(sub) -> None:
             help="generated/ directory to report on and write into")
     p.add_argument("--maps", type=Path, default=None, metavar="DIR",
                    help="maps directory (default: OUT/maps)")
-    p.add_argument("--build", action="store_true", help="run `pdw parts` first")
+    p.add_argument("--build", action="store_true",
+                   help="build and release the parts first, without the gate "
+                        "(`pdw parts --no-check`)")
+    p.add_argument("--no-check", action="store_true",
+                   help="do not run the gate: the verdict says the design was not checked "
+                        "(what `make parts CHECK=0` writes)")
     p.add_argument("--no-gait", action="store_true", help="skip the gait sweep and walk plots")
     p.add_argument("--no-thumbnails", action="store_true", help="skip rendering part thumbnails")
     p.add_argument("--gait-step", type=number(Quantity.ANGLE_STEP_DEG), default=1.0,
@@ -60,7 +65,8 @@ def register(sub) -> None:
 def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path) -> ReportInputs:
     """The report's inputs: the gate, the gait sweep (unless ``--no-gait``), the stored
     maps, 3D comparison and stress results of ``out_dir``, the previous report."""
-    check = run_gate(design, args, maps_dir)
+    check = (CheckReport([GATE_NOT_RUN]) if args.no_check
+             else run_gate(design, args, maps_dir))
     targets = design.bom.targets
     try:
         maps = stored_maps(design.walker, targets, map_options(args), map_cache(args),
@@ -88,7 +94,8 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path) -> ReportInpu
                         previous=read_previous(out_dir),
                         provenance=provenance(design, out_dir, maps_dir, settings),
                         stale_generated=stale_generated(design, out_dir),
-                        thumbnails=not args.no_thumbnails)
+                        thumbnails=not args.no_thumbnails,
+                        release=release_of(design, out_dir), checked=not args.no_check)
 
 
 def cmd_report(args) -> int:

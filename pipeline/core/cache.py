@@ -25,7 +25,7 @@ import math
 import sys
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import Any, Sequence
 
 from pipeline.core.atomic import dumps_json
 from pipeline.core.store import Store
@@ -63,6 +63,18 @@ def digest(obj: Any) -> str:
 def file_digest(path: str) -> str:
     """sha256 of a source file's bytes (memoised per process)."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def sources_sha256(root: Path, patterns: Sequence[str]) -> str:
+    """sha256 over the files of ``root`` matching the glob ``patterns`` (each file's path
+    relative to ``root``, then its bytes, in path order): a digest of source code."""
+    root = Path(root)
+    files = sorted({p for pattern in patterns for p in root.glob(pattern) if p.is_file()})
+    h = hashlib.sha256()
+    for p in files:
+        h.update(p.relative_to(root).as_posix().encode())
+        h.update(p.read_bytes())
+    return h.hexdigest()
 
 
 def module_file(obj: Any) -> str:

@@ -556,7 +556,7 @@ class OutputSet:
             changed = sorted(r for r, d in new.items() if not _same_bytes(folder / r, d))
             removed = self._removed(folder, new, owns)
             if changed or removed:
-                self._swap(folder, new, set(changed), set(removed))
+                self._swap(folder, new, set(changed), set(removed), owns)
             _hook("done")
         strip = len(prefix.parts)
         return CommitResult(self.root,
@@ -580,11 +580,12 @@ class OutputSet:
         return sorted(out)
 
     def _swap(self, folder: Path, new: Mapping[PurePosixPath, bytes],
-              changed: set[PurePosixPath], removed: set[PurePosixPath]) -> None:
+              changed: set[PurePosixPath], removed: set[PurePosixPath],
+              owns: list[PurePosixPath]) -> None:
         stage = folder.parent / f".{folder.name}{STAGE_TAG}{os.getpid()}-{next(_stage_counter)}"
         os.mkdir(stage, 0o755)
         try:
-            self._fill(folder, stage, new, changed, removed)
+            self._fill(folder, stage, new, changed, removed, owns)
             _hook("staged")
             if folder.exists():
                 if not exchange(stage, folder):
@@ -602,8 +603,10 @@ class OutputSet:
 
     @staticmethod
     def _fill(folder: Path, stage: Path, new: Mapping[PurePosixPath, bytes],
-              changed: set[PurePosixPath], removed: set[PurePosixPath]) -> None:
-        """Step 4 of the commit: the complete new folder in ``stage``."""
+              changed: set[PurePosixPath], removed: set[PurePosixPath],
+              owns: list[PurePosixPath]) -> None:
+        """Step 4 of the commit: the complete new folder in ``stage`` (an owned folder the
+        set left empty is left out: it is the command's, and it holds nothing)."""
         dirs = [stage]
         if folder.is_dir():
             for dirpath, dirnames, filenames in os.walk(folder):
@@ -638,6 +641,11 @@ class OutputSet:
             _write_new(dst, new[rel])
             _hook(f"file-{i}")
         for d in reversed(dirs):
+            rel = PurePosixPath(d.relative_to(stage).as_posix())
+            if d != stage and any(rel == o or o in rel.parents for o in owns) \
+                    and not any(d.iterdir()):
+                os.rmdir(d)
+                continue
             _fsync_dir(d)
 
 

@@ -51,6 +51,8 @@ PRINTED_FILE = "printed.yaml"
 STL_DIR = "stl"
 PARAMS_FILE = "params.yaml"
 MASSPROPS_FILE = "massprops.json"
+# Where `pdw parts` writes the files of a design that fails the gate (gitignored).
+CANDIDATE_DIR = "candidate"
 
 
 # -- one printed part -------------------------------------------------------------------
@@ -542,20 +544,31 @@ def _stale_stls(out_dir: Path, files: Mapping[str, bytes]) -> list[Path]:
     return sorted(p for p in d.glob("*.stl") if f"{STL_DIR}/{p.name}" not in files)
 
 
+def release(design: Design, out_dir: Path | str, *, candidate: bool = False) -> BuildResult:
+    """Write the files of ``design`` into ``out_dir`` as one transaction.
+
+    Released (``candidate=False``): ``stl/``, ``params.yaml`` and ``massprops.json`` become
+    the design's (an STL no part produces any more is removed) and a former candidate folder
+    goes in the same swap. Candidate: the same files go under ``<out_dir>/candidate/``
+    (replacing a former candidate entirely) and the released ones stay as they are: what
+    ``pdw parts`` writes for a design that fails the gate.
+    """
+    prefix = f"{CANDIDATE_DIR}/" if candidate else ""
+    outputs = OutputSet(out_dir, owns=[CANDIDATE_DIR] if candidate else [STL_DIR, CANDIDATE_DIR])
+    for rel, data in design.files.items():
+        outputs.put_bytes(prefix + rel, data)
+    result = outputs.commit()
+    return BuildResult(design, result.changed, result.removed)
+
+
 def build(bom_dir: Path | str = "bom", out_dir: Path | str = "generated",
           cache_dir: Path | None | bool = True, jobs: int = 1, progress: bool = True
           ) -> BuildResult:
-    """Build ``out_dir`` from ``bom_dir`` as one transaction (:class:`OutputSet`, which owns
-    ``stl/``: an STL no part produces any more is removed in the same swap); nothing is
-    written if anything fails."""
+    """Build ``out_dir`` from ``bom_dir`` and release it (:func:`release`) without a gate;
+    nothing is written if anything fails."""
     out_dir = Path(out_dir)
     check_output_dir(out_dir)
-    design = compute(Path(bom_dir), cache_dir, jobs, progress)
-    outputs = OutputSet(out_dir, owns=[STL_DIR])
-    for rel, data in design.files.items():
-        outputs.put_bytes(rel, data)
-    result = outputs.commit()
-    return BuildResult(design, result.changed, result.removed)
+    return release(compute(Path(bom_dir), cache_dir, jobs, progress), out_dir)
 
 
 def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None | bool = True,
@@ -576,7 +589,8 @@ def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None
     return differ
 
 
-__all__ = ["BuildResult", "BuiltPart", "Design", "ParameterEntry", "bom_dir_of", "build",
-           "build_parts", "compute", "entry_document", "geometry_problem", "hip_parameters", "leg_parameters",
-           "make_part", "massprops_document", "parameter_entry", "params_document",
-           "part_cache_key", "stale_files", "weighed_problem"]
+__all__ = ["CANDIDATE_DIR", "BuildResult", "BuiltPart", "Design", "ParameterEntry", "bom_dir_of",
+           "build", "build_parts", "compute", "entry_document", "geometry_problem",
+           "hip_parameters", "leg_parameters", "make_part", "massprops_document",
+           "parameter_entry", "params_document", "part_cache_key", "release", "stale_files",
+           "weighed_problem"]

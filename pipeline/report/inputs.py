@@ -11,6 +11,7 @@ missing is a :class:`NotAvailable` with the reason, and its section says so.
 
 from __future__ import annotations
 
+import enum
 import hashlib
 import json
 import platform
@@ -19,7 +20,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Mapping
 
-from pipeline.design.build import MASSPROPS_FILE, PARAMS_FILE, Design
+from pipeline.core.cache import sources_sha256
+from pipeline.design.build import CANDIDATE_DIR, MASSPROPS_FILE, PARAMS_FILE, Design
 from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
 from pipeline.stability.envelope import CheckReport, StoredMap
 from pipeline.stability.robust import ROBUST_FILE, RobustResult, stored_result
@@ -79,11 +81,34 @@ class Provenance:
     settings: Mapping[str, str] = field(default_factory=dict)
 
 
+class Release(str, enum.Enum):
+    """Whose files the output folder holds: the reported design's (released), the design's
+    only in ``candidate/`` (the gate failed, the released files are an earlier design's), or
+    neither (not built since the BOM changed)."""
+
+    RELEASED = "released"
+    CANDIDATE = "candidate"
+    NOT_BUILT = "not built"
+
+
+def release_of(design: Design, out_dir: Path) -> Release:
+    """Where ``out_dir`` holds the files ``pdw parts`` writes for ``design``."""
+    def holds(root: Path) -> bool:
+        return all((root / rel).is_file() and (root / rel).read_bytes() == data
+                   for rel, data in design.files.items())
+    if holds(Path(out_dir)):
+        return Release.RELEASED
+    if holds(Path(out_dir) / CANDIDATE_DIR):
+        return Release.CANDIDATE
+    return Release.NOT_BUILT
+
+
 @dataclass(frozen=True, eq=False)
 class ReportInputs:
     """Everything one report shows (module docstring). ``stale_generated``: the generated
     files (relative) that differ from the design's; ``thumbnails`` False skips the part
-    pictures."""
+    pictures; ``release`` where the design's files are; ``checked`` False when the gate was
+    not run (``--no-check``: ``check`` then holds only the row saying so)."""
 
     design: Design
     check: CheckReport
@@ -96,6 +121,8 @@ class ReportInputs:
     robust: StoredRobust | NotAvailable = NotAvailable("no robustness result given")
     stale_generated: tuple[str, ...] = ()
     thumbnails: bool = True
+    release: Release = Release.RELEASED
+    checked: bool = True
 
 
 # ----------------------------------------------------------------------------- readers
@@ -152,13 +179,7 @@ def stale_generated(design: Design, out_dir: Path) -> tuple[str, ...]:
 
 def pipeline_sha256(root: Path = REPO_ROOT) -> str:
     """sha256 over the pipeline's Python sources and report templates (path and bytes)."""
-    src = hashlib.sha256()
-    files = sorted([*(root / "pipeline").rglob("*.py"),
-                    *(root / "pipeline" / "report" / "templates").glob("*.j2")])
-    for p in files:
-        src.update(p.relative_to(root).as_posix().encode())
-        src.update(p.read_bytes())
-    return src.hexdigest()
+    return sources_sha256(root, ("pipeline/**/*.py", "pipeline/report/templates/*.j2"))
 
 
 def versions() -> dict[str, str]:
@@ -190,6 +211,7 @@ def provenance(design: Design, out_dir: Path, maps_dir: Path,
     return Provenance(tuple(inputs), pipeline_sha256(), versions(), dict(settings or {}))
 
 
-__all__ = ["DATA_FILE", "DATA_VERSION", "NotAvailable", "PreviousValues", "Provenance",
+__all__ = ["DATA_FILE", "DATA_VERSION", "NotAvailable", "PreviousValues", "Provenance", "Release",
            "ReportInputs", "StoredRobust", "StoredStress", "pipeline_sha256", "provenance",
-           "read_previous", "read_robust", "read_stress", "stale_generated", "versions"]
+           "read_previous", "read_robust", "read_stress", "release_of", "stale_generated",
+           "versions"]

@@ -74,7 +74,8 @@ def collect(inputs: ReportInputs) -> Report:
     data["stress"] = add(stress.section(inputs.stress))
     data["parts"] = add(parts.section(design, inputs.thumbnails))
     data["verdict"] = verdict.section(check, design.bom.targets, data["params"], data["gait"],
-                                      data["maps"], data["threed"])
+                                      data["maps"], data["threed"], inputs.release,
+                                      inputs.checked)
     data["values"] = changes.values(design, check, inputs.stress)
     data["changes"] = changes.section(data["values"], inputs.previous)
     data["provenance"] = provenance.section(inputs.provenance)

@@ -21,6 +21,7 @@ reported only), and a :class:`Verdict` per gate. Its criterion names are written
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import json
 import math
@@ -551,6 +552,10 @@ def stress_row(value: str, limit: str, passed: bool | None, detail: str = "") ->
                      None if passed is None else bool(passed), str(detail), Gate.STRESS)
 
 
+GATE_NOT_RUN = Criterion("gate", "not run (--no-check)", "-", None,
+                         "the design was released without the gate (pdw parts --no-check); "
+                         "run `make parts` or `pdw check` to check it")
+
 STRESS_NOT_CHECKED = Criterion(STRESS_CRITERION, "not available", "-", None,
                                "the stress check was not run", Gate.STRESS)
 
@@ -564,6 +569,7 @@ class CheckReport:
     margins: list[Margin] = field(default_factory=list)
     seconds: float = 0.0
     alignments: dict[str, LegAlignment] = field(default_factory=dict)
+    stored: bool = False          # read back from a stored gate result (from_record)
 
     @property
     def failed(self) -> list[Criterion]:
@@ -587,6 +593,26 @@ class CheckReport:
         return {"passed": self.passed, "failed": [c.name for c in self.failed],
                 "criteria": [c.to_dict() for c in self.criteria],
                 "margins": [m.to_dict() for m in self.margins], "seconds": self.seconds}
+
+    def to_record(self) -> dict:
+        """Everything of the report as plain JSON data (:meth:`from_record` rebuilds it
+        exactly): what a stored gate result holds."""
+        return {"criteria": [{**dataclasses.asdict(c), "gate": c.gate.value}
+                             for c in self.criteria],
+                "margins": [dataclasses.asdict(m) for m in self.margins],
+                "seconds": self.seconds,
+                "alignments": {leg: dataclasses.asdict(a) for leg, a in self.alignments.items()}}
+
+    @classmethod
+    def from_record(cls, record: dict) -> "CheckReport":
+        """The report of :meth:`to_record`'s data."""
+        criteria = [Criterion(**{**c, "gate": Gate(c["gate"])}) for c in record["criteria"]]
+        alignments = {leg: LegAlignment(com_m=tuple(a["com_m"]),
+                                        foot_centre_m=tuple(a["foot_centre_m"]),
+                                        offset_m=a["offset_m"], along_m=a["along_m"])
+                      for leg, a in record["alignments"].items()}
+        return cls(criteria, [Margin(**m) for m in record["margins"]],
+                   float(record["seconds"]), alignments, stored=True)
 
     def table(self) -> str:
         rows = [("criterion", "value", "limit", "result")]
@@ -717,7 +743,7 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
 
 
 __all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "RANGE_CRITERION", "ROBUST_CRITERION",
-           "STRESS_CRITERION", "STRESS_NOT_CHECKED",
+           "GATE_NOT_RUN", "STRESS_CRITERION", "STRESS_NOT_CHECKED",
            "WALKS_CRITERION", "CheckReport", "Criterion", "FirstHit", "Gate", "LegAlignment",
            "Margin", "MarginJob", "MarginSide", "ProbeResult", "Prober", "StoredMap",
            "StoredMaps", "Verdict", "bisect_margin", "check_design", "combine_sides",

@@ -7,12 +7,34 @@ from __future__ import annotations
 
 from typing import Mapping
 
+from pipeline.report.inputs import Release
 from pipeline.stability.envelope import CheckReport, Gate
 
 
+RELEASE_TEXT = {
+    (Release.RELEASED, True): "released: generated/ holds the STL files, "
+                              "params.yaml and massprops.json of this design",
+    (Release.RELEASED, False): "released WITHOUT the gate (pdw parts --no-check): generated/ "
+                               "holds the files of this design, "
+                               "but the design was not checked",
+    (Release.CANDIDATE, True): "NOT released: the gate failed, so generated/stl/, params.yaml "
+                               "and massprops.json are still those of the last passing "
+                               "design; the files of this design are in generated/candidate/ "
+                               "(print them only deliberately)",
+    (Release.CANDIDATE, False): "NOT released: the files of this design are in "
+                                "generated/candidate/",
+    (Release.NOT_BUILT, True): "not built: the files in generated/ are not those of this "
+                               "design (run `make parts`)",
+    (Release.NOT_BUILT, False): "not built: the files in generated/ are not those of "
+                                "this design (run `make parts`)",
+}
+
+
 def section(check: CheckReport, targets, params: Mapping, gait: Mapping, maps: Mapping,
-            threed: Mapping) -> dict:
-    """``params``, ``gait``, ``maps``, ``threed``: the data of sections 4, 5 and 7."""
+            threed: Mapping, release: Release = Release.RELEASED, checked: bool = True
+            ) -> dict:
+    """``params``, ``gait``, ``maps``, ``threed``: the data of sections 4, 5 and 7;
+    ``release``, ``checked``: where the design's files are and whether the gate ran."""
     lo, hi = sorted(targets.walk_incline_deg)
     info = []
     if threed.get("available"):
@@ -29,7 +51,9 @@ def section(check: CheckReport, targets, params: Mapping, gait: Mapping, maps: M
     tm = params["total_mass"]
     info.append({"what": "robot mass", "value": f"{tm['value']:.4g} kg",
                  "reference": f"target {tm['target']:.4g} kg", "detail": ""})
-    return {"envelope": check.verdict(Gate.ENVELOPE).value,
+    return {"release": {"state": release.value, "checked": checked,
+                        "text": RELEASE_TEXT[release, checked]},
+            "envelope": check.verdict(Gate.ENVELOPE).value,
             "stress": check.verdict(Gate.STRESS).value,
             "robust": check.verdict(Gate.ROBUST).value,
             "criteria": [c.to_dict() for c in check.criteria],
