@@ -43,12 +43,13 @@ reused when its ``cache_key`` matches.
 from __future__ import annotations
 
 import enum
+import functools
 import io
 import json
 import math
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Callable, Mapping, Sequence
 
@@ -95,6 +96,8 @@ SALIB_RESAMPLES = 100
 MIN_IMPORTANCE_SAMPLES = 32
 # Samples per job sent to an executor (each job also re-solves the design's seed gait).
 CHUNK = 8
+# The gate's first look [samples]; later looks double it up to the planned samples.
+FIRST_LOOK = 64
 
 
 # ======================================================================= options
@@ -103,13 +106,19 @@ class RobustOptions:
     """What ``pdw robust`` computes: ``samples`` (>= 1), ``seed`` (>= 0), the inclines
     [deg] (None: the required interval widened by :data:`WIDE_DEG` each side, every
     :data:`PATH_STEP_DEG`; the required inclines are always added), the classification
-    options of the maps and the engine."""
+    options of the maps and the engine.
+
+    ``looks``: None (every sample) or the increasing sample counts after which the
+    sequential gate may stop (:func:`stop_at_look`), the last equal to ``samples``: the
+    samples of a look are the first rows of the same ``samples``-point Latin hypercube, so a
+    run that reaches its last look has classified exactly the samples of the full run."""
 
     samples: int = DEFAULT_SAMPLES
     seed: int = DEFAULT_SEED
     inclines_deg: tuple[float, ...] | None = None
     map_options: MapOptions = field(default_factory=MapOptions)
     engine: str = "fast"
+    looks: tuple[int, ...] | None = None
 
     def __post_init__(self):
         if isinstance(self.samples, bool) or not isinstance(self.samples, (int, np.integer)) \
@@ -124,6 +133,27 @@ class RobustOptions:
                 raise ValueError("--inclines-deg must be finite inclines in (-45, 0] deg "
                                  f"(downhill negative), got {list(self.inclines_deg)}")
             object.__setattr__(self, "inclines_deg", inc)
+        if self.looks is not None:
+            looks = tuple(self.looks)
+            if not looks or any(isinstance(x, bool) or not isinstance(x, (int, np.integer))
+                                for x in looks) \
+                    or any(b <= a for a, b in zip((0,) + looks, looks)) \
+                    or looks[-1] != self.samples:
+                raise ValueError("looks must be increasing whole numbers >= 1 ending at the "
+                                 f"samples ({self.samples}), got {list(self.looks)}")
+            object.__setattr__(self, "looks", tuple(int(x) for x in looks))
+
+
+def gate_looks(samples: int = DEFAULT_SAMPLES, first: int = FIRST_LOOK) -> tuple[int, ...]:
+    """The looks of the sequential gate: ``first`` samples, doubled until ``samples``
+    (64, 128, 256, 512 by default; powers of two are a whole number of :data:`CHUNK`
+    jobs); just ``(samples,)`` when ``samples <= first``."""
+    looks = []
+    n = int(first)
+    while n < samples:
+        looks.append(n)
+        n *= 2
+    return tuple(looks) + (int(samples),)
 
 
 def _axis_rad(targets, deg: float) -> float:
@@ -386,16 +416,146 @@ class MapClassifier:
 
 
 # ======================================================================= estimators
+@functools.lru_cache(maxsize=None)
+def _two_sided_z(confidence: float) -> float:
+    """The standard normal quantile of a two-sided ``confidence`` interval."""
+    return float(norm.ppf(0.5 + confidence / 2))
+
+
 def wilson_interval(k: int, n: int, confidence: float = CONFIDENCE) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion ``k``/``n`` (``n`` >= 1)."""
+    """Wilson score interval of a binomial proportion ``k``/``n`` (``n`` >= 1), two-sided
+    at ``confidence``. The intervals of one ``k``/``n`` are nested: a higher confidence
+    gives an interval containing the lower one's."""
     if n < 1:
         raise ValueError("n must be >= 1")
-    z = float(norm.ppf(0.5 + confidence / 2))
+    z = _two_sided_z(float(confidence))
     p = k / n
     den = 1 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
     return max(0.0, centre - half), min(1.0, centre + half)
+
+
+# ======================================================================= the sequential gate
+def interim_confidence(n_looks: int, confidence: float = CONFIDENCE) -> float:
+    """The Bonferroni-corrected confidence of the interim looks: 1 − (1 − ``confidence``) /
+    ``n_looks`` (0.9875 for four looks at 95 %)."""
+    return 1.0 - (1.0 - confidence) / int(n_looks)
+
+
+@dataclass(frozen=True)
+class SequentialStop:
+    """Where and why the sequential gate stopped (:func:`stop_at_look`).
+
+    ``samples``: samples classified; ``looks``: the planned looks (the last is the full
+    sample); ``walks``: samples walking on every required incline; ``passed``: the gate's
+    verdict (None when ``min_walk_probability`` is not set); ``decisive``: stopped at an
+    interim look because the corrected interval settled the verdict; ``interval``: the
+    interval the decision was read from (the corrected one at an interim look, the 95 %
+    one at the last) and its ``confidence``."""
+
+    samples: int
+    looks: tuple[int, ...]
+    walks: int
+    passed: bool | None
+    decisive: bool
+    interval: tuple[float, float]
+    confidence: float
+
+    @property
+    def planned(self) -> int:
+        return self.looks[-1]
+
+    @property
+    def words(self) -> str:
+        """E.g. ``decisive pass at 64 of 512``, ``pass at the last look (512 of 512)``."""
+        at = f"{self.samples} of {self.planned}"
+        if self.passed is None:
+            return f"no target to decide: every look ({at})"
+        verdict = "pass" if self.passed else "fail"
+        return f"decisive {verdict} at {at}" if self.decisive else \
+            f"{verdict} at the last look ({at})"
+
+    def to_dict(self) -> dict:
+        return {"looks": list(self.looks), "samples": self.samples,
+                "planned_samples": self.planned, "walks": self.walks, "passed": self.passed,
+                "decisive": self.decisive, "interval": list(self.interval),
+                "confidence": self.confidence, "stopped": self.words,
+                "interim_confidence": interim_confidence(len(self.looks)),
+                "rule": SEQUENTIAL_RULE}
+
+
+SEQUENTIAL_RULE = (
+    "the samples are drawn in looks; at an interim look the gate stops with a pass when "
+    "the Bonferroni-corrected (1 - 0.05/looks) Wilson interval of P(walk on every required "
+    "incline) lies wholly at or above min_walk_probability, with a fail when it lies wholly "
+    "below; at the last look it fails when the whole 95 % interval lies below")
+
+
+def stop_at_look(look: int, walks: int, looks: Sequence[int], target: float | None
+                 ) -> SequentialStop | None:
+    """The sequential gate's decision after look ``look`` (0-based) of ``looks`` (sample
+    counts, increasing), at which ``walks`` of the ``looks[look]`` samples walk on every
+    required incline; None: not settled, draw the next look.
+
+    At an interim look the interval is the two-sided Wilson interval at the corrected
+    confidence :func:`interim_confidence` (1 − 0.05/4 = 0.9875, z = 2.498, for the gate's
+    four looks 64, 128, 256, 512): **decisive pass** when its lower bound is >= ``target``,
+    **decisive fail** when its upper bound is < ``target``. At the last look the existing
+    rule of :func:`robust_criterion` applies unchanged: fail when the whole 95 % interval
+    lies below ``target``, else pass. Without a target nothing is decided: every look is
+    drawn.
+
+    Why this does not loosen the criterion. Wilson intervals are nested in the
+    confidence, so a decisive pass (corrected lower bound >= target) implies the 95 %
+    upper bound is >= target: the existing rule passes the same samples too; likewise a
+    decisive fail implies the existing rule's fail. Decisive pass is stricter than the
+    final rule, which passes whenever the 95 % interval reaches the target. The risk of
+    stopping is that the first samples say otherwise than all 512 would: for a design
+    whose true P is below the target, a decisive pass needs the 98.75 % interval to lie
+    wholly above the true P, at most (1 − 0.9875)/2 = 0.00625 at each look, so at most
+    3 × 0.00625 = 0.019 over the three interim looks (Bonferroni: whatever the dependence
+    between the looks); likewise for a decisive fail of a design at or above the target,
+    which, with the last look's own 0.025, fails with probability at most 0.044 < 0.05.
+
+    The numbers at ``target`` = 0.9: 64 of 64 walking gives the corrected interval
+    [0.911, 1] (64 / (64 + z²)): a decisive pass at 64; 63 of 64 gives [0.885, 0.998], not
+    settled, and then 124 of 128 or more gives a lower bound >= 0.904: a pass at 128. A
+    design with P ≈ 0.998 therefore stops at 64 with probability 0.998⁶⁴ = 0.88 and else
+    almost always at 128: about 72 samples on average instead of 512. A decisive fail at
+    64 needs 51 or fewer of 64 walking (51 gives the upper bound 0.893 < 0.9)."""
+    looks = tuple(int(n) for n in looks)
+    n = looks[look]
+    last = look == len(looks) - 1
+    if target is None:
+        return SequentialStop(n, looks, int(walks), None, False, wilson_interval(walks, n),
+                              CONFIDENCE) if last else None
+    if not last:
+        conf = interim_confidence(len(looks))
+        lo, hi = wilson_interval(walks, n, conf)
+        if lo >= target or hi < target:
+            return SequentialStop(n, looks, int(walks), bool(lo >= target), True, (lo, hi),
+                                  conf)
+        return None
+    lo, hi = wilson_interval(walks, n)
+    return SequentialStop(n, looks, int(walks), bool(hi >= target), False, (lo, hi),
+                          CONFIDENCE)
+
+
+def sequential_decision(outcomes: Sequence[bool], looks: Sequence[int],
+                        target: float | None) -> SequentialStop:
+    """:func:`stop_at_look` over a sequence of outcomes (True: the sample walks on every
+    required incline; at least ``looks[-1]`` of them): where the sequential gate stops
+    and its verdict."""
+    y = np.asarray(outcomes, dtype=bool)
+    if y.size < looks[-1]:
+        raise ValueError(f"{y.size} outcomes for looks up to {looks[-1]}")
+    walks = np.cumsum(y)
+    for i, n in enumerate(looks):
+        stop = stop_at_look(i, int(walks[n - 1]), looks, target)
+        if stop is not None:
+            return stop
+    raise AssertionError("the last look always decides")
 
 
 def rbd_fast_importance(u: np.ndarray, y: np.ndarray, names: Sequence[str], seed: int,
@@ -680,12 +840,22 @@ def robust_document(model: ToleranceModel, plan: InclinePlan, options: RobustOpt
 
 # ======================================================================= running
 def robust_key(model: ToleranceModel, plan: InclinePlan, options: RobustOptions,
-               classifier_key: Mapping) -> str:
-    """sha256 of everything a result depends on (module docstring)."""
-    return digest({"robust_version": ROBUST_VERSION, "model": model.key_data(),
-                   "samples": int(options.samples), "seed": int(options.seed),
-                   "column": list(plan.column), "reported": list(plan.reported),
-                   "required": list(plan.required), "classifier": dict(classifier_key)})
+               classifier_key: Mapping, stop_target: float | None = None) -> str:
+    """sha256 of everything a result depends on (module docstring); a sequential run
+    (``options.looks``) also depends on its looks and on the target it stops at
+    (``stop_target``), so its key is never a full run's."""
+    data = {"robust_version": ROBUST_VERSION, "model": model.key_data(),
+            "samples": int(options.samples), "seed": int(options.seed),
+            "column": list(plan.column), "reported": list(plan.reported),
+            "required": list(plan.required), "classifier": dict(classifier_key)}
+    if options.looks is not None:
+        data["sequential"] = _sequential_key(options, stop_target)
+    return digest(data)
+
+
+def _sequential_key(options: RobustOptions, stop_target: float | None) -> dict:
+    return {"looks": list(options.looks), "target": stop_target, "confidence": CONFIDENCE,
+            "rule": SEQUENTIAL_RULE}
 
 
 def classifier_key(model: ToleranceModel, options: RobustOptions) -> dict:
@@ -718,6 +888,11 @@ def _gate_fields(doc: dict, targets) -> dict:
     target = getattr(targets, "min_walk_probability", None)
     d = dict(doc)
     d["min_walk_probability"] = target
+    seq = doc.get("sequential")
+    if seq is not None and seq.get("passed") is not None:
+        d["gate"] = {"passed": bool(seq["passed"]), "rule": seq["rule"],
+                     "stopped": seq["stopped"]}
+        return d
     d["gate"] = None if target is None else {
         "passed": bool(doc["all_inclines_ci95"][1] >= target),
         "rule": "fails when the whole 95 % interval of P(walk on every required incline) "
@@ -735,18 +910,28 @@ def run_robust(model: ToleranceModel, targets, options: RobustOptions = RobustOp
     ``classify(flats, executor, progress) -> list[SampleCells]`` in place of the walker
     (tests); such results are not cached. Returns the result with the gate fields of
     ``targets`` (``min_walk_probability``) added.
+
+    With ``options.looks`` the samples are classified look by look and the run stops as
+    soon as :func:`stop_at_look` settles the gate against ``targets.min_walk_probability``:
+    the document then holds the samples classified (``samples``; its estimates and the
+    weigh-first list rest on them) and ``sequential`` (:meth:`SequentialStop.to_dict`:
+    the looks, where and why it stopped).
     """
     t0 = time.perf_counter()
     plan = incline_plan(targets, options.inclines_deg)
+    stop_target = getattr(targets, "min_walk_probability", None)
     if classifier is not None:
         plan = InclinePlan(tuple(classifier.slopes), tuple(range(len(classifier.slopes))),
                            tuple(j for j, s in enumerate(classifier.slopes)
                                  if s in set(required_slopes(targets, PATH_STEP_DEG))))
-        key = digest({"robust_version": ROBUST_VERSION, "model": model.key_data(),
-                      "samples": options.samples, "seed": options.seed,
-                      "classifier": repr(type(classifier))})
+        data = {"robust_version": ROBUST_VERSION, "model": model.key_data(),
+                "samples": options.samples, "seed": options.seed,
+                "classifier": repr(type(classifier))}
+        if options.looks is not None:
+            data["sequential"] = _sequential_key(options, stop_target)
+        key = digest(data)
     else:
-        key = robust_key(model, plan, options, classifier_key(model, options))
+        key = robust_key(model, plan, options, classifier_key(model, options), stop_target)
         for src in ([committed_result(committed, key)] if committed else []) + \
                 ([None if store is None else store.get_json(key)]):
             doc = src.doc if isinstance(src, RobustResult) else src
@@ -760,12 +945,45 @@ def run_robust(model: ToleranceModel, targets, options: RobustOptions = RobustOp
         classifier = MapClassifier(model.design_walker, plan.column,
                                    [plan.column[j] for j in plan.required],
                                    options.map_options, options.engine)
-    cells = classifier.classify([w.to_flat() for w in walkers], executor, progress)
-    doc = robust_document(model, plan, options, u, delta, walkers, cells, key)
+    flats = [w.to_flat() for w in walkers]
+    if options.looks is None:
+        cells = list(classifier.classify(flats, executor, progress))
+        doc = robust_document(model, plan, options, u, delta, walkers, cells, key)
+    else:
+        cells, stop = classify_in_looks(classifier, flats, options.looks, plan.required,
+                                        stop_target, executor, progress)
+        n = stop.samples
+        u, delta, walkers = u[:n], delta[:n], walkers[:n]
+        doc = robust_document(model, plan, options, u, delta, walkers, cells, key)
+        doc["sequential"] = round_floats(dict(stop.to_dict(), importance_samples=n))
+        if doc["importance"]:
+            doc["weigh_first"].append(
+                f"(the weigh-first list rests on the {n} samples the gate drew before it "
+                f"stopped, {stop.words}; `pdw robust` samples {options.samples})")
     if store is not None and isinstance(classifier, MapClassifier):
         store.put_json(key, doc)
     return RobustResult(_gate_fields(doc, targets), False, time.perf_counter() - t0, u, delta,
                         list(walkers), list(cells))
+
+
+def classify_in_looks(classifier, flats: Sequence[Mapping[str, float]], looks: Sequence[int],
+                      required: Sequence[int], target: float | None, executor=None,
+                      progress: bool = False) -> tuple[list[SampleCells], SequentialStop]:
+    """Classify ``flats`` (at least ``looks[-1]``) look by look until :func:`stop_at_look`
+    settles the gate (``required``: the column indices of the required inclines): the
+    cells of the samples classified (indexed from 0 in the order of ``flats``) and the
+    stop."""
+    cells: list[SampleCells] = []
+    for i, n in enumerate(looks):
+        start = len(cells)
+        new = classifier.classify(flats[start:n], executor, progress)
+        cells += [replace(c, index=start + j) for j, c in enumerate(new)]
+        walks = sum(bool(c.walks()[list(required)].all()) if required else True
+                    for c in cells)
+        stop = stop_at_look(i, walks, looks, target)
+        if stop is not None:
+            return cells, stop
+    raise AssertionError("the last look always decides")
 
 
 # ======================================================================= outputs
@@ -885,7 +1103,10 @@ def robust_criterion(design, result: RobustResult, targets) -> tuple[str, str, b
     """The ``pdw check`` row: (value, limit, passed, detail).
 
     ``passed`` is False when the whole 95 % interval of P(walk on every required incline)
-    lies below ``targets.min_walk_probability`` (None when the target is not set).
+    lies below ``targets.min_walk_probability`` (None when the target is not set). A
+    sequential result (:func:`robust_for_check`) carries the verdict of
+    :func:`stop_at_look`, which is this rule's on the samples it drew; the value then says
+    how many of the planned samples were drawn and the detail why it stopped.
 
     Raises
     ------
@@ -898,42 +1119,65 @@ def robust_criterion(design, result: RobustResult, targets) -> tuple[str, str, b
                          "walker differs); recompute it with `pdw robust`")
     p = doc["all_inclines_probability"]
     lo, hi = doc["all_inclines_ci95"]
-    value = f"{p:.3f} [{lo:.3f}, {hi:.3f}] ({doc['samples']} samples)"
+    seq = doc.get("sequential")
+    if seq is None:
+        value = f"{p:.3f} [{lo:.3f}, {hi:.3f}] ({doc['samples']} samples)"
+    else:
+        value = (f"{p:.3f} [{lo:.3f}, {hi:.3f}] ({seq['samples']} of {seq['planned_samples']}"
+                 f" samples{', decisive' if seq['decisive'] else ''})")
     target = getattr(targets, "min_walk_probability", None)
     if target is None:
         return value, "-", None, "min_walk_probability is not set in targets.yaml"
     passed = bool(hi >= target)
+    if seq is not None and seq.get("passed") is not None:
+        passed = bool(seq["passed"])
     per = ", ".join(f"{d:g} deg {q:.3f}" for d, q in zip(doc["inclines_deg"],
                                                          doc["walk_probability"])
                     if d in set(doc["required_inclines_deg"]))
     bad = ", ".join(f"{k} {v}" for k, v in doc.get("required_outcomes", {}).items()
                     if k != Outcome.WALKS.value)
     detail = f"P(walk) per required incline: {per}" + (f"; failures: {bad}" if bad else "")
+    if seq is not None:
+        a, b = seq["interval"]
+        detail = (f"stopped: {seq['stopped']} ({100 * seq['confidence']:g} % interval "
+                  f"[{a:.3f}, {b:.3f}]); " + detail)
     if doc.get("weigh_first"):
         detail += f"; {doc['weigh_first'][0]}"
+        if seq is not None and doc.get("importance"):
+            detail += f" (from {seq['importance_samples']} samples)"
     return value, f">= {target:g} (95 % interval not below)", passed, detail
 
 
 def robust_for_check(design, tolerances: Tolerances | None = None, *, bom_dir: Path | str,
                      out_dir: Path | str | None = None, executor=None,
-                     store: Store | None = None, progress: bool = False) -> RobustResult:
-    """The default robustness result for the gate: the committed ``<out_dir>/robust.json``
-    or the cache when its key matches the design (seconds); else the required inclines
-    only, computed (and cached) with the default samples and seed."""
+                     store: Store | None = None, progress: bool = False,
+                     looks: Sequence[int] | None = None, classifier=None) -> RobustResult:
+    """The robustness result for the gate: the committed ``<out_dir>/robust.json`` or the
+    cache when its key is the default run's of the design (seconds), or a cached full run
+    of the default samples on the required inclines; else the required inclines only,
+    sampled sequentially (:func:`stop_at_look`, ``looks``: default :func:`gate_looks` of
+    the default samples) with the default seed, and cached under the sequential run's own
+    key. ``classifier``: as :func:`run_robust`'s (tests; neither cached nor read)."""
     if tolerances is None:
         tolerances = load_tolerances(default_tolerances_path(bom_dir), design.bom)
     model = tolerance_model(design, tolerances)
     targets = design.bom.targets
     store = store if store is not None else Store("robust")
-    key = _default_key_of(model, targets)
-    committed = None if out_dir is None else Path(out_dir) / ROBUST_FILE
-    for hit in (committed_result(committed, key) if committed else None, store.get_json(key)):
-        doc = hit.doc if isinstance(hit, RobustResult) else hit
-        if isinstance(doc, dict) and doc.get("cache_key") == key:
-            return RobustResult(_gate_fields(doc, targets), cached=True)
     req = tuple(round(math.degrees(s), 9) for s in required_slopes(targets, PATH_STEP_DEG))
-    return run_robust(model, targets, RobustOptions(inclines_deg=req), executor=executor,
-                      store=store, progress=progress)
+    full = RobustOptions(inclines_deg=req)
+    if classifier is None:
+        key = _default_key_of(model, targets)
+        full_key = robust_key(model, incline_plan(targets, req), full,
+                              classifier_key(model, full))
+        committed = None if out_dir is None else Path(out_dir) / ROBUST_FILE
+        for hit, want in ((committed_result(committed, key) if committed else None, key),
+                          (store.get_json(key), key), (store.get_json(full_key), full_key)):
+            doc = hit.doc if isinstance(hit, RobustResult) else hit
+            if isinstance(doc, dict) and doc.get("cache_key") == want:
+                return RobustResult(_gate_fields(doc, targets), cached=True)
+    looks = tuple(looks) if looks is not None else gate_looks(full.samples)
+    return run_robust(model, targets, replace(full, looks=looks), executor=executor,
+                      store=store, progress=progress, classifier=classifier)
 
 
 # ======================================================================= the report
@@ -1085,12 +1329,15 @@ def tune_robust(design, tolerances: Tolerances | None, targets=None, *, samples:
                             ci95_after=best_r.all_inclines_ci95, evaluations=evals)
 
 
-__all__ = ["CHUNK", "DEFAULT_SAMPLES", "DEFAULT_SEED", "PATH_STEP_DEG", "ROBUST_FILE",
-           "ROBUST_PNG", "ROBUST_VERSION", "classifier_key", "classify_sample", "committed_result",
-           "default_inclines_deg", "default_key", "guess_at_stops", "incline_plan", "InclinePlan",
-           "knee_stop_shift", "MapClassifier", "min_class", "rbd_fast_importance",
-           "report_section", "robust_criterion", "robust_document", "robust_figure_bytes",
-           "robust_for_check", "robust_key", "robust_score", "RobustOptions",
-           "RobustResult", "RobustTuneResult", "run_robust", "run_sample_job", "SampleCells",
-           "SampleJob", "stored_result", "summary_lines", "trailing_clearance", "tune_robust",
+__all__ = ["CHUNK", "classifier_key", "classify_in_looks", "classify_sample",
+           "committed_result", "default_inclines_deg", "default_key", "DEFAULT_SAMPLES",
+           "DEFAULT_SEED", "FIRST_LOOK", "gate_looks", "guess_at_stops", "incline_plan",
+           "InclinePlan", "interim_confidence", "knee_stop_shift", "MapClassifier",
+           "min_class", "PATH_STEP_DEG", "rbd_fast_importance", "report_section",
+           "robust_criterion", "robust_document", "robust_figure_bytes", "ROBUST_FILE",
+           "robust_for_check", "robust_key", "ROBUST_PNG", "robust_score",
+           "ROBUST_VERSION", "RobustOptions", "RobustResult", "RobustTuneResult",
+           "run_robust", "run_sample_job", "SampleCells", "SampleJob",
+           "sequential_decision", "SEQUENTIAL_RULE", "SequentialStop", "stop_at_look",
+           "stored_result", "summary_lines", "trailing_clearance", "tune_robust",
            "weigh_first_words", "wilson_interval", "write_robust"]
