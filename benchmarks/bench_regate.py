@@ -1,6 +1,7 @@
 """Edit → verdict: the time from a BOM edit to the stress verdict (and ``pdw check``'s).
 
     .venv/bin/python benchmarks/bench_regate.py [--jobs N] [--check] [--geometry PART]
+                                                [--mass-only]
 
 bom/ is copied to a temporary folder, and a temporary cache root ($PDW_CACHE_DIR) is seeded
 with the parts and unit-load stress solutions of the current cache (those of the unmodified
@@ -15,16 +16,20 @@ of the edit ("cold for that change"):
 
 Timed: ``pipeline.design.build.compute`` (the design) + ``pipeline.strength.stress.run`` (the
 verdict), and the FEA solves counted (new entries of the stress store). With ``--check``
-also ``pdw check --bom DIR`` through ``pipeline.cli.main``, first with ``--no-robust`` (the
-walking envelope, the margins and stress), then the whole gate, whose probability of walking
-is sampled anew for the edited design (the seeded cache knows neither the edited walker's
-maps nor its robustness result). Prints the figures only.
+also ``pdw check --bom DIR --json`` through ``pipeline.cli.main``, first with ``--no-robust``
+(the walking envelope, the margins and stress), then the whole gate, whose probability of
+walking is sampled anew for the edited design (the seeded cache knows neither the edited
+walker's maps nor its robustness result): sequentially, in looks of 64, 128, 256 and 512
+samples on the required inclines, stopping once the verdict is settled
+(``pipeline.stability.robust.stop_at_look``); the robust row's samples and stop are printed.
+``--mass-only`` leaves out the geometry edit. Prints the figures only.
 """
 
 from __future__ import annotations
 
 import argparse
 import io
+import json
 import os
 import re
 import shutil
@@ -37,6 +42,7 @@ from pathlib import Path
 from pipeline.cli import main as pdw
 from pipeline.core.store import CACHE_ENV, default_root
 from pipeline.design.build import compute
+from pipeline.stability.envelope import ROBUST_CRITERION
 from pipeline.strength import stress, stresscache
 
 REPO = Path(__file__).resolve().parents[1]
@@ -125,17 +131,25 @@ def regate(edit: Edit, tmp: Path, seeded: Path, jobs: int, check: bool) -> None:
           f"{solves} FEA mesh solves")
     if check:
         # the envelope, margins and stress first, then the whole gate: the probability of
-        # walking of the edited design is sampled anew (512 samples, the required inclines)
+        # walking of the edited design is sampled anew (in looks, the required inclines)
         for extra in (["--no-robust"], []):
             out, err = io.StringIO(), io.StringIO()
             t0 = time.perf_counter()
             with redirect_stdout(out), redirect_stderr(err):
-                rc = pdw(["check", "--bom", str(bom_dir), *extra])
+                rc = pdw(["check", "--bom", str(bom_dir), "--json", *extra])
             dt = time.perf_counter() - t0
             print(f"  pdw check --bom DIR {' '.join(extra):11s}: {dt:6.2f} s, exit {rc}")
-            tail = (out.getvalue() + err.getvalue()).strip().splitlines()[-3:]
-            for line in tail:
-                print(f"    | {line}")
+            try:
+                doc = json.loads(out.getvalue())
+            except ValueError:
+                for line in (out.getvalue() + err.getvalue()).strip().splitlines()[-3:]:
+                    print(f"    | {line}")
+                continue
+            for row in doc.get("criteria", []):
+                if row["criterion"] == ROBUST_CRITERION:
+                    print(f"    | {row['criterion']}: {row['value']}, "
+                          f"{'pass' if row['passed'] else 'FAIL'}")
+                    print(f"    | {row['detail'].split(';')[0]}")
 
 
 def main() -> None:
@@ -144,12 +158,13 @@ def main() -> None:
     ap.add_argument("--check", action="store_true", help="also time pdw check --bom DIR")
     ap.add_argument("--geometry", choices=sorted(GEOMETRY_EDITS), default="sole",
                     help="the printed part of the geometry edit (default: sole)")
+    ap.add_argument("--mass-only", action="store_true", help="only the mass-only edit")
     a = ap.parse_args()
     env = {CACHE_ENV: os.environ.get(CACHE_ENV)}
     try:
         with tempfile.TemporaryDirectory(prefix="pdw-bench-regate-") as tmp:
             seeded = seed(Path(tmp), a.jobs)
-            for edit in (MASS_EDIT, GEOMETRY_EDITS[a.geometry]):
+            for edit in (MASS_EDIT,) + (() if a.mass_only else (GEOMETRY_EDITS[a.geometry],)):
                 regate(edit, Path(tmp), seeded, a.jobs, a.check)
     finally:
         for k, v in env.items():

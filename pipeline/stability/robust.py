@@ -512,11 +512,17 @@ def stop_at_look(look: int, walks: int, looks: Sequence[int], target: float | No
     decisive fail implies the existing rule's fail. Decisive pass is stricter than the
     final rule, which passes whenever the 95 % interval reaches the target. The risk of
     stopping is that the first samples say otherwise than all 512 would: for a design
-    whose true P is below the target, a decisive pass needs the 98.75 % interval to lie
-    wholly above the true P, at most (1 − 0.9875)/2 = 0.00625 at each look, so at most
-    3 × 0.00625 = 0.019 over the three interim looks (Bonferroni: whatever the dependence
-    between the looks); likewise for a decisive fail of a design at or above the target,
-    which, with the last look's own 0.025, fails with probability at most 0.044 < 0.05.
+    whose true P is at or below the target, a decisive pass needs the 98.75 % interval to
+    lie wholly above the true P, nominally (1 − 0.9875)/2 = 0.00625 at each look, so at
+    most 3 × 0.00625 = 0.019 over the three interim looks (Bonferroni: whatever the
+    dependence between the looks). By the binomial distribution, at P = 0.9 exactly the
+    chances of a decisive pass are 0.0012, 0.0031 and 0.0033 at 64, 128 and 256 samples
+    (0.0076 in all, within the bound). On the fail side Wilson's interval is skewed near
+    1: at P = 0.9 the chance that its corrected upper bound falls below the true P is
+    0.0099, 0.0083 and 0.0091 at the three looks instead of the nominal 0.00625 (as the
+    last look's 95 % rule, today's, has 0.028 instead of 0.025), so a design exactly at
+    the target fails with probability at most 0.055 in all; a design 0.05 above it
+    (P = 0.95) is never failed early (below 1e-5 at each look).
 
     The numbers at ``target`` = 0.9: 64 of 64 walking gives the corrected interval
     [0.911, 1] (64 / (64 + z²)): a decisive pass at 64; 63 of 64 gives [0.885, 0.998], not
