@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from SALib.analyze import rbd_fast
 from scipy.stats import binom
 
 from pipeline.cli import main
@@ -22,11 +23,13 @@ from pipeline.core.store import Store
 from pipeline.design.build import compute
 from pipeline.design.tolerances import default_tolerances_path, load_tolerances, tolerance_model
 from pipeline.stability.envelope import ROBUST_CRITERION, required_slopes
-from pipeline.stability.robust import (CONFIDENCE, DEFAULT_SAMPLES, RobustOptions,
-                                       SampleCells, classifier_key, default_key, gate_looks,
-                                       incline_plan, interim_confidence, robust_criterion,
-                                       robust_for_check, robust_key, run_robust,
-                                       sequential_decision, stop_at_look, wilson_interval)
+from pipeline.stability.robust import (CONFIDENCE, DEFAULT_SAMPLES, MIN_IMPORTANCE_SAMPLES,
+                                       RobustOptions, SampleCells, classifier_key,
+                                       default_key, gate_looks, incline_plan,
+                                       interim_confidence, rbd_fast_importance,
+                                       robust_criterion, robust_for_check, robust_key,
+                                       run_robust, sequential_decision, stop_at_look,
+                                       wilson_interval)
 
 REPO = Path(__file__).resolve().parents[1]
 LOOKS = (64, 128, 256, 512)
@@ -356,3 +359,23 @@ def test_check_json_of_an_edited_design_says_how_many_samples(capsys, edited_bom
     assert "(64 of 512 samples, decisive)" in row["value"]
     assert row["detail"].startswith("stopped: decisive pass at 64 of 512")
     assert row["passed"] is True and rc in (0, 1)
+
+
+# ======================================================================= the importance
+def test_rbd_fast_of_the_gates_64_samples_is_salibs_estimator_bit_for_bit():
+    """The weigh-first indices (one periodogram for all bootstrap resamples) are SALib's
+    per-vector estimate exactly, at the gate's 64 samples and at 512; fewer than
+    MIN_IMPORTANCE_SAMPLES give none."""
+    rng = np.random.default_rng(8)
+    for n in (64, 512):
+        u = rng.random((n, 4))
+        y = u[:, 2] + 0.2 * rng.random(n)
+        got = rbd_fast_importance(u, y, ["a", "b", "c", "d"], seed=0)
+        harmonics = max(1, min(10, n // 32))
+        for e in got:
+            k = "abcd".index(e["input"])
+            raw = rbd_fast.compute_first_order(rbd_fast.permute_outputs(u[:, k], y), harmonics)
+            assert e["index"] == float(rbd_fast.unskew_S1(raw, harmonics, n))
+        assert got[0]["input"] == "c" and got[0]["ci95"][0] > 0
+    assert rbd_fast_importance(u[:MIN_IMPORTANCE_SAMPLES - 1], y[:MIN_IMPORTANCE_SAMPLES - 1],
+                               list("abcd"), seed=0) is None
