@@ -19,8 +19,9 @@ verdict), and the FEA solves counted (new entries of the stress store). With ``-
 also ``pdw check --bom DIR --json`` through ``pipeline.cli.main``, first with ``--no-robust``
 (the walking envelope, the margins and stress), then the whole gate, whose probability of
 walking is sampled anew for the edited design (the seeded cache knows neither the edited
-walker's maps nor its robustness result): sequentially, in looks of 64, 128, 256 and 512
-samples on the required inclines, stopping once the verdict is settled
+walker's maps nor its robustness result; each check runs on its own fresh copy of it, so
+the whole gate's figure is the first check after the edit): sequentially, in looks of 64,
+128, 256 and 512 samples on the required inclines, stopping once the verdict is settled
 (``pipeline.stability.robust.stop_at_look``); the robust row's samples and stop are printed.
 ``--mass-only`` leaves out the geometry edit. Prints the figures only.
 """
@@ -132,7 +133,12 @@ def regate(edit: Edit, tmp: Path, seeded: Path, jobs: int, check: bool) -> None:
     if check:
         # the envelope, margins and stress first, then the whole gate: the probability of
         # walking of the edited design is sampled anew (in looks, the required inclines)
-        for extra in (["--no-robust"], []):
+        for i, extra in enumerate((["--no-robust"], [])):
+            # each on a fresh copy of the seeded cache: the whole gate is timed cold for the
+            # edit (the margins of the run before are not reused), as a first check would be
+            fresh = work / f"cache-check{i}"
+            copy_cache(seeded, fresh)
+            os.environ[CACHE_ENV] = str(fresh)
             out, err = io.StringIO(), io.StringIO()
             t0 = time.perf_counter()
             with redirect_stdout(out), redirect_stderr(err):
