@@ -34,6 +34,13 @@ explains alone. The walk indicator is used when each outcome has at least
 variance to rank anything, and the worst max |λ| (:func:`stability_figure`) tells which
 inputs move the robot towards losing its gait.
 
+The gate (:func:`robust_for_check`, ``pdw check``) samples an edited design sequentially:
+in looks of 64, 128, 256 and 512 samples, the first rows of the same Latin hypercube, it
+stops as soon as a Bonferroni-corrected interval settles the verdict against
+``min_walk_probability`` (:func:`stop_at_look`, which gives the reasoning and the error
+rates) and says how many samples it used and why it stopped; its estimates and weigh-first
+list then rest on those samples. ``pdw robust`` always classifies every sample.
+
 Results are cached (``.cache/pdw/robust/<key>.json``) by a key of the design's sampled
 bodies and inputs, the samples, seed, inclines, map options and the behaviour versions
 (:data:`ROBUST_VERSION`, ``MAPS_VERSION``, the engine's); ``generated/robust.json`` is
