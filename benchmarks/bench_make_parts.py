@@ -1,0 +1,74 @@
+"""Edit → `make parts`: the wall time of `make parts` (build, gate, release, report) after a
+mass-only edit of the BOM.
+
+    .venv/bin/python benchmarks/bench_make_parts.py [--edit mass|none]
+
+bom/ and generated/ are copied to a temporary folder and a temporary cache root
+($PDW_CACHE_DIR) is seeded with the parts and unit-load stress solutions of the current cache
+(as in bench_regate.py: the cache knows the design before the edit and nothing of the edit).
+The edit is bench_regate's mass-only one (the hip weight × 1.1): no part is rebuilt, every FEA
+case is the cached unit-load solution × the new fall load, the margins are searched and the
+probability of walking is sampled for the edited design. Then the two commands `make parts`
+runs, as separate processes (what a user waits for, imports included):
+
+    pdw parts  --bom B --out G     build, gate, release (or candidate/)
+    pdw report --bom B --out G     the report, from the gate result pdw parts stored
+
+``--edit none`` times the same with the unedited BOM (everything reused). Prints the figures.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_regate import MASS_EDIT, copy_cache  # noqa: E402
+
+from pipeline.core.store import CACHE_ENV, default_root  # noqa: E402
+from pipeline.design.build import CANDIDATE_DIR  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[1]
+PDW = Path(sys.executable).with_name("pdw")
+
+
+def run(argv: list[str], env: dict) -> tuple[float, int]:
+    t0 = time.perf_counter()
+    r = subprocess.run([str(PDW), *argv], env=env, cwd=REPO, capture_output=True, text=True)
+    dt = time.perf_counter() - t0
+    if r.returncode not in (0, 1):
+        sys.exit(f"pdw {' '.join(argv)} failed ({r.returncode}):\n{r.stderr}")
+    return dt, r.returncode
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--edit", choices=("mass", "none"), default="mass")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory(prefix="pdw-bench-make-parts-") as tmp:
+        tmp = Path(tmp)
+        bom, gen, cache = tmp / "bom", tmp / "generated", tmp / "cache"
+        shutil.copytree(REPO / "bom", bom)
+        shutil.copytree(REPO / "generated", gen, ignore=shutil.ignore_patterns(CANDIDATE_DIR))
+        copy_cache(default_root(), cache)
+        if args.edit == "mass":
+            MASS_EDIT.apply(bom)
+        env = dict(os.environ, **{CACHE_ENV: str(cache)})
+        t_parts, rc = run(["parts", "--bom", str(bom), "--out", str(gen)], env)
+        t_report, _ = run(["report", "--bom", str(bom), "--out", str(gen)], env)
+    label = MASS_EDIT.label if args.edit == "mass" else "no edit"
+    verdict = "released" if rc == 0 else "gate failed: candidate/"
+    print(f"{label}; {os.cpu_count()} cores")
+    print(f"  pdw parts  (build, gate, release) {t_parts:6.1f} s   ({verdict})")
+    print(f"  pdw report                        {t_report:6.1f} s")
+    print(f"  make parts                        {t_parts + t_report:6.1f} s")
+
+
+if __name__ == "__main__":
+    main()
