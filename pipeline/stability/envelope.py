@@ -402,7 +402,8 @@ class StoredMap:
     ``fresh``: True when its cache key is the current design's (from the map cache or the
     committed ``maps.json``), False for a ``maps.json`` map of another design or engine
     (stale), None when there is none or it cannot be read (``source`` says why).
-    ``result``: the map; ``png``: the PNG ``pdw maps`` wrote beside a fresh map, if any.
+    ``result``: the map; ``png``: the PNG ``pdw maps`` wrote beside it in ``maps.json``'s
+    folder, if the map was read from there.
     """
 
     name: str
@@ -435,8 +436,8 @@ class StoredMap:
 def stored_maps(walker: PlanarWalker, targets, options: MapOptions, cache: MapCache,
                 maps_dir: Path, engine: str = "fast") -> tuple[StoredMap, ...]:
     """Every swept parameter's map from the map ``cache``, then ``maps_dir/maps.json`` by
-    cache key (fresh), then that file by name (stale); with the fresh map's PNG
-    (``maps_dir/<name>.png``). Raises ValueError when the targets give no map request."""
+    cache key (fresh), then that file by name (stale); a map read from that file comes with
+    the PNG beside it (``maps_dir/<name>.png``). Raises ValueError when the targets give no map request."""
     spec = KneedSpec(walker, engine=engine)
     committed = StoredMaps(Path(maps_dir) / "maps.json")
     out = []
@@ -444,6 +445,7 @@ def stored_maps(walker: PlanarWalker, targets, options: MapOptions, cache: MapCa
         name = req.axis.name
         key = map_key(spec, req, options)
         hit, fresh, where = cache.get(key), True, "map cache"
+        from_file = hit is None
         if hit is None:
             hit, where = committed.get(key), COMMITTED_MAPS
         if hit is None:
@@ -456,9 +458,11 @@ def stored_maps(walker: PlanarWalker, targets, options: MapOptions, cache: MapCa
         except (KeyError, ValueError, TypeError, IndexError) as e:
             out.append(StoredMap(name, f"not available: unreadable map: {e}", None))
             continue
+        # `pdw maps` writes maps.json and the PNGs in one transaction, so the PNG beside the
+        # file is the picture of the map read from it (fresh or stale), not of a cache hit
         png = Path(maps_dir) / f"{name}.png"
         out.append(StoredMap(name, where, fresh, res,
-                             png.read_bytes() if fresh and png.is_file() else None))
+                             png.read_bytes() if from_file and png.is_file() else None))
     return tuple(out)
 
 
