@@ -213,7 +213,8 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-@pytest.mark.parametrize("stage", ["file-1", "staged", "swapped"])
+@pytest.mark.parametrize("stage", ["file-1", pytest.param("staged", marks=pytest.mark.slow),
+                                   "swapped"])
 def test_a_failing_release_killed_never_touches_the_released_set(boms, tmp_path, stage,
                                                                  monkeypatch):
     bom, edited = boms

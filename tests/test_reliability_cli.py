@@ -345,11 +345,13 @@ def test_fuzzed_simplest_walker_runs_or_refuses_without_non_finite_output(slope,
 
 
 # ----------------------------------------------------------------------------- end to end
-@pytest.mark.parametrize("argv", [
+@pytest.mark.parametrize("argv", [   # a process each (imports: seconds): one in the fast tier
     ["gait", "--model", "kneed", "--slope-deg", "nan"],
-    ["gait", "--model", "kneed", "--slope-deg", "-3", "--sweep-deg", "-1", "-2", "nan"],
-    ["ramp", "--slope-deg", "nan"],
-    ["simulate", "--model", "simplest", "--slope", "nan", "--steps", "3"],
+    pytest.param(["gait", "--model", "kneed", "--slope-deg", "-3", "--sweep-deg", "-1", "-2",
+                  "nan"], marks=pytest.mark.slow),
+    pytest.param(["ramp", "--slope-deg", "nan"], marks=pytest.mark.slow),
+    pytest.param(["simulate", "--model", "simplest", "--slope", "nan", "--steps", "3"],
+                 marks=pytest.mark.slow),
 ])
 def test_installed_pdw_exits_2_without_a_traceback(tmp_path, argv):
     exe = [str(PDW)] if PDW.exists() else [sys.executable, "-m", "pipeline.cli"]

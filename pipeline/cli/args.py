@@ -191,6 +191,11 @@ def add_jobs(p: argparse.ArgumentParser, default: int | None = None,
                    help=help or "parallel workers (default: all cores)")
 
 
+def add_no_check(p: argparse.ArgumentParser, help: str) -> None:
+    """``--no-check``: without the gate of ``pdw check`` (``make parts CHECK=0``)."""
+    p.add_argument("--no-check", action="store_true", help=help)
+
+
 def add_json(p: argparse.ArgumentParser, help: str = "print JSON") -> None:
     p.add_argument("--json", action="store_true", help=help)
 
@@ -222,5 +227,5 @@ def add_steps(p: argparse.ArgumentParser, default: int | None = None, required: 
 
 
 __all__ = ["ENGINES", "EXECUTORS", "SweepAction", "add_bom", "add_engine", "add_executor",
-           "add_jobs", "add_json", "add_no_cache", "add_out", "add_steps", "assignment",
+           "add_jobs", "add_json", "add_no_cache", "add_no_check", "add_out", "add_steps", "assignment",
            "check_choices", "check_names", "existing_dir", "existing_file", "integer", "number"]

@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from parts.mesh import read_stl
-from pipeline.cli.args import add_bom, add_json, add_out, existing_file, number
+from pipeline.cli.args import (add_bom, add_json, add_no_check, add_out, existing_file,
+                               number)
 from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import GeometryError, PdwError
@@ -51,9 +52,8 @@ def register(sub) -> None:
     p.add_argument("--check-stale", action="store_true",
                    help="build into a temporary directory and compare with --out byte by "
                         "byte; exit 1 listing the files that differ (writes nothing)")
-    p.add_argument("--no-check", action="store_true",
-                   help="release without the gate (for exploration; the report then says "
-                        "the design was not checked)")
+    add_no_check(p, help="release without the gate (for exploration; the report then says "
+                         "the design was not checked)")
     add_solver_arguments(p)
     add_gate_arguments(p)
     p.set_defaults(func=cmd_parts)

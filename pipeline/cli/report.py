@@ -15,7 +15,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import add_bom, add_out, number
+from pipeline.cli.args import add_bom, add_no_check, add_out, number
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
                                map_options, run_gate)
 from pipeline.core.bounds import Quantity
@@ -48,9 +48,8 @@ def register(sub) -> None:
     p.add_argument("--build", action="store_true",
                    help="build and release the parts first, without the gate "
                         "(`pdw parts --no-check`)")
-    p.add_argument("--no-check", action="store_true",
-                   help="do not run the gate: the verdict says the design was not checked "
-                        "(what `make parts CHECK=0` writes)")
+    add_no_check(p, help="do not run the gate: the verdict says the design was not checked "
+                         "(what `make parts CHECK=0` writes)")
     p.add_argument("--no-gait", action="store_true", help="skip the gait sweep and walk plots")
     p.add_argument("--no-thumbnails", action="store_true", help="skip rendering part thumbnails")
     p.add_argument("--gait-step", type=number(Quantity.ANGLE_STEP_DEG), default=1.0,
