@@ -44,14 +44,15 @@ stress: $(STAMP)
 compare3d: $(STAMP)
 	$(BIN)/pdw compare3d
 
-# `make test`: the fast tier (every test not marked slow, under 2 min on 2 idle cores);
-# `make test-all`: every test (CI). pytest exits 5 when it collected no test: that is a
-# failure here, not a pass.
+# `make test`: the fast tier (every test not marked slow), one pytest-xdist worker per core
+# (2 min 15 s on 2 idle cores, 3 min 45 s in one process); `make test-all`: every test, in one
+# process (CI: the kill, lock and timing-sensitive slow tests run alone). pytest exits 5
+# when it collected no test: that is a failure here, not a pass.
 PYTEST = rc=0; $(BIN)/python -m pytest -q $(1) $(PYTEST_ARGS) || rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make $@: pytest collected no tests"; exit 1; fi; exit $$rc
 
 test: $(STAMP)
-	@$(call PYTEST,-m "not slow")
+	@$(call PYTEST,-m "not slow" -n auto)
 
 test-all: $(STAMP)
 	@$(call PYTEST,)
