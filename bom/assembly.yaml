@@ -17,6 +17,23 @@ knee_stop:                       # thesis Table 3-2 and section 4.5
   damping_nms_per_rad: 26
   hyperextension_deg: 1.0
 
+# Declared fits (pdw assembly): the inner part (a bought shaft or bearing) sits in the outer
+# one with the diametral clearance band of its kind (parts/fits.py FIT_CLEARANCE_MM:
+# slip, passage, press, bearing_seat, line_to_line). Every other pair of placed solids must
+# not intersect. Names are "<segment>/<placement label>"; a mirrored line pairs with its
+# mirrored partner.
+fits:
+  - {inner: outer_shank/knee axle, outer: outer_shank/knee piece, kind: press}
+  - {inner: inner_shank/knee axle, outer: inner_shank/knee piece, kind: press}
+  - {inner: outer_thigh/hip bearings inner face, outer: outer_thigh/hip piece, kind: bearing_seat}
+  - {inner: outer_thigh/hip bearings outer face, outer: outer_thigh/hip piece, kind: bearing_seat}
+  - {inner: outer_thigh/knee bearings inner face, outer: outer_thigh/knee piece, kind: bearing_seat}
+  - {inner: outer_thigh/knee bearings outer face, outer: outer_thigh/knee piece, kind: bearing_seat}
+  - {inner: inner_thigh/hip bearings, outer: inner_thigh/hip piece, kind: bearing_seat}
+  - {inner: inner_thigh/knee bearings, outer: inner_thigh/knee piece, kind: bearing_seat}
+  - {inner: outer_shank/shank shaft, outer: outer_shank/knee hub, kind: line_to_line}
+  - {inner: hip/hip shaft, outer: outer_thigh/hip bearings inner face, kind: line_to_line}
+
 segments:
   # ======================================================================= hip
   hip:
@@ -33,12 +50,12 @@ segments:
         mirror_z: true
         adjustable: {direction: [0, 0, 1], min_mm: 40, max_mm: 90}
       - {part: bearing_mf126zz, label: hip-weight bearings, quantity: 2, position_mm: [0, 0, 60], mirror_z: true}
-      - {part: collar_6mm, label: hip-weight retaining collars, position_mm: [0, 0, 73], mirror_z: true}
+      - {part: collar_6mm, label: hip-weight retaining collars, position_mm: [0, 0, 74], mirror_z: true}
       - {part: collar_6mm, label: hip-shaft end collars, position_mm: [0, 0, 146], mirror_z: true}
-      - {part: pulley_gt2_16t_6mm, label: hip belt pulleys, position_mm: [0, 0, 127], mirror_z: true}
+      - {part: pulley_gt2_16t_6mm, label: hip belt pulleys, position_mm: [0, 0, 129], mirror_z: true}
       - {part: spacer_id6_l2, label: spacer outer hip piece / pulley, position_mm: [0, 0, 120], mirror_z: true}
       - {part: spacer_id6_l3p45, label: spacer inner hip piece / weight, position_mm: [0, 0, 30], mirror_z: true}
-      - {part: spacer_id6_l3p45, label: spacer weight / collar, position_mm: [0, 0, 69], mirror_z: true}
+      - {part: spacer_id6_l3p45, label: spacer weight / collar, position_mm: [0, 0, 66.55], mirror_z: true}
       - {part: spacer_id6_l11, label: centre spacer, position_mm: [0, 0, -5.5]}
 
   # ======================================================================= outer thighs
@@ -48,7 +65,9 @@ segments:
     lateral_mm: [110, -110]
     placements:
       - {part: hip_joint_thigh_outer, label: hip piece, position_mm: [0, 0, 100], mirror_z: true}
-      - {part: bearing_mf126zz, label: hip bearings, quantity: 2, position_mm: [0, 0, 110], mirror_z: true}
+      # one bearing seated from each face of the hip piece (z 100 ... 120)
+      - {part: bearing_mf126zz, label: hip bearings inner face, position_mm: [0, 0, 102], mirror_z: true}
+      - {part: bearing_mf126zz, label: hip bearings outer face, position_mm: [0, 0, 118], mirror_z: true}
       - {part: cf_tube_12p7x300, label: CF tube, position_mm: [0, -26, 0], axis: [0, 0, 1]}
       - {part: clamp, label: CF clamp A, position_mm: [0, -26, 100], rotation_deg: [0, 0, 180], mirror_z: true}
       - {part: clamp, label: CF clamp B, position_mm: [0, -26, 110], rotation_deg: [0, 0, 180], mirror_z: true}
@@ -70,7 +89,8 @@ segments:
       - {part: washer_m3, label: upper hub washers, quantity: 8, position_mm: [0, 62, 110], mirror_z: true}
       - {part: washer_m3, label: lower hub washers, quantity: 8, position_mm: [0, 218, 110], mirror_z: true}
       - {part: knee_joint_thigh_outer, label: knee piece, position_mm: [0, 276, 100], mirror_z: true}
-      - {part: bearing_604zz, label: knee bearings, quantity: 2, position_mm: [0, 276, 110], mirror_z: true}
+      - {part: bearing_604zz, label: knee bearings inner face, position_mm: [0, 276, 102], mirror_z: true}
+      - {part: bearing_604zz, label: knee bearings outer face, position_mm: [0, 276, 118], mirror_z: true}
       - {part: knee_stop, label: knee stop pad, position_mm: [16, 287, 125], rotation_deg: [0, -90, 0], mirror_z: true}
       # belt tensioner ("the pulley assembly ... constitutes the predominant mass of the thigh")
       - {part: idler_base_smooth, label: upper smooth idler base, position_mm: [0, 80, 105], mirror_z: true}
@@ -163,7 +183,9 @@ segments:
     lateral_mm: [20, -20]
     placements:
       - {part: hip_joint_thigh_inner, label: hip piece, position_mm: [0, 0, -30]}
-      - {part: bearing_mf126zz, label: hip bearings, quantity: 2, position_mm: [0, 0, 26], mirror_z: true}
+      # the piece (z -30 ... 30) seats one bearing from each face; the BOM's second bearing
+      # of each face has no seat of its own (it is counted at the same place)
+      - {part: bearing_mf126zz, label: hip bearings, quantity: 2, position_mm: [0, 0, 28], mirror_z: true}
       - {part: shaft_6x200, label: rear thigh shafts, position_mm: [-20, 140, 20], axis: [0, 1, 0], mirror_z: true}
       - {part: shaft_6x200, label: front thigh shafts, position_mm: [20, 140, 20], axis: [0, 1, 0], mirror_z: true}
       - {part: hub_6mm, label: upper hub rear, position_mm: [-20, 62, 20], axis: [0, 1, 0], mirror_z: true}
@@ -177,7 +199,7 @@ segments:
       - {part: washer_m3, label: upper hub washers, quantity: 8, position_mm: [0, 62, 20], mirror_z: true}
       - {part: washer_m3, label: lower hub washers, quantity: 8, position_mm: [0, 218, 20], mirror_z: true}
       - {part: knee_joint_thigh_inner, label: knee piece, position_mm: [0, 276, -30]}
-      - {part: bearing_604zz, label: knee bearings, quantity: 2, position_mm: [0, 276, 26], mirror_z: true}
+      - {part: bearing_604zz, label: knee bearings, quantity: 2, position_mm: [0, 276, 28], mirror_z: true}
       - {part: knee_stop, label: knee stop pads, position_mm: [16, 287, 20], rotation_deg: [0, -90, 0], mirror_z: true}
       - {part: imu_base_inner, label: IMU base, position_mm: [0, 185, -25]}
       - {part: collar_6mm, label: IMU-base collars rear, position_mm: [-20, 180, 20], axis: [0, 1, 0], mirror_z: true}
@@ -192,8 +214,8 @@ segments:
         position_mm: [0, 80, 20]
         mirror_z: true
         adjustable: {direction: [0, 1, 0], min_mm: 70, max_mm: 170}
-      - {part: spacer_id6_l34, label: thigh-mass spacers, position_mm: [-20, 92, 20], axis: [0, 1, 0], mirror_z: false}
-      - {part: spacer_id6_l34, label: thigh-mass spacers, position_mm: [-20, 92, -20], axis: [0, 1, 0]}
+      - {part: spacer_id6_l34, label: thigh-mass spacer left, position_mm: [-20, 92, 20], axis: [0, 1, 0], mirror_z: false}
+      - {part: spacer_id6_l34, label: thigh-mass spacer right, position_mm: [-20, 92, -20], axis: [0, 1, 0]}
       - {part: spacer_id6_l21, label: IMU-base spacers, position_mm: [20, 155, 20], axis: [0, 1, 0], mirror_z: true}
       # MCU and battery (section 4.6: adjustable along the shafts to set l_U)
       - part: mcu_esp32_feather

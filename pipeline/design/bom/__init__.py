@@ -21,7 +21,8 @@ from pipeline.design.bom.assembly import rotation_from_axis, rotation_from_euler
 from pipeline.design.bom.bought import FROM_DENSITY
 from pipeline.design.bom.load import BOM_FILES, load_bom
 from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, Bom, BoughtPart,
-                                       BoxPrimitive, CylinderPrimitive, FootGeometry,
+                                       BoxPrimitive, CylinderPrimitive, FitDeclaration,
+                                       FootGeometry,
                                        InclineAxis, KneeStop, MassSource, Mat3, Material,
                                        ParameterTarget, PartKind, Placement, PointPrimitive,
                                        Primitive, PrimitiveKind, PrintedPart, PrintSettings,
@@ -29,7 +30,7 @@ from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, Bom, Bought
 
 __all__ = [
     "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
-    "FROM_DENSITY", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "MassSource",
+    "FROM_DENSITY", "FitDeclaration", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "MassSource",
     "Mat3", "Material", "ParameterTarget", "PartKind", "Placement", "PointPrimitive",
     "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart", "SHANKS", "Segment",
     "SegmentName", "Targets", "TubePrimitive", "Vec3", "load_bom", "rotation_from_axis",

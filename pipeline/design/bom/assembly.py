@@ -11,14 +11,17 @@ import numpy as np
 from pipeline.core.units import MM
 from pipeline.core.validate import YamlMap, close_match, is_number, top_mapping, unknown_name
 from pipeline.core.yamlsrc import YamlSource
-from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, FootGeometry, KneeStop,
-                                       Mat3, PartKind, Placement, Segment, SegmentName, Vec3)
+from parts.fits import FitKind
+from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, FitDeclaration,
+                                       FootGeometry, KneeStop, Mat3, PartKind, Placement,
+                                       Segment, SegmentName, Vec3)
 
 SEGMENT_KEYS = ("length_mm", "lateral_mm", "foot", "placements")
 PLACEMENT_KEYS = ("part", "label", "quantity", "position_mm", "axis", "rotation_deg", "mirror_z",
                   "adjustable")
 ADJUSTABLE_KEYS = ("direction", "min_mm", "max_mm")
 KNEE_STOP_KEYS = ("stiffness_nm_per_rad", "damping_nms_per_rad", "hyperextension_deg")
+FIT_KEYS = ("inner", "outer", "kind")
 
 
 def _unit(v: tuple[float, ...]) -> Vec3:
@@ -133,14 +136,70 @@ def _load_knee_stop(src: YamlSource, top: YamlMap) -> KneeStop | None:
     return KneeStop(vals[0], vals[1], math.radians(vals[2]))
 
 
+def _check_labels(src: YamlSource, seg_name: SegmentName, placements_body: list) -> None:
+    """A placement label names one line of its segment (fits and the 3D model use it)."""
+    seen: dict[str, int] = {}
+    for i, body in enumerate(placements_body):
+        if not isinstance(body, dict):
+            continue
+        label = body.get("label", body.get("part"))
+        if not isinstance(label, str):
+            continue
+        if label in seen:
+            src.problem(("segments", seg_name.value, "placements", i, "label"),
+                        f"label {label!r} is already used by placement {seen[label]} of "
+                        f"segment {seg_name.value!r}: each line of a segment needs its own "
+                        "label", value_line=True)
+        else:
+            seen[label] = i
+
+
+def _load_fits(src: YamlSource, top: YamlMap, segments: dict[SegmentName, Segment]
+               ) -> tuple[FitDeclaration, ...]:
+    """The ``fits`` list: each names two placement lines ``"<segment>/<label>"``."""
+    present, body = top.get("fits", required=False)
+    if not present or body is None:
+        return ()
+    if not isinstance(body, list):
+        top.reject("fits", body, "must be a list of fits {inner, outer, kind}")
+        return ()
+    labels = {f"{n.value}/{pl.label}" for n, seg in segments.items() for pl in seg.placements}
+    kinds = [k.value for k in FitKind]
+    fits = []
+    for i, entry in enumerate(body):
+        path = ("fits", i)
+        m = YamlMap(src, path, entry, FIT_KEYS, what="a fit mapping {inner, outer, kind}")
+        if not m.ok:
+            continue
+        inner, outer, kind = m.text("inner"), m.text("outer"), m.text("kind")
+        ok = None not in (inner, outer, kind)
+        for key, name in (("inner", inner), ("outer", outer)):
+            if name is not None and labels and name not in labels:
+                close = close_match(name, labels)
+                hint = (f"did you mean {close!r}?" if close else
+                        "give '<segment>/<placement label>'")
+                src.problem(m.sub(key), f"{name!r} is not a placement of the assembly ({hint})",
+                            value_line=True)
+                ok = False
+        if kind is not None and kind not in kinds:
+            src.problem(m.sub("kind"), unknown_name("fit kind", kind, kinds), value_line=True)
+            ok = False
+        if ok and inner == outer:
+            src.problem(m.sub("outer"), "a fit needs two different placements", value_line=True)
+            ok = False
+        if ok:
+            fits.append(FitDeclaration(inner, outer, FitKind(kind), src.line(path)))
+    return tuple(fits)
+
+
 def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
-    """(segments, knee stop, counts, skip, placed_lines).
+    """(segments, knee stop, counts, skip, placed_lines, fits).
 
     ``counts``: copies placed per part name; ``skip``: part names whose count is unknown
     because a placement of theirs is invalid (None: every count is unknown);
     ``placed_lines``: the lines placing each part.
     """
-    top = top_mapping(src, ("knee_stop", "segments"))
+    top = top_mapping(src, ("knee_stop", "segments", "fits"))
     knee = _load_knee_stop(src, top)
     segments: dict[SegmentName, Segment] = {}
     counts: dict[str, int] = {}
@@ -197,6 +256,7 @@ def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
                 s.reject("placements", pb, "must be a list of placements")
                 skip = None
             else:
+                _check_labels(src, seg_name, pb)
                 for i, body in enumerate(pb):
                     p = load_placement(src, path + ("placements", i), body, bought, printed,
                                        placed_lines)
@@ -218,8 +278,9 @@ def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
         segments[seg_name] = Segment(name=seg_name,
                                      length_m=None if length is None else length * MM,
                                      placements=tuple(placements), foot=foot, lateral_m=lateral)
-    return segments, knee, counts, skip, placed_lines
+    fits = _load_fits(src, top, segments) if top.ok else ()
+    return segments, knee, counts, skip, placed_lines, fits
 
 
-__all__ = ["ADJUSTABLE_KEYS", "KNEE_STOP_KEYS", "PLACEMENT_KEYS", "SEGMENT_KEYS", "load_assembly",
+__all__ = ["ADJUSTABLE_KEYS", "FIT_KEYS", "KNEE_STOP_KEYS", "PLACEMENT_KEYS", "SEGMENT_KEYS", "load_assembly",
            "load_placement", "rotation_from_axis", "rotation_from_euler_deg"]

@@ -83,11 +83,11 @@ def load_bom(bom_dir: Path | str, generators: Mapping[str, Any] = GENERATORS) ->
         printed, printed_names = load_printed(printed_src, materials, declared_materials,
                                               generators)
     check_unique_names(bought_names, printed_names, printed_src)
-    segments, knee, counts, skip = {}, None, {}, None
+    segments, knee, counts, skip, fits = {}, None, {}, None, ()
     placed_lines: dict[str, list[int]] = {}
     if not asm_src.problems and "assembly.yaml" not in skipped:
-        segments, knee, counts, skip, placed_lines = load_assembly(asm_src, bought_names,
-                                                                   printed_names)
+        segments, knee, counts, skip, placed_lines, fits = load_assembly(
+            asm_src, bought_names, printed_names)
     targets = load_targets(tgt_src) if not tgt_src.problems else None
     check_quantities(bought, bought_src, counts, skip, placed_lines, asm_src)
     check_quantities(printed, printed_src, counts, skip, placed_lines, asm_src)
@@ -102,7 +102,7 @@ def load_bom(bom_dir: Path | str, generators: Mapping[str, Any] = GENERATORS) ->
                printed=MappingProxyType(printed), segments=MappingProxyType(segments),
                knee_stop=knee, targets=targets,
                source_files=tuple(bom_dir / n for n in BOM_FILES), hash=digest.hexdigest(),
-               sources=MappingProxyType(srcs))
+               sources=MappingProxyType(srcs), fits=fits)
 
 
 __all__ = ["BOM_FILES", "load_bom"]

@@ -21,6 +21,7 @@ from typing import Any, ClassVar, Mapping, Union
 
 import numpy as np
 
+from parts.fits import FitKind
 from pipeline.core.yamlsrc import YamlSource, format_path
 
 Vec3 = tuple[float, float, float]
@@ -294,6 +295,19 @@ class Segment:
 
 
 @dataclass(frozen=True)
+class FitDeclaration:
+    """A fit declared in ``assembly.yaml``: ``inner`` (a bought cylinder or tube: a shaft,
+    a bearing's outer ring) sits in ``outer`` with a clearance of ``kind``'s band
+    (:data:`parts.fits.FIT_CLEARANCE_MM`). Both are ``"<segment>/<placement label>"``; the
+    fit holds for every pose of the two lines (a mirrored copy with its mirrored partner)."""
+
+    inner: str
+    outer: str
+    kind: FitKind
+    line: int
+
+
+@dataclass(frozen=True)
 class KneeStop:
     """One-sided compliant knee stop (both planar knees)."""
 
@@ -377,6 +391,7 @@ class Bom:
     # the parsed files by name (``"printed.yaml"``), for messages about a value found
     # wrong after loading (a part that cannot be built, a weighed mass far from its model)
     sources: Mapping[str, YamlSource] = field(default_factory=lambda: MappingProxyType({}))
+    fits: tuple[FitDeclaration, ...] = ()
 
     def problem_at(self, file_name: str, path: tuple, message: str, *,
                    value_line: bool = False) -> str:
@@ -403,7 +418,8 @@ class Bom:
 
 
 __all__ = [
-    "Adjustable", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive", "FootGeometry",
+    "Adjustable", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive", "FitDeclaration",
+    "FootGeometry",
     "IDENTITY", "InclineAxis", "KneeStop", "Mat3", "MassSource", "Material", "ParameterTarget",
     "PartKind", "Placement", "PointPrimitive", "Primitive", "PrimitiveKind", "PrintSettings",
     "PrintedPart", "SHANKS", "Segment", "SegmentName", "Targets", "TubePrimitive", "Vec3",

@@ -1,0 +1,281 @@
+"""Interference of the assembled parts, and the declared fits measured as fits.
+
+The robot is assembled at its **zero pose** (every joint angle zero: both legs straight
+down, the shanks' knee axes on the thighs' distal joints), in the hip frame (origin on the
+hip axis, x forward, y down the legs, z left; mm). Every pair of placed solids whose
+bounding boxes overlap is intersected with manifold3d; a pair named by a fit of
+``assembly.yaml`` (``fits:``) is measured as that fit instead:
+
+* the fit's inner part (a bought cylinder or tube: a shaft, a bearing's outer ring) is
+  replaced by a probe cylinder of its diameter ``D + δ`` at the same pose, and the
+  clearance is the largest ``δ`` (diametral, mm) at which the probe still does not
+  intersect the outer part: > 0 a clearance, < 0 an interference (a press);
+* it must lie in the band of the fit's kind (:data:`parts.fits.FIT_CLEARANCE_MM`).
+
+Every other pair must not intersect (volume at most :data:`INTERFERENCE_VOLUME_MM3`).
+Point masses (screws, nuts, electronics lumped as points in the BOM) have no solid and
+are listed, not checked.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Iterable, Mapping, Sequence
+
+import manifold3d as m3d
+import numpy as np
+
+from parts.fits import FIT_CLEARANCE_MM, FitKind
+from pipeline.design.bom import Bom, PrimitiveKind, SegmentName
+from pipeline.design.geometry import PlacedSolid, design_solids, point_masses
+
+# The volume [mm^3] below which two solids count as touching, not intersecting: faces in
+# contact on a tilted part meet within the float32 rounding of the placed meshes (measured
+# up to ~0.3 mm^3 along a shaft's end face in its bore); 1 mm^3 is a 0.1 mm overlap over
+# 10 mm^2, below a print's size scatter.
+INTERFERENCE_VOLUME_MM3 = 1.0
+# A fit's clearance is searched in [-FIT_SEARCH_MM, +FIT_SEARCH_MM] (diametral) to
+# FIT_RESOLUTION_MM by bisection on the probe's diameter.
+FIT_SEARCH_MM = 2.0
+FIT_RESOLUTION_MM = 0.002
+# The probe's facets: not the BOM primitives' count, so that a probe of the bore's own
+# diameter meets a bought bore at its vertices, not along coincident faces.
+PROBE_SEGMENTS = 181
+# The probe is shorter than the part by this at each end: a fit is radial, and a shaft's
+# end face resting on a bore's bottom is a contact, not part of the fit.
+PROBE_END_CLEARANCE_MM = 0.2
+# The volume [mm^3] above which the probe touches: tighter than INTERFERENCE_VOLUME_MM3
+# (a probe is exact, not a placed mesh), so the fit is resolved to FIT_RESOLUTION_MM.
+PROBE_TOUCH_VOLUME_MM3 = 0.01
+# Which thigh each shank hangs from (its knee axis at the thigh's length along y).
+SHANK_OF_THIGH = {SegmentName.OUTER_SHANK: SegmentName.OUTER_THIGH,
+                  SegmentName.INNER_SHANK: SegmentName.INNER_THIGH}
+
+
+@dataclass(frozen=True, eq=False)
+class AssembledSolid:
+    """A placed solid in the assembly frame (the hip frame at the zero pose, mm)."""
+
+    placed: PlacedSolid
+    T_hip_segment_mm: np.ndarray
+    solid_mm: m3d.Manifold
+
+    @property
+    def name(self) -> str:
+        return self.placed.name
+
+    @property
+    def line(self) -> str:
+        """``"<segment>/<label>"`` of its placement line (the mirrored pose's too)."""
+        label = self.placed.label.removesuffix(" (mirrored)")
+        return f"{self.placed.segment.value}/{label}"
+
+
+@dataclass(frozen=True)
+class Intersection:
+    """Two solids that intersect by ``volume_mm3`` and are not a declared fit."""
+
+    a: str
+    b: str
+    volume_mm3: float
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """A declared fit as measured: ``clearance_mm`` diametral (< 0: interference), None
+    when the two parts do not come within :data:`FIT_SEARCH_MM` of each other."""
+
+    inner: str
+    outer: str
+    kind: FitKind
+    clearance_mm: float | None
+    band_mm: tuple[float, float]
+    line: int
+
+    @property
+    def passed(self) -> bool:
+        c = self.clearance_mm
+        return c is not None and self.band_mm[0] <= c <= self.band_mm[1]
+
+
+@dataclass(frozen=True)
+class InterferenceReport:
+    """Every undeclared intersection and every declared fit of the assembled robot."""
+
+    intersections: tuple[Intersection, ...]
+    fits: tuple[FitResult, ...]
+    solids: int
+    pairs_checked: int
+    point_masses: tuple[tuple[str, str, int], ...]
+
+    @property
+    def failed_fits(self) -> tuple[FitResult, ...]:
+        return tuple(f for f in self.fits if not f.passed)
+
+    @property
+    def passed(self) -> bool:
+        return not self.intersections and not self.failed_fits
+
+
+def translation_mm(offset_mm: Sequence[float]) -> np.ndarray:
+    """4×4 transform of a pure translation [mm]."""
+    T = np.eye(4)
+    T[:3, 3] = offset_mm
+    return T
+
+
+def zero_pose_transforms(bom: Bom) -> dict[SegmentName, np.ndarray]:
+    """T_hip_segment [mm] of every segment at the zero pose: the hip and thighs share the
+    hip frame; a shank's knee axis sits at its thigh's length along y."""
+    out = {name: np.eye(4) for name in bom.segments}
+    for shank, thigh in SHANK_OF_THIGH.items():
+        if shank in out and thigh in bom.segments:
+            out[shank] = translation_mm((0.0, bom.segments[thigh].length_m * 1e3, 0.0))
+    return out
+
+
+def assembled(solids: Mapping[SegmentName, Sequence[PlacedSolid]],
+              transforms: Mapping[SegmentName, np.ndarray]) -> tuple[AssembledSolid, ...]:
+    """Every placed solid moved by its segment's transform (T_frame_segment, mm)."""
+    out = []
+    for seg, placed in solids.items():
+        T = np.asarray(transforms[seg], dtype=float)
+        for p in placed:
+            s = p.solid_mm if np.array_equal(T, np.eye(4)) else \
+                p.solid_mm.transform(np.ascontiguousarray(T[:3, :]))
+            out.append(AssembledSolid(p, T, s))
+    return tuple(out)
+
+
+def _boxes_overlap(a: Sequence[float], b: Sequence[float], margin: float = 0.0) -> bool:
+    """Manifold bounding boxes (min x, y, z, max x, y, z) within ``margin`` of each other."""
+    return all(a[i] <= b[i + 3] + margin and b[i] <= a[i + 3] + margin for i in range(3))
+
+
+def intersection_volume_mm3(a: m3d.Manifold, b: m3d.Manifold) -> float:
+    """Volume [mm^3] common to two solids."""
+    return float((a ^ b).volume())
+
+
+def probe_diameter_mm(solid: AssembledSolid, bom: Bom) -> tuple[float, float]:
+    """(diameter, length) [mm] of a fit's inner part: a bought cylinder, or a tube's outer
+    diameter. Raises ValueError for any other part."""
+    part = bom.bought.get(solid.placed.part)
+    g = None if part is None else part.geometry
+    if g is not None and g.kind is PrimitiveKind.CYLINDER:
+        return g.diameter_m * 1e3, g.length_m * 1e3
+    if g is not None and g.kind is PrimitiveKind.TUBE:
+        return g.outer_diameter_m * 1e3, g.length_m * 1e3
+    raise ValueError(f"{solid.line}: a fit's inner part must be a bought cylinder or tube "
+                     f"(a shaft, a bearing), not {solid.placed.part!r}")
+
+
+def probe(solid: AssembledSolid, diameter_mm: float, length_mm: float) -> m3d.Manifold:
+    """A cylinder of ``diameter_mm`` along the inner part's axis, at its pose."""
+    c = m3d.Manifold.cylinder(length_mm - 2 * PROBE_END_CLEARANCE_MM, 0.5 * diameter_mm,
+                              0.5 * diameter_mm, PROBE_SEGMENTS, True)
+    T = solid.T_hip_segment_mm @ solid.placed.T_segment_part_mm
+    return c.transform(np.ascontiguousarray(T[:3, :]))
+
+
+def fit_clearance_mm(inner: AssembledSolid, outer: m3d.Manifold, bom: Bom) -> float | None:
+    """The diametral clearance [mm] of ``inner`` in ``outer`` (see the module docstring):
+    None when the probe at +:data:`FIT_SEARCH_MM` still does not touch; -FIT_SEARCH_MM or
+    less is returned as -FIT_SEARCH_MM."""
+    d, length = probe_diameter_mm(inner, bom)
+
+    def touches(delta: float) -> bool:
+        return intersection_volume_mm3(probe(inner, d + delta, length), outer) \
+            > PROBE_TOUCH_VOLUME_MM3
+
+    lo, hi = -FIT_SEARCH_MM, FIT_SEARCH_MM
+    if not touches(hi):
+        return None
+    if touches(lo):
+        return lo
+    while hi - lo > FIT_RESOLUTION_MM:
+        mid = 0.5 * (lo + hi)
+        if touches(mid):
+            hi = mid
+        else:
+            lo = mid
+    return round(0.5 * (lo + hi), 4)
+
+
+def check_fit(fit, by_line: Mapping[str, Sequence[AssembledSolid]], bom: Bom
+              ) -> list[FitResult]:
+    """Every pose pair of a declared fit (a mirrored pose with the partner nearest to it),
+    measured; pairs whose boxes are further apart than the search are not pairs."""
+    band = FIT_CLEARANCE_MM[fit.kind]
+    out = []
+    for a in by_line[fit.inner]:
+        near = [b for b in by_line[fit.outer]
+                if _boxes_overlap(a.solid_mm.bounding_box(), b.solid_mm.bounding_box(),
+                                  FIT_SEARCH_MM)]
+        if not near:
+            out.append(FitResult(a.name, fit.outer, fit.kind, None, band, fit.line))
+            continue
+        for b in near:
+            out.append(FitResult(a.name, b.name, fit.kind,
+                                 fit_clearance_mm(a, b.solid_mm, bom), band, fit.line))
+    return out
+
+
+def interference(bom: Bom, solids: Sequence[AssembledSolid],
+                 fits: Iterable = ()) -> tuple[tuple[Intersection, ...], tuple[FitResult, ...], int]:
+    """(undeclared intersections, fit results, pairs intersected) of ``solids``."""
+    fits = tuple(fits)
+    by_line: dict[str, list[AssembledSolid]] = {}
+    for s in solids:
+        by_line.setdefault(s.line, []).append(s)
+    declared = {frozenset((f.inner, f.outer)) for f in fits}
+    boxes = [s.solid_mm.bounding_box() for s in solids]
+    found, pairs = [], 0
+    for i, a in enumerate(solids):
+        for j in range(i + 1, len(solids)):
+            b = solids[j]
+            if a.line == b.line or not _boxes_overlap(boxes[i], boxes[j]):
+                continue
+            if frozenset((a.line, b.line)) in declared:
+                continue
+            pairs += 1
+            v = intersection_volume_mm3(a.solid_mm, b.solid_mm)
+            if v > INTERFERENCE_VOLUME_MM3:
+                found.append(Intersection(a.name, b.name, round(v, 3)))
+    results = [r for f in fits for r in check_fit(f, by_line, bom)]
+    return tuple(found), tuple(results), pairs
+
+
+def interference_report(design) -> InterferenceReport:
+    """The interference check of a :class:`pipeline.design.build.Design` at its zero pose."""
+    bom = design.bom
+    placed = design_solids(design)
+    solids = assembled(placed, zero_pose_transforms(bom))
+    found, fits, pairs = interference(bom, solids, bom.fits)
+    points = tuple((f"{seg.value}/{label}", part, n) for seg in bom.segments
+                   for label, part, n in point_masses(bom, seg))
+    return InterferenceReport(found, fits, len(solids), pairs, points)
+
+
+def report_document(r: InterferenceReport) -> dict:
+    """The JSON document of ``pdw assembly --json`` (volumes mm^3, clearances mm)."""
+    return {
+        "passed": r.passed,
+        "solids": r.solids,
+        "pairs_checked": r.pairs_checked,
+        "intersections": [{"a": x.a, "b": x.b, "volume_mm3": x.volume_mm3}
+                          for x in r.intersections],
+        "fits": [{"inner": f.inner, "outer": f.outer, "kind": f.kind.value,
+                  "clearance_mm": f.clearance_mm, "band_mm": list(f.band_mm),
+                  "passed": f.passed, "line": f.line} for f in r.fits],
+        "point_masses": [{"line": a, "part": p, "copies": n} for a, p, n in r.point_masses],
+        "pose": "zero (every joint angle 0, hip frame)",
+    }
+
+
+__all__ = [
+    "AssembledSolid", "FIT_RESOLUTION_MM", "FIT_SEARCH_MM", "FitResult",
+    "INTERFERENCE_VOLUME_MM3", "InterferenceReport", "Intersection", "assembled",
+    "check_fit", "fit_clearance_mm", "interference", "interference_report",
+    "intersection_volume_mm3", "report_document", "translation_mm", "zero_pose_transforms",
+]

@@ -1,0 +1,143 @@
+"""Interference and declared fits of the assembled robot (pipeline/assembly/interference):
+closed-form volumes, fits measured on a bore of known size, and the default assembly with a
+part moved into its neighbour."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import manifold3d as m3d
+import numpy as np
+import pytest
+
+from parts.fits import FIT_CLEARANCE_MM, FitKind
+from pipeline.assembly import interference as I
+from pipeline.cli import main
+from pipeline.core.errors import ValidationError
+from pipeline.design.bom import (BoughtPart, CylinderPrimitive, MassSource, PartKind,
+                                 SegmentName, load_bom)
+from pipeline.design.geometry import PlacedSolid, primitive_solid_mm
+
+BOM = Path(__file__).resolve().parents[1] / "bom"
+
+
+def test_two_overlapping_boxes_intersect_by_the_closed_form_volume():
+    a = m3d.Manifold.cube((10.0, 20.0, 30.0))
+    b = m3d.Manifold.cube((10.0, 20.0, 30.0)).translate((4.0, 5.0, 6.0))
+    assert I.intersection_volume_mm3(a, b) == pytest.approx(6.0 * 15.0 * 24.0, rel=1e-9)
+    far = b.translate((20.0, 0.0, 0.0))
+    assert I.intersection_volume_mm3(a, far) == 0.0
+
+
+def _shaft_in_bore(clearance_mm: float, shaft_d_mm: float = 6.0):
+    """A Ø6 × 40 bought shaft along z in a printed block with a bore of Ø6 + clearance."""
+    shaft = BoughtPart("shaft", "test shaft", 1, 0.01, MassSource.ESTIMATE, "", None,
+                       CylinderPrimitive(shaft_d_mm * 1e-3, 0.040))
+    bom = type("B", (), {"bought": {"shaft": shaft}})()
+    solid = primitive_solid_mm(shaft)
+    placed = PlacedSolid(SegmentName.HIP, "shaft", "shaft", PartKind.BOUGHT, 1, False, np.eye(4),
+                         solid, 0.01, "estimate")
+    inner = I.AssembledSolid(placed, np.eye(4), solid)
+    bore_d = shaft_d_mm + clearance_mm
+    block = (m3d.Manifold.cube((20.0, 20.0, 30.0), True)
+             - m3d.Manifold.cylinder(40.0, 0.5 * bore_d, 0.5 * bore_d, 256, True))
+    return inner, block, bom
+
+
+@pytest.mark.parametrize("clearance", [0.3, 0.1, -0.1, -0.3])
+def test_a_fit_is_measured_as_its_diametral_clearance(clearance):
+    inner, block, bom = _shaft_in_bore(clearance)
+    measured = I.fit_clearance_mm(inner, block, bom)
+    # the bore's 256-gon sits 0.5 * D * (1 - cos(pi/256)) inside its circle: < 1 µm
+    assert measured == pytest.approx(clearance, abs=2 * I.FIT_RESOLUTION_MM)
+
+
+def test_a_slip_fit_accepts_0p1_mm_and_rejects_a_0p3_mm_interference():
+    lo, hi = FIT_CLEARANCE_MM[FitKind.SLIP]
+    for clearance, ok in ((0.1, True), (-0.3, False)):
+        inner, block, bom = _shaft_in_bore(clearance)
+        c = I.fit_clearance_mm(inner, block, bom)
+        assert (lo <= c <= hi) is ok
+    # the interference is also seen as an intersection of the two solids
+    inner, block, _ = _shaft_in_bore(-0.3)
+    assert I.intersection_volume_mm3(inner.solid_mm, block) > I.INTERFERENCE_VOLUME_MM3
+    inner, block, _ = _shaft_in_bore(0.1)
+    assert I.intersection_volume_mm3(inner.solid_mm, block) == pytest.approx(0.0, abs=1e-6)
+
+
+def test_a_shaft_far_from_the_bore_is_no_fit():
+    inner, block, bom = _shaft_in_bore(6.0)         # Ø12 bore: 3 mm radial gap
+    assert I.fit_clearance_mm(inner, block, bom) is None
+
+
+def _fits_yaml(tmp_path: Path, text: str) -> Path:
+    d = tmp_path / "bom"
+    shutil.copytree(BOM, d)
+    asm = d / "assembly.yaml"
+    src = asm.read_text()
+    head, sep, rest = src.partition("\nfits:\n")
+    assert sep, "bom/assembly.yaml has a fits: list"
+    body_end = rest.index("\nsegments:")
+    asm.write_text(head + sep + text + rest[body_end:])
+    return d
+
+
+@pytest.mark.parametrize("entry, expected", [
+    ("  - {inner: outer_shank/knee axel, outer: outer_shank/knee piece, kind: press}\n",
+     "'outer_shank/knee axel' is not a placement of the assembly (did you mean "
+     "'outer_shank/knee axle'?)"),
+    ("  - {inner: outer_shank/knee axle, outer: outer_shank/knee piece, kind: pres}\n",
+     "unknown fit kind 'pres'"),
+    ("  - {inner: outer_shank/knee axle, outer: outer_shank/knee axle, kind: press}\n",
+     "a fit needs two different placements"),
+    ("  - {inner: outer_shank/knee axle, kind: press}\n", "missing key 'outer'"),
+])
+def test_a_bad_fit_declaration_names_its_line(tmp_path, entry, expected):
+    d = _fits_yaml(tmp_path, entry)
+    with pytest.raises(ValidationError) as e:
+        load_bom(d)
+    text = "\n".join(e.value.problems)
+    assert expected in text
+    assert "assembly.yaml:" in text and "fits[0]" in text
+
+
+def test_a_label_used_twice_in_a_segment_is_an_error(tmp_path):
+    d = tmp_path / "bom"
+    shutil.copytree(BOM, d)
+    asm = d / "assembly.yaml"
+    asm.write_text(asm.read_text().replace("label: upper hub front,", "label: upper hub rear,", 1))
+    with pytest.raises(ValidationError) as e:
+        load_bom(d)
+    assert "label 'upper hub rear' is already used by placement" in "\n".join(e.value.problems)
+
+
+def _assembly_json(bom_dir: Path, capsys) -> tuple[int, dict]:
+    rc = main(["assembly", "--bom", str(bom_dir), "--json"])
+    return rc, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.slow
+def test_the_default_fits_pass_and_a_moved_part_is_named(tmp_path, capsys):
+    rc, doc = _assembly_json(BOM, capsys)
+    assert doc["fits"] and all(f["passed"] for f in doc["fits"])
+    pairs = {(x["a"], x["b"]) for x in doc["intersections"]}
+    # the retaining collar moved onto the hip weight's disc
+    d = tmp_path / "bom"
+    shutil.copytree(BOM, d)
+    asm = d / "assembly.yaml"
+    old = "label: hip-weight retaining collars, position_mm: [0, 0, 74]"
+    assert old in asm.read_text()
+    asm.write_text(asm.read_text().replace(old, "label: hip-weight retaining collars, "
+                                                "position_mm: [0, 0, 62]"))
+    rc2, moved = _assembly_json(d, capsys)
+    assert rc2 == 1
+    new = {(x["a"], x["b"]): x["volume_mm3"] for x in moved["intersections"]}
+    added = set(new) - pairs
+    assert len(added) == 2, added
+    # the collar now sits in the bearings it retained (both poses), named with them
+    assert added == {("hip/hip-weight bearings", "hip/hip-weight retaining collars"),
+                     ("hip/hip-weight bearings (mirrored)",
+                      "hip/hip-weight retaining collars (mirrored)")}
+    assert all(new[p] > 50.0 for p in added)
