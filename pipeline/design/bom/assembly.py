@@ -154,8 +154,7 @@ def _check_labels(src: YamlSource, seg_name: SegmentName, placements_body: list)
             seen[label] = i
 
 
-def _load_fits(src: YamlSource, top: YamlMap, segments: dict[SegmentName, Segment]
-               ) -> tuple[FitDeclaration, ...]:
+def _load_fits(src: YamlSource, top: YamlMap) -> tuple[FitDeclaration, ...]:
     """The ``fits`` list: each names two placement lines ``"<segment>/<label>"``."""
     present, body = top.get("fits", required=False)
     if not present or body is None:
@@ -163,7 +162,17 @@ def _load_fits(src: YamlSource, top: YamlMap, segments: dict[SegmentName, Segmen
     if not isinstance(body, list):
         top.reject("fits", body, "must be a list of fits {inner, outer, kind}")
         return ()
-    labels = {f"{n.value}/{pl.label}" for n, seg in segments.items() for pl in seg.placements}
+    # the labels written, valid placements or not: a placement with an error of its own is
+    # reported there, not again here
+    labels = set()
+    segs = top.d.get("segments") if isinstance(top.d.get("segments"), dict) else {}
+    for seg_name, seg_body in segs.items():
+        lines = seg_body.get("placements") if isinstance(seg_body, dict) else None
+        for body in lines if isinstance(lines, list) else ():
+            if isinstance(body, dict):
+                label = body.get("label", body.get("part"))
+                if isinstance(label, str):
+                    labels.add(f"{seg_name}/{label}")
     kinds = [k.value for k in FitKind]
     fits = []
     for i, entry in enumerate(body):
@@ -278,7 +287,7 @@ def load_assembly(src: YamlSource, bought: set[str], printed: set[str]):
         segments[seg_name] = Segment(name=seg_name,
                                      length_m=None if length is None else length * MM,
                                      placements=tuple(placements), foot=foot, lateral_m=lateral)
-    fits = _load_fits(src, top, segments) if top.ok else ()
+    fits = _load_fits(src, top) if top.ok else ()
     return segments, knee, counts, skip, placed_lines, fits
 
 
