@@ -168,9 +168,9 @@ def _load_fits(src: YamlSource, top: YamlMap) -> tuple[FitDeclaration, ...]:
     segs = top.d.get("segments") if isinstance(top.d.get("segments"), dict) else {}
     for seg_name, seg_body in segs.items():
         lines = seg_body.get("placements") if isinstance(seg_body, dict) else None
-        for body in lines if isinstance(lines, list) else ():
-            if isinstance(body, dict):
-                label = body.get("label", body.get("part"))
+        for line in lines if isinstance(lines, list) else ():
+            if isinstance(line, dict):
+                label = line.get("label", line.get("part"))
                 if isinstance(label, str):
                     labels.add(f"{seg_name}/{label}")
     kinds = [k.value for k in FitKind]
