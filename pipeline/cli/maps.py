@@ -28,6 +28,7 @@ import numpy as np
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
                                add_no_cache, add_out, add_steps, assignment, check_choices,
                                check_names, integer, number)
+from pipeline.assembly.interference import interference_report
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
 from pipeline.core.cache import digest, library_versions, sources_sha256
@@ -152,6 +153,24 @@ def stress_criterion(design: Design) -> envelope.Criterion:
     return envelope.stress_row(value, limit, passed, detail)
 
 
+ASSEMBLY_CRITERION = "assembly interference"
+
+
+def assembly_criterion(design: Design) -> envelope.Criterion:
+    """The gate's interference row (:func:`pipeline.assembly.interference.interference_report`
+    at the zero pose). Reported, not yet gating: the default layout's open conflicts are
+    listed in the README's findings."""
+    r = interference_report(design)
+    bad = len(r.intersections) + len(r.failed_fits)
+    value = (f"{len(r.intersections)} undeclared intersection(s), {len(r.failed_fits)} of "
+             f"{len(r.fits)} fit(s) out of band")
+    detail = "; ".join([f"{x.a} x {x.b} ({x.volume_mm3:g} mm^3)" for x in r.intersections[:3]]
+                       + [f"fit {f.inner} in {f.outer}" for f in r.failed_fits[:3]])
+    return envelope.Criterion(ASSEMBLY_CRITERION, value, "0", None if bad else True,
+                              detail or "no interference (pdw assembly lists the pairs)",
+                              envelope.Gate.ASSEMBLY)
+
+
 def robust_gate_criterion(design: Design, bom_dir: Path, out_dir: Path, executor
                           ) -> envelope.Criterion:
     """The gate's probability-of-walking row: the default ``pdw robust`` result of the
@@ -242,13 +261,16 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
                 robust = alongside.submit(_with_errstate(np.geterr(), robust_gate_criterion),
                                           design, bom_dir, out_dir, ex)
         try:
-            return check_design(walker or design.walker, design.bom.targets, options=opts,
-                                engine=args.engine, cache=_map_sources(args, maps_dir),
-                                executor=ex, check_step_deg=args.incline_step,
-                                only=getattr(args, "only", None),
-                                stress=stress_criterion(design), robust=robust)
+            report = check_design(walker or design.walker, design.bom.targets, options=opts,
+                                  engine=args.engine, cache=_map_sources(args, maps_dir),
+                                  executor=ex, check_step_deg=args.incline_step,
+                                  only=getattr(args, "only", None),
+                                  stress=stress_criterion(design), robust=robust)
         except ValueError as e:
             raise PdwError(str(e)) from None
+    if not getattr(args, "only", None):
+        report.criteria.append(assembly_criterion(design))
+    return report
 
 
 def _with_errstate(err: dict, fn):

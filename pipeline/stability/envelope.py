@@ -510,6 +510,7 @@ class Gate(str, enum.Enum):
     ENVELOPE = "envelope"
     STRESS = "stress"
     ROBUST = "robust"            # the probability of walking under the BOM's tolerances
+    ASSEMBLY = "assembly"        # interference, fits and clearance of the placed parts
     EFFICIENCY = "efficiency"
 
 
