@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: parts test test-all check report maps stress compare3d bench stale clean-venv
+.PHONY: parts test test-all check report maps stress compare3d bench stale clean-venv viewer
 
 $(STAMP): requirements.txt pyproject.toml
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
@@ -63,6 +63,13 @@ stale: $(STAMP)
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_parts.py
 	$(BIN)/python benchmarks/bench_kneed.py
+
+# The report's 3D viewer: rebuild pipeline/report/viewer/viewer.bundle.js (three.js with
+# GLTFLoader and OrbitControls, minified by esbuild) from the pinned package-lock.json, and
+# its manifest.json (sha256). Needs node and npm; the bundle is committed, so `make parts`
+# does not. The build is reproducible: the same lock file gives the same bytes.
+viewer:
+	cd pipeline/report/viewer && npm ci --no-audit --no-fund && npm run build
 
 clean-venv:
 	rm -rf $(VENV)

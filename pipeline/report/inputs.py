@@ -104,6 +104,32 @@ def release_of(design: Design, out_dir: Path) -> Release:
     return Release.NOT_BUILT
 
 
+@dataclass(frozen=True)
+class ReportTable:
+    """A table another stage computed, shown as it is: ``columns`` (the header, and the
+    keys of each row), ``rows`` (column → value: text, number, bool or None), an optional
+    ``note`` under the title. ``key`` names the table in the page (``id``)."""
+
+    key: str
+    title: str
+    columns: tuple[str, ...]
+    rows: tuple[Mapping[str, object], ...]
+    note: str = ""
+
+
+@dataclass(frozen=True, eq=False)
+class AssemblyInputs:
+    """The assembly section's inputs: ``glb`` the assembled robot as a binary glTF
+    (metres, +Y up, x forward; one named node per placed part with the extras ``part``,
+    ``mass_g``, ``mass_source``, ``segment``), or why there is none; ``pose`` a phrase
+    saying which pose it shows; ``tables`` the checks of the assembly (interference,
+    clearance, printability) to show under it."""
+
+    glb: bytes | NotAvailable = NotAvailable("no assembly model given")
+    pose: str = ""
+    tables: tuple[ReportTable, ...] = ()
+
+
 @dataclass(frozen=True, eq=False)
 class ReportInputs:
     """Everything one report shows (module docstring). ``stale_generated``: the generated
@@ -111,7 +137,8 @@ class ReportInputs:
     pictures; ``release`` where the design's files are; ``checked`` False when the gate was
     not run (``--no-check``: ``check`` then holds only the row saying so); ``figures`` where
     the figures that depend on the design alone are read from when their inputs did not
-    change (default: none, every figure drawn)."""
+    change (default: none, every figure drawn); ``assembly`` the 3D model and tables of
+    the assembly section."""
 
     design: Design
     check: CheckReport
@@ -127,6 +154,7 @@ class ReportInputs:
     release: Release = Release.RELEASED
     checked: bool = True
     figures: FigureCache = NO_FIGURE_CACHE
+    assembly: AssemblyInputs = AssemblyInputs()
 
 
 # ----------------------------------------------------------------------------- readers
@@ -182,8 +210,10 @@ def stale_generated(design: Design, out_dir: Path) -> tuple[str, ...]:
 
 
 def pipeline_sha256(root: Path = REPO_ROOT) -> str:
-    """sha256 over the pipeline's Python sources and report templates (path and bytes)."""
-    return sources_sha256(root, ("pipeline/**/*.py", "pipeline/report/templates/*.j2"))
+    """sha256 over the pipeline's Python sources, report templates and the 3D viewer's
+    bundle (path and bytes)."""
+    return sources_sha256(root, ("pipeline/**/*.py", "pipeline/report/templates/*.j2",
+                                 "pipeline/report/viewer/viewer.bundle.js"))
 
 
 def versions() -> dict[str, str]:
@@ -215,7 +245,7 @@ def provenance(design: Design, out_dir: Path, maps_dir: Path,
     return Provenance(tuple(inputs), pipeline_sha256(), versions(), dict(settings or {}))
 
 
-__all__ = ["DATA_FILE", "DATA_VERSION", "NotAvailable", "PreviousValues", "Provenance", "Release",
+__all__ = ["AssemblyInputs", "DATA_FILE", "DATA_VERSION", "NotAvailable", "ReportTable", "PreviousValues", "Provenance", "Release",
            "ReportInputs", "StoredRobust", "StoredStress", "pipeline_sha256", "provenance",
            "read_previous", "read_robust", "read_stress", "release_of", "stale_generated",
            "versions"]

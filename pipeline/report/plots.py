@@ -21,6 +21,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 
+import trimesh  # noqa: E402
+
 from pipeline.dynamics.plots import hip_velocity, leg_series  # noqa: E402
 from pipeline.stability.envelope import LegAlignment  # noqa: E402
 
@@ -276,6 +278,108 @@ def part_thumbnail(stl: bytes, title: str = "") -> bytes:
     return png_bytes(fig)
 
 
-__all__ = ["COLORS", "gait_vs_incline_figure", "leg_alignment_figure", "margins_figure",
+# ----------------------------------------------------------------------------- assembly
+# the two views of the assembled robot (elevation, azimuth in deg, matplotlib axes: x
+# forward, y the robot's left, z up): from its left side, and a 3/4 view from front left
+ASSEMBLY_VIEWS = (("side view (from the left)", 0.0, -90.0), ("3/4 view", 22.0, -50.0))
+# vertex clustering cell of the drawing's decimation, as a fraction of the bounding diagonal
+ASSEMBLY_CELL = 1.0 / 300.0
+GLTF_TO_MPL = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])  # rotation
+
+
+def _segment_colour(segment: str) -> np.ndarray:
+    key = "outer" if segment.startswith("outer") else "inner" if segment.startswith("inner") \
+        else "part"
+    return np.array(matplotlib.colors.to_rgb(COLORS[key]))
+
+
+def glb_triangles(glb: bytes) -> list[tuple[str, str, np.ndarray]]:
+    """Every mesh node of a binary glTF (metres, +Y up) as (node name, segment,
+    triangles (n, 3, 3) in the GLB's world frame [m]), in node-name order. The segment is
+    the node's ``segment`` extra, else the name up to its first ``/``."""
+    scene = trimesh.load(trimesh.util.wrap_as_stream(glb), file_type="glb", force="scene",
+                         process=False)
+    edges = scene.graph.transforms.edge_data
+    parents = scene.graph.transforms.parents
+    out = []
+    for node in sorted(scene.graph.nodes_geometry):
+        T, geom = scene.graph[node]
+        mesh = scene.geometry[geom]
+        meta = edges.get((parents.get(node), node), {}).get("metadata") or {}
+        segment = str(meta.get("segment") or node.partition("/")[0])
+        v = trimesh.transform_points(np.asarray(mesh.vertices, dtype=float), T)
+        out.append((node, segment, v[np.asarray(mesh.faces)]))
+    return out
+
+
+def decimate(tri: np.ndarray, cell: float) -> np.ndarray:
+    """Vertex-clustering decimation of triangles (n, 3, 3): vertices snapped to the centre
+    of their cubic cell of edge ``cell`` (same unit), degenerate triangles dropped (a
+    drawing's simplification, not a mesh repair: shapes finer than a cell disappear)."""
+    if cell <= 0 or tri.size == 0:
+        return tri
+    snapped = (np.floor(tri / cell) + 0.5) * cell
+    keys = np.floor(tri / cell).astype(np.int64)
+    a, b, c = keys[:, 0], keys[:, 1], keys[:, 2]
+    keep = ~(np.all(a == b, axis=1) | np.all(b == c, axis=1) | np.all(a == c, axis=1))
+    kept = snapped[keep]
+    # one copy of triangles that collapsed onto the same cells (order kept: deterministic)
+    _, vid = np.unique(keys[keep].reshape(-1, 3), axis=0, return_inverse=True)
+    _, first = np.unique(np.sort(vid.reshape(-1, 3), axis=1), axis=0, return_index=True)
+    return kept[np.sort(first)]
+
+
+def assembly_figure(glb: bytes, title: str = "") -> bytes:
+    """The assembled robot of a binary glTF (metres, +Y up, x forward: the GLB of the
+    report's assembly section), side view and 3/4 view, orthographic, Lambert shading,
+    coloured by segment (outer leg blue, inner leg orange, hip grey); lengths in mm.
+    Meshes are decimated by vertex clustering (:data:`ASSEMBLY_CELL`) for drawing."""
+    parts = glb_triangles(glb)
+    if not parts:
+        raise ValueError("the assembly GLB holds no mesh")
+    allv = np.concatenate([t.reshape(-1, 3) for _, _, t in parts]) @ GLTF_TO_MPL.T * 1e3
+    lo, hi = allv.min(axis=0), allv.max(axis=0)
+    cell = float(np.linalg.norm(hi - lo)) * ASSEMBLY_CELL
+    tris, colours = [], []
+    light = np.array([0.45, -0.6, 0.65])
+    light /= np.linalg.norm(light)
+    for _, segment, t in parts:
+        t = decimate(t @ GLTF_TO_MPL.T * 1e3, cell)
+        n = np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0])
+        norm = np.linalg.norm(n, axis=1, keepdims=True)
+        n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
+        shade = 0.4 + 0.6 * np.abs(n @ light)
+        tris.append(t)
+        colours.append(np.clip(shade[:, None] * _segment_colour(segment)[None, :], 0, 1))
+    tri, fc = np.concatenate(tris), np.concatenate(colours)
+    fig = plt.figure(figsize=(8.0, 6.4))
+    c, r = 0.5 * (lo + hi), 0.5 * (hi - lo)
+    for k, (label, elev, azim) in enumerate(ASSEMBLY_VIEWS):
+        ax = fig.add_subplot(1, len(ASSEMBLY_VIEWS), k + 1, projection="3d")
+        ax.add_collection3d(Poly3DCollection(tri, facecolors=fc, edgecolors="none",
+                                             linewidths=0))
+        for i, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
+            setter(c[i] - r[i], c[i] + r[i])
+        ax.set_box_aspect(tuple(np.maximum(hi - lo, 1e-6)))
+        ax.set_proj_type("ortho")
+        ax.view_init(elev, azim)
+        ax.set_xlabel("x forward [mm]", fontsize=7)
+        ax.set_ylabel("left [mm]", fontsize=7)
+        ax.set_zlabel("up [mm]", fontsize=7)
+        ax.tick_params(labelsize=6)
+        for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+            axis.set_major_locator(matplotlib.ticker.MaxNLocator(4))
+        if elev == 0.0:
+            ax.set_yticks([])
+            ax.set_ylabel("")
+        ax.set_title(label, fontsize=9)
+    fig.suptitle(title or f"assembled robot: {len(parts)} placed parts "
+                 f"({len(tri)} triangles drawn)", fontsize=9)
+    fig.subplots_adjust(0.0, 0.02, 1.0, 0.92, wspace=0.05)
+    return png_bytes(fig)
+
+
+__all__ = ["ASSEMBLY_VIEWS", "COLORS", "assembly_figure", "decimate", "gait_vs_incline_figure",
+           "glb_triangles", "leg_alignment_figure", "margins_figure",
            "mass_share_figure", "part_thumbnail", "png_bytes", "read_stl", "segment_figure",
            "walk_figure"]

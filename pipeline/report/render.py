@@ -24,11 +24,13 @@ from pipeline.core.atomic import dumps_json
 from pipeline.core.outputs import OutputSet
 from pipeline.report.fmt import fmt, md_text, passed_word
 from pipeline.report.inputs import DATA_FILE, DATA_VERSION, ReportInputs
-from pipeline.report.sections import (bom, changes, gait, maps, params, parts, provenance,
-                                      robust, stress, threed, verdict)
+from pipeline.report.assembly_view import CSP, bundle_js
+from pipeline.report.sections import (assembly, bom, changes, gait, maps, params, parts,
+                                      provenance, robust, stress, threed, verdict)
 
 TEMPLATES = Path(__file__).with_name("templates")
 HTML_FILE, MD_FILE = "report.html", "report.md"
+ASSEMBLY_PNG = "report_assembly.png"   # the assembly picture report.md shows
 TITLE = "pdw design report"
 SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "robust", "threed", "stress",
             "parts", "provenance")
@@ -37,7 +39,8 @@ SECTION_TITLES = {"verdict": "1. Verdict", "changes": "2. What changed since the
                   "stability": "5. Stability",
                   "robust": "6. Will the printed robot walk? (tolerances of the BOM)",
                   "threed": "7. 3D check (MuJoCo) against the planar model",
-                  "stress": "8. Stress", "parts": "9. Parts", "provenance": "10. Provenance"}
+                  "stress": "8. Stress", "parts": "9. Parts", "assembly": "10. Assembly",
+                  "provenance": "11. Provenance"}
 
 
 @dataclass
@@ -73,6 +76,7 @@ def collect(inputs: ReportInputs) -> Report:
     data["threed"] = add(threed.section(inputs.comparison))
     data["stress"] = add(stress.section(inputs.stress))
     data["parts"] = add(parts.section(design, inputs.thumbnails, inputs.figures))
+    data["assembly"] = add(assembly.section(inputs.assembly, inputs.figures))
     data["verdict"] = verdict.section(check, design.bom.targets, data["params"], data["gait"],
                                       data["maps"], data["threed"], inputs.release,
                                       inputs.checked)
@@ -98,10 +102,24 @@ def render(report: Report) -> Report:
     """Fill ``report.html`` and ``report.md`` from the data and figures."""
     uris = {k: "data:image/png;base64," + base64.b64encode(v).decode("ascii")
             for k, v in report.figures.items()}
-    ctx = dict(d=report.data, img=uris, sections=SECTION_TITLES)
+    ctx = dict(d=report.data, img=uris, sections=SECTION_TITLES, csp=CSP,
+               assembly_png=ASSEMBLY_PNG,
+               viewer_js=bundle_js() if report.data["assembly"]["available"] else "")
     report.html = _env(False).get_template("report.html.j2").render(**ctx)
     report.md = _env(True).get_template("report.md.j2").render(**ctx)
     return report
+
+
+def assembly_page(data: dict, figures: dict[str, bytes]) -> str:
+    """A page holding the assembly section alone (``data``, ``figures``: the result of
+    :func:`pipeline.report.sections.assembly.section`), rendered by the report's own
+    templates with its head and content security policy (for a look, or a browser test)."""
+    uris = {k: "data:image/png;base64," + base64.b64encode(v).decode("ascii")
+            for k, v in figures.items()}
+    ctx = dict(d={"title": "pdw assembly", "assembly": data}, img=uris,
+               sections=SECTION_TITLES, csp=CSP,
+               viewer_js=bundle_js() if data["available"] else "")
+    return _env(False).get_template("assembly_page.html.j2").render(**ctx)
 
 
 def snapshot(report: Report) -> str:
@@ -112,17 +130,21 @@ def snapshot(report: Report) -> str:
 
 
 def write_report(inputs: ReportInputs, out_dir: Path) -> Report:
-    """Collect, render and write report.html, report.md and report_data.json in
-    ``out_dir``, the three as one transaction."""
+    """Collect, render and write report.html, report.md, report_data.json and (when there
+    is an assembly model) the assembly picture report.md shows, in ``out_dir``, as one
+    transaction."""
     rep = render(collect(inputs))
     out = Path(out_dir)
     rep.paths = (out / HTML_FILE, out / MD_FILE, out / DATA_FILE)
     outputs = OutputSet(out)
     for name, text in zip((HTML_FILE, MD_FILE, DATA_FILE), (rep.html, rep.md, snapshot(rep))):
         outputs.put_text(name, text)
+    if assembly.FIGURE in rep.figures:
+        outputs.put_bytes(ASSEMBLY_PNG, rep.figures[assembly.FIGURE])
+        rep.paths += (out / ASSEMBLY_PNG,)
     outputs.commit()
     return rep
 
 
-__all__ = ["HTML_FILE", "MD_FILE", "Report", "SECTIONS", "SECTION_TITLES", "collect", "render",
-           "snapshot", "write_report"]
+__all__ = ["ASSEMBLY_PNG", "HTML_FILE", "MD_FILE", "Report", "SECTIONS", "SECTION_TITLES", "collect", "render",
+           "snapshot", "write_report", "assembly_page"]
