@@ -1,6 +1,8 @@
 """The report in a real browser: headless Chromium (skipped when not installed, a failure under .ci/run) loads
-report.html offline without console errors, every section and image is there, and a
-screenshot is saved as generated/report_screenshot.png."""
+report.html offline without console errors, every section and image is there, the 3D
+assembly view draws its model with WebGL (software rendering: SwiftShader), a request the
+page's content security policy blocks is caught, and a screenshot is saved as
+generated/report_screenshot.png."""
 
 from __future__ import annotations
 
@@ -13,8 +15,13 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.report.inputs import NotAvailable, Provenance, ReportInputs, read_robust
-from pipeline.report.render import SECTIONS, write_report
+from assembly_stand_in import straight_assembly_glb
+from PIL import Image
+
+from pipeline.report.inputs import (AssemblyInputs, NotAvailable, Provenance, ReportInputs,
+                                    ReportTable, read_robust)
+from pipeline.report.render import SECTIONS, assembly_page, write_report
+from pipeline.report.sections import assembly
 from pipeline.stability.envelope import (FirstHit, StoredMaps, check_design, stored_maps,
                                          stress_row)
 from pipeline.stability.maps import MapCache, MapOptions
@@ -23,7 +30,11 @@ REPO = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run",
-         "--enable-logging=stderr", "--v=0"]
+         "--enable-logging=stderr", "--v=0",
+         # WebGL without a GPU: SwiftShader, Chromium's software renderer
+         "--use-angle=swiftshader", "--enable-unsafe-swiftshader"]
+# lets the page's scripts (the GLB parse, the first frame) run before the DOM is dumped
+SETTLE = "--virtual-time-budget=15000"
 
 # .ci/run sets PDW_REQUIRE_BROWSER=1: there a missing chromium fails the test, not skips it.
 BROWSER_REQUIRED = os.environ.get("PDW_REQUIRE_BROWSER") == "1"
@@ -48,8 +59,23 @@ def _chromium(args, tmp_path, timeout=120):
 
 def _console_errors(stderr: str) -> list[str]:
     return [l for l in stderr.splitlines()
-            if "CONSOLE" in l and re.search(r"error|failed|uncaught", l, re.I)
+            if "CONSOLE" in l and re.search(r"error|failed|uncaught|refused to|"
+                                        r"violates the following content security", l, re.I)
             or "Failed to load resource" in l]
+
+
+def _viewer_state(dom: str) -> dict[str, str]:
+    """The assembly viewer's data attributes (state, meshes, lit-pixels, error)."""
+    m = re.search(r'<div id="assembly-viewer"([^>]*)>', dom)
+    assert m, "no assembly viewer in the page"
+    return dict(re.findall(r'data-([a-z-]+)="([^"]*)"', m.group(1)))
+
+
+def _coloured_pixels(png: Path) -> int:
+    """Pixels of a screenshot in the parts' colours (saturated: text and background are
+    grey)."""
+    px = np.asarray(Image.open(png).convert("RGB"), dtype=int)
+    return int(np.count_nonzero(px.max(axis=2) - px.min(axis=2) > 60))
 
 
 @pytest.mark.slow
@@ -66,7 +92,8 @@ def test_report_renders_in_chromium(built, tmp_path):
         comparison=NotAvailable("no compare3d.json"), stress=NotAvailable("no stress.json"),
         previous=NotAvailable("no previous report"),
         provenance=Provenance((("bom", "0" * 64),), "1" * 64, {"python": "3"}),
-        robust=read_robust(built, REPO / "generated", REPO / "bom"))
+        robust=read_robust(built, REPO / "generated", REPO / "bom"),
+        assembly=AssemblyInputs(straight_assembly_glb(built), "straight legs"))
     rep = write_report(inputs, out)
     html = out / "report.html"
     # self-contained: no external resource at all
@@ -75,9 +102,11 @@ def test_report_renders_in_chromium(built, tmp_path):
     assert len(srcs) == len(rep.figures) > 0
     for s in srcs:
         assert base64.b64decode(s)[:8] == b"\x89PNG\r\n\x1a\n"
-    r = _chromium(["--dump-dom", html.as_uri()], tmp_path)
+    r = _chromium([SETTLE, "--dump-dom", html.as_uri()], tmp_path)
     assert r.returncode == 0, r.stderr[-2000:]
     dom = r.stdout
+    state = _viewer_state(dom)
+    assert state.get("state") == "rendered", state
     for sec in SECTIONS:
         assert f'id="{sec}"' in dom, f"section {sec} missing in the rendered page"
     assert dom.count("<img ") == len(srcs)
@@ -85,7 +114,7 @@ def test_report_renders_in_chromium(built, tmp_path):
     assert 'id="robust-table"' in dom and 'id="weigh-first"' in dom and "robust" in rep.figures
     assert not _console_errors(r.stderr), _console_errors(r.stderr)
     shot = tmp_path / "shot.png"
-    r = _chromium(["--window-size=1280,4000", "--hide-scrollbars", f"--screenshot={shot}",
+    r = _chromium([SETTLE, "--window-size=1280,4000", "--hide-scrollbars", f"--screenshot={shot}",
                    html.as_uri()], tmp_path)
     assert r.returncode == 0 and shot.is_file() and shot.stat().st_size > 10_000
     assert not _console_errors(r.stderr), _console_errors(r.stderr)
@@ -100,3 +129,46 @@ def test_console_errors_are_detected(tmp_path):
                     'onerror="console.error(\'image failed to load: x\')"></body></html>')
     r = _chromium(["--dump-dom", page.as_uri()], tmp_path)
     assert _console_errors(r.stderr)
+
+
+@pytest.mark.slow
+def test_assembly_view_draws_the_robot(built, tmp_path):
+    """The assembly section's page (the report's templates, head and CSP) with the design's
+    GLB: WebGL draws every part (pixels differ from the background, in the page and on a
+    screenshot), no console error, no request."""
+    glb = straight_assembly_glb(built)
+    table = ReportTable("pairs", "Interference pairs", ("part A", "part B", "overlap [mm3]"),
+                        ({"part A": "a", "part B": "b", "overlap [mm3]": 0.5},))
+    data, figs = assembly.section(AssemblyInputs(glb, "straight legs", (table,)))
+    page = tmp_path / "assembly.html"
+    page.write_text(assembly_page(data, figs))
+    assert not re.search(r'(src|href)="(?!data:|#)', page.read_text())
+    r = _chromium([SETTLE, "--window-size=1100,800", "--dump-dom", page.as_uri()], tmp_path)
+    assert r.returncode == 0, r.stderr[-2000:]
+    state = _viewer_state(r.stdout)
+    assert state.get("state") == "rendered", state
+    assert int(state["meshes"]) == len(assembly.glb_nodes(glb)) > 100
+    # the first frame: a good share of the 960 x 600 canvas is robot, not background
+    assert 10_000 < int(state["lit-pixels"]) < 0.5 * 960 * 600, state
+    assert 'id="assembly-pairs"' in r.stdout
+    assert not _console_errors(r.stderr), _console_errors(r.stderr)
+    shot = tmp_path / "assembly.png"
+    r = _chromium([SETTLE, "--window-size=1100,800", "--hide-scrollbars",
+                   f"--screenshot={shot}", page.as_uri()], tmp_path)
+    assert r.returncode == 0 and shot.is_file()
+    assert _coloured_pixels(shot) > 10_000
+    assert not _console_errors(r.stderr), _console_errors(r.stderr)
+
+
+def test_blocked_request_is_detected(tmp_path):
+    """The page's content security policy refuses a request and Chromium logs it, so the
+    console check above would catch one."""
+    data, figs = assembly.section(AssemblyInputs(NotAvailable("none")))
+    html = assembly_page(data, figs).replace(
+        "</body>", '<img src="http://127.0.0.1:9/x.png" alt="x"></body>')
+    page = tmp_path / "blocked.html"
+    page.write_text(html)
+    r = _chromium(["--dump-dom", page.as_uri()], tmp_path)
+    assert any("Content Security Policy" in l and "127.0.0.1:9" in l
+               for l in _console_errors(r.stderr)), \
+        r.stderr[-2000:]
