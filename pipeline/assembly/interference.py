@@ -19,6 +19,7 @@ are listed, not checked.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
@@ -246,8 +247,11 @@ def interference(bom: Bom, solids: Sequence[AssembledSolid],
     return tuple(found), tuple(results), pairs
 
 
+@functools.lru_cache(maxsize=4)
 def interference_report(design) -> InterferenceReport:
-    """The interference check of a :class:`pipeline.design.build.Design` at its zero pose."""
+    """The interference check of a :class:`pipeline.design.build.Design` at its zero pose
+    (kept for the last few designs: the gate and the report of one run share it; a Design
+    is immutable and hashed by identity)."""
     bom = design.bom
     placed = design_solids(design)
     solids = assembled(placed, zero_pose_transforms(bom))

@@ -17,6 +17,7 @@ import json
 import sys
 from pathlib import Path
 
+from pipeline.assembly.interference import INTERFERENCE_VOLUME_MM3, interference_report
 from pipeline.cli.args import add_bom, add_no_check, add_out, number
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
                                map_options, run_gate)
@@ -26,8 +27,9 @@ from pipeline.core.errors import PdwError
 from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.figures import FigureCache
-from pipeline.report.inputs import (NotAvailable, ReportInputs, provenance, read_previous,
-                                    read_robust, read_stress, release_of, stale_generated)
+from pipeline.report.inputs import (AssemblyInputs, NotAvailable, ReportInputs, ReportTable,
+                                    provenance, read_previous, read_robust, read_stress,
+                                    release_of, stale_generated)
 from pipeline.report.render import Report, write_report
 from pipeline.sim3d import compare3d
 from pipeline.stability.envelope import GATE_NOT_RUN, CheckReport, stored_maps
@@ -106,7 +108,35 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,
                         stale_generated=stale_generated(design, out_dir),
                         thumbnails=not args.no_thumbnails,
                         release=release_of(design, out_dir), checked=not args.no_check,
-                        figures=FigureCache(None if args.no_cache else True))
+                        figures=FigureCache(None if args.no_cache else True),
+                        assembly=assembly_inputs(design))
+
+
+def assembly_inputs(design: Design) -> AssemblyInputs:
+    """The assembly section: the assembled robot's model and its check tables."""
+    return AssemblyInputs(tables=interference_tables(design))
+
+
+def interference_tables(design: Design) -> tuple[ReportTable, ...]:
+    """The report's interference and fit tables (:func:`interference_report`, zero pose)."""
+    r = interference_report(design)
+    fits = ReportTable(
+        "fits", "Declared fits (diametral clearance, mm; < 0 interference)",
+        ("inner", "outer", "kind", "clearance mm", "band mm", "ok"),
+        tuple({"inner": f.inner, "outer": f.outer, "kind": f.kind.value,
+               "clearance mm": "no contact" if f.clearance_mm is None else f.clearance_mm,
+               "band mm": f"{f.band_mm[0]:+.2f} ... {f.band_mm[1]:+.2f}", "ok": f.passed}
+              for f in r.fits),
+        "bearings in their printed seats, shafts pressed or in bought bores (bom/assembly.yaml "
+        "fits:)")
+    pairs = ReportTable(
+        "interference", f"Undeclared intersections at the zero pose ({r.solids} solids, "
+                        f"{r.pairs_checked} pairs with overlapping bounds)",
+        ("part A", "part B", "volume mm^3"),
+        tuple({"part A": x.a, "part B": x.b, "volume mm^3": x.volume_mm3}
+              for x in r.intersections),
+        f"more than {INTERFERENCE_VOLUME_MM3:g} mm^3 in common; see the README's findings")
+    return fits, pairs
 
 
 def cmd_report(args) -> int:
