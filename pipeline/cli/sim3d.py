@@ -1,6 +1,7 @@
-"""``pdw mjcf`` (MuJoCo model export), ``pdw ramp`` (3D walks on the thesis's ramps or a
+"""``pdw mjcf`` (MuJoCo model export), ``pdw urdf`` (URDF export), ``pdw ramp`` (3D walks on the thesis's ramps or a
 constant slope) and ``pdw compare3d`` (3D vs planar envelope). The work is done by
-:mod:`pipeline.sim3d.mjcf`, :mod:`pipeline.sim3d.ramps` and :mod:`pipeline.sim3d.compare3d`."""
+:mod:`pipeline.sim3d.mjcf`, :mod:`pipeline.sim3d.urdf`, :mod:`pipeline.sim3d.ramps` and
+:mod:`pipeline.sim3d.compare3d`."""
 
 from __future__ import annotations
 
@@ -13,7 +14,7 @@ from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.design.build import Design, compute
-from pipeline.sim3d import compare3d, mjcf, ramps
+from pipeline.sim3d import compare3d, mjcf, ramps, urdf
 
 
 def _design(args) -> Design:
@@ -22,9 +23,34 @@ def _design(args) -> Design:
 
 def cmd_mjcf(args) -> int:
     design = _design(args)
-    changed = mjcf.export(design, Path(args.out), math.radians(args.slope_deg))
+    changed = set(mjcf.export(design, Path(args.out), math.radians(args.slope_deg)))
     path = Path(args.out) / mjcf.MJCF_FILE
-    print(f"{path}: {'written' if changed else 'unchanged'}")
+    print(f"{path}: {'written' if path in changed else 'unchanged'}")
+    meshes = [p for p in changed if p != path]
+    print(f"{Path(args.out) / mjcf.MESH_DIR}/: {len(meshes)} visual mesh(es) written")
+    return 0
+
+
+def cmd_urdf(args) -> int:
+    design = _design(args)
+    files, result = urdf.export(design, Path(args.out))
+    changed = set(result.changed)
+    written = [{"path": (Path(args.out) / rel).as_posix(), "bytes": len(data),
+                "status": "written" if rel in changed else "unchanged"}
+               for rel, data in files.items()]
+    removed = [(Path(args.out) / rel).as_posix() for rel in result.removed]
+    links = urdf.link_summary(mjcf.design_spec(design))
+    if args.json:
+        sys.stdout.write(dumps_json({"files": written, "removed": removed, "links": links,
+                                     "total_mass_kg": sum(x["mass_kg"] for x in links)}))
+        return 0
+    for w in written:
+        print(f"{w['path']}: {w['status']} ({w['bytes']} bytes)")
+    for r in removed:
+        print(f"{r}: removed")
+    for x in links:
+        print(f"  link {x['link']:<18} {x['mass_kg']:.4f} kg  (joint {x['joint']}, "
+              f"parent {x['parent']})")
     return 0
 
 
@@ -78,6 +104,17 @@ def register(sub) -> None:
     p.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG), default=-3.0,
                    help="incline of the ground plane in the file [deg] (default -3)")
     p.set_defaults(func=cmd_mjcf)
+
+    u = sub.add_parser("urdf", help="write the URDF model generated/urdf/walker.urdf",
+                       description="Export the built walker (bom/) as URDF: the MuJoCo model's "
+                                   "bodies as links (pipeline inertias, visual meshes of the "
+                                   "placed parts, foot-sphere collisions), its hinges as "
+                                   "revolute joints; writes <out>/urdf/walker.urdf and "
+                                   "<out>/urdf/meshes/*.stl.")
+    add_bom(u)
+    add_out(u)
+    add_json(u, help="print the files written and the links with their masses as JSON")
+    u.set_defaults(func=cmd_urdf)
 
     r = sub.add_parser("ramp", help="3D MuJoCo walk on a thesis ramp or a constant slope",
                        description="Simulate the 3D model from the planar fixed point on ramp "
