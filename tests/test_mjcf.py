@@ -1,13 +1,16 @@
-"""MJCF export (pipeline/sim3d/mjcf.py): inertias from the pipeline, belt coupling, determinism."""
+"""MJCF export (pipeline/sim3d/mjcf.py): inertias from the pipeline, belt coupling, the visual
+meshes (no mass, on the feet), determinism."""
 
 import math
+import struct
 from pathlib import Path
 
 import mujoco
 import numpy as np
 import pytest
 
-from pipeline.sim3d import mjcf
+from pipeline.core.errors import PdwError
+from pipeline.sim3d import meshes, mjcf
 from pipeline.design.bom import SegmentName
 from pipeline.design.build import compute
 from pipeline.design.massprops import MassProps, total
@@ -15,6 +18,11 @@ from pipeline.design.massprops import MassProps, total
 pytestmark = pytest.mark.mujoco
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
+
+
+@pytest.fixture(scope="module")
+def files(built):
+    return mjcf.mjcf_files(built)
 
 
 @pytest.fixture(scope="module")
@@ -115,13 +123,14 @@ def test_belt_couples_outer_knees(model):
     assert a == pytest.approx(b, abs=1e-3)
 
 
-def test_export_deterministic(built, tmp_path):
+def test_export_deterministic(built, files, tmp_path):
     a = mjcf.mjcf_xml(mjcf.design_spec(built))
     b = mjcf.mjcf_xml(mjcf.design_spec(compute(BOM, progress=False)))
     assert a.encode() == b.encode()
-    mjcf.export(built, tmp_path / "1")
-    mjcf.export(built, tmp_path / "2")
-    assert (tmp_path / "1" / "walker.xml").read_bytes() == (tmp_path / "2" / "walker.xml").read_bytes()
+    changed = mjcf.export(built, tmp_path / "1")
+    assert sorted(changed) == sorted(tmp_path / "1" / rel for rel in files)
+    for rel, data in files.items():   # a second call's bytes (the fixture)
+        assert (tmp_path / "1" / rel).read_bytes() == data
     mujoco.MjModel.from_xml_path(str(tmp_path / "1" / "walker.xml"))
 
 
@@ -132,3 +141,66 @@ def test_knee_stop_values_stored(built, model):
     assert stop == pytest.approx(math.radians(1.0))
     k2, d2, _ = model.numeric("knee_stop_outer_knee_left").data
     assert (k2 * 2, d2 * 2) == (k, d)
+
+
+# -- visual meshes -----------------------------------------------------------------------------
+def _stl_vertices_m(stl: bytes) -> np.ndarray:
+    n = struct.unpack_from("<I", stl, 80)[0]
+    rec = np.frombuffer(stl, dtype=[("n", "<f4", (3,)), ("v", "<f4", (9,)), ("a", "<u2")],
+                        count=n, offset=84)
+    return rec["v"].reshape(-1, 3).astype(float) * meshes.MESH_SCALE
+
+
+def test_mesh_visuals_load_and_carry_no_mass(files, model, spec, tmp_path):
+    """MuJoCo loads walker.xml with its mjcf/*.stl (from a folder and from memory); each body
+    has one mesh visual (group 1, no contacts); the body masses, CoMs and inertias are those of
+    the model without visuals, bit for bit; the foot spheres are the only collision geoms."""
+    for rel, data in files.items():
+        (tmp_path / rel).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / rel).write_bytes(data)
+    from_path = mujoco.MjModel.from_xml_path(str(tmp_path / mjcf.MJCF_FILE))
+    from_memory = mujoco.MjModel.from_xml_string(
+        files[mjcf.MJCF_FILE].decode(), assets={k: v for k, v in files.items() if k.endswith(".stl")})
+    for m in (from_path, from_memory):
+        assert m.nmesh == len(meshes.BODY_SEGMENTS) == m.nbody - 1
+        for name in meshes.BODY_SEGMENTS:
+            bid = m.body(name).id
+            vis = [g for g in range(m.ngeom) if m.geom_bodyid[g] == bid
+                   and m.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH]
+            assert [m.geom(g).name for g in vis] == [f"{name}_vis"]
+            g = vis[0]
+            assert (m.geom_contype[g], m.geom_conaffinity[g], m.geom_group[g]) == (0, 0, 1)
+        colliding = {m.geom(g).name for g in range(m.ngeom) if m.geom_contype[g]}
+        assert all(m.geom_type[m.geom(n).id] == mujoco.mjtGeom.mjGEOM_SPHERE for n in colliding)
+        assert colliding == {f.name for b in spec.bodies for f in b.feet}
+        for attr in ("body_mass", "body_ipos", "body_inertia", "body_iquat", "body_pos",
+                     "body_quat"):
+            np.testing.assert_array_equal(getattr(m, attr), getattr(model, attr), err_msg=attr)
+
+
+def test_simulation_model_has_no_visuals(spec):
+    xml = mjcf.mjcf_xml(spec)
+    assert "mesh" not in xml and "capsule" not in xml
+    with pytest.raises(PdwError, match="bodies the model does not have"):
+        mjcf.mjcf_xml(spec, meshes={"shin": "shin.stl"})
+
+
+def test_foot_meshes_sit_on_the_foot_spheres(files, spec):
+    """The lowest point (max y) of a shank's mesh is its foot sphere's, centre_y + R, below
+    the sphere's centre: the visual and the collision feet coincide."""
+    for b in spec.bodies:
+        if not b.feet:
+            continue
+        v = _stl_vertices_m(files[f"{mjcf.MESH_DIR}/{meshes.mesh_file(b.name)}"])
+        f = b.feet[0]
+        assert v[:, 1].max() == pytest.approx(f.centre_m[1] + f.radius_m, abs=5e-4)
+        lowest = v[v[:, 1] > v[:, 1].max() - 1e-4]
+        assert lowest[:, 0].mean() == pytest.approx(f.centre_m[0], abs=3e-3)
+        zs = [ft.centre_m[2] for ft in b.feet]
+        assert v[:, 2].min() < min(zs) and v[:, 2].max() > max(zs)
+
+
+def test_mjcf_files_deterministic(built, files):
+    assert mjcf.mjcf_files(built) == files
+    assert set(files) == {mjcf.MJCF_FILE} | {f"{mjcf.MESH_DIR}/{b}.stl"
+                                             for b in meshes.BODY_SEGMENTS}

@@ -32,7 +32,7 @@ COMMAND_FUNCTIONS = [
     (parts, "cmd_parts"), (parts, "cmd_massprops"), (parts, "cmd_inertia"),
     (gait, "run_gait"), (gait, "run_simulate"), (stress, "run_fea"), (stress, "run_stress"),
     (maps, "cmd_maps"), (maps, "cmd_check"), (maps, "cmd_tune"), (robust, "cmd_robust"),
-    (report, "cmd_report"), (sim3d, "cmd_mjcf"), (sim3d, "cmd_ramp"),
+    (report, "cmd_report"), (sim3d, "cmd_mjcf"), (sim3d, "cmd_urdf"), (sim3d, "cmd_ramp"),
     (sim3d, "cmd_compare3d"),
 ]
 
