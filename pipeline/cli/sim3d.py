@@ -98,7 +98,9 @@ def cmd_ramp(args) -> int:
 def register(sub) -> None:
     p = sub.add_parser("mjcf", help="write the MuJoCo model generated/walker.xml",
                        description="Export the built walker (bom/) as MJCF: bodies, hinges, "
-                                   "belt equality, foot spheres, pipeline inertias.")
+                                   "belt equality, foot spheres, pipeline inertias; writes "
+                                   "<out>/walker.xml and the bodies' visual meshes of their "
+                                   "placed parts, <out>/mjcf/*.stl.")
     add_bom(p)
     add_out(p)
     p.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG), default=-3.0,
