@@ -58,7 +58,7 @@ from pipeline.design.segments import SegmentProps, bought_props, place
 from pipeline.sim3d.meshes import MESH_SCALE, body_meshes, file_names
 
 MJCF_FILE = "walker.xml"
-MESH_DIR = "mjcf"
+MESH_DIR = "urdf/meshes"   # the URDF's meshes: one set of visual meshes for both models
 TIMESTEP_S = 0.0005
 FRICTION = 1.0
 CONTACT_SOLREF = (0.002, 1.0)
