@@ -35,6 +35,9 @@ from pipeline.core.errors import GeometryError, PdwError
 from pipeline.design.build import (CANDIDATE_DIR, MASSPROPS_FILE, Design, compute, release,
                                    stale_files)
 from pipeline.core.numbers import round_sig
+from pipeline.sim3d import urdf
+from pipeline.sim3d.meshes import body_meshes
+from pipeline.sim3d.urdf import urdf_files
 from pipeline.stability.envelope import CheckReport
 from pipeline.design.massprops import mesh_props
 from pipeline.design.segments import bought_props
@@ -88,7 +91,8 @@ def cmd_parts(args) -> int:
     cache = None if args.no_cache else True
     jobs = args.jobs or os.cpu_count() or 1
     if args.check_stale:
-        differ = stale_files(args.bom, args.out, cache, jobs=jobs)
+        differ = stale_files(args.bom, args.out, cache, jobs=jobs,
+                             extra_files_of=release_files, extra_owns=RELEASE_OWNS)
         if differ:
             print(f"pdw parts --check-stale: {len(differ)} file(s) in {args.out} differ from "
                   f"what {args.bom} and the code produce (run `make parts`):", file=sys.stderr)
@@ -106,11 +110,24 @@ def cmd_parts(args) -> int:
     return rc
 
 
+# the folders of the release made by the later stages, owned completely (a file no longer
+# produced there is removed with the release)
+RELEASE_OWNS = (urdf.URDF_DIR,)
+
+
+def release_files(design: Design) -> dict[str, bytes]:
+    """The files of the release beyond the design's own (:attr:`Design.files`): the robot
+    descriptions (``urdf/``: the URDF and the visual meshes it shares with the MJCF)."""
+    meshes = body_meshes(design)
+    return urdf_files(design, meshes)
+
+
 def _release(design: Design, gate: CheckReport | None, args) -> int:
     """Release ``design`` (into ``args.out``, or its candidate folder when ``gate``
     failed), print the summary; the exit code (1: the gate failed)."""
     passed = gate is None or gate.passed
-    result = release(design, args.out, candidate=not passed)
+    result = release(design, args.out, candidate=not passed,
+                     extra_files=release_files(design), extra_owns=RELEASE_OWNS)
     w = design.derivation.walker
     where = args.out if passed else Path(args.out) / CANDIDATE_DIR
     print(f"built {len(result.built)} part(s), {len(result.cached)} from cache; "

@@ -24,7 +24,7 @@ import tempfile
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import Mapping
+from typing import Callable, Mapping, Sequence
 
 import numpy as np
 from tqdm import tqdm
@@ -544,7 +544,9 @@ def _stale_stls(out_dir: Path, files: Mapping[str, bytes]) -> list[Path]:
     return sorted(p for p in d.glob("*.stl") if f"{STL_DIR}/{p.name}" not in files)
 
 
-def release(design: Design, out_dir: Path | str, *, candidate: bool = False) -> BuildResult:
+def release(design: Design, out_dir: Path | str, *, candidate: bool = False,
+            extra_files: Mapping[str, bytes] | None = None, extra_owns: Sequence[str] = ()
+            ) -> BuildResult:
     """Write the files of ``design`` into ``out_dir`` as one transaction.
 
     Released (``candidate=False``): ``stl/``, ``params.yaml`` and ``massprops.json`` become
@@ -552,10 +554,15 @@ def release(design: Design, out_dir: Path | str, *, candidate: bool = False) -> 
     goes in the same swap. Candidate: the same files go under ``<out_dir>/candidate/``
     (replacing a former candidate entirely) and the released ones stay as they are: what
     ``pdw parts`` writes for a design that fails the gate.
+
+    ``extra_files``: more files of the release made by later stages from this design
+    (relative path → bytes: the robot descriptions, slicer projects, the assembly model),
+    released or held back with the rest; ``extra_owns``: their folders, owned completely.
     """
     prefix = f"{CANDIDATE_DIR}/" if candidate else ""
-    outputs = OutputSet(out_dir, owns=[CANDIDATE_DIR] if candidate else [STL_DIR, CANDIDATE_DIR])
-    for rel, data in design.files.items():
+    owns = [CANDIDATE_DIR] if candidate else [STL_DIR, CANDIDATE_DIR, *extra_owns]
+    outputs = OutputSet(out_dir, owns=owns)
+    for rel, data in {**design.files, **(extra_files or {})}.items():
         outputs.put_bytes(prefix + rel, data)
     result = outputs.commit()
     return BuildResult(design, result.changed, result.removed)
@@ -572,13 +579,18 @@ def build(bom_dir: Path | str = "bom", out_dir: Path | str = "generated",
 
 
 def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None | bool = True,
-                jobs: int = 1, progress: bool = True) -> list[str]:
-    """Files of ``out_dir`` that differ from a fresh build (missing, changed or extra)."""
+                jobs: int = 1, progress: bool = True,
+                extra_files_of: Callable[[Design], Mapping[str, bytes]] | None = None,
+                extra_owns: Sequence[str] = ()) -> list[str]:
+    """Files of ``out_dir`` that differ from a fresh build (missing, changed or extra);
+    ``extra_files_of``/``extra_owns``: the later stages' files of the release
+    (:func:`release`)."""
     out_dir = Path(out_dir)
     with tempfile.TemporaryDirectory(prefix="pdw-stale-") as tmp:
         fresh = build(bom_dir, Path(tmp) / "out", cache_dir, jobs, progress).design
+    files = {**fresh.files, **(extra_files_of(fresh) if extra_files_of else {})}
     differ = []
-    for rel, data in sorted(fresh.files.items()):
+    for rel, data in sorted(files.items()):
         p = out_dir / rel
         if not p.is_file():
             differ.append(f"{rel} (missing)")
@@ -586,6 +598,10 @@ def stale_files(bom_dir: Path | str, out_dir: Path | str, cache_dir: Path | None
             differ.append(f"{rel} (differs)")
     differ += [f"{p.relative_to(out_dir).as_posix()} (not produced by the BOM)"
                for p in _stale_stls(out_dir, fresh.files)]
+    for folder in extra_owns:
+        differ += [f"{p.relative_to(out_dir).as_posix()} (not produced by the BOM)"
+                   for p in sorted((out_dir / folder).rglob("*"))
+                   if p.is_file() and p.relative_to(out_dir).as_posix() not in files]
     return differ
 
 
