@@ -35,7 +35,7 @@ from pipeline.core.errors import GeometryError, PdwError
 from pipeline.design.build import (CANDIDATE_DIR, MASSPROPS_FILE, Design, compute, release,
                                    stale_files)
 from pipeline.core.numbers import round_sig
-from pipeline.sim3d import urdf
+from pipeline.sim3d import mjcf, urdf
 from pipeline.sim3d.meshes import body_meshes
 from pipeline.sim3d.urdf import urdf_files
 from pipeline.stability.envelope import CheckReport
@@ -117,9 +117,10 @@ RELEASE_OWNS = (urdf.URDF_DIR,)
 
 def release_files(design: Design) -> dict[str, bytes]:
     """The files of the release beyond the design's own (:attr:`Design.files`): the robot
-    descriptions (``urdf/``: the URDF and the visual meshes it shares with the MJCF)."""
+    descriptions: the MuJoCo model ``walker.xml`` (``pdw mjcf``'s, on its default slope) and
+    ``urdf/`` (the URDF and the visual meshes the two share)."""
     meshes = body_meshes(design)
-    return urdf_files(design, meshes)
+    return {**mjcf.mjcf_files(design, meshes=meshes), **urdf_files(design, meshes)}
 
 
 def _release(design: Design, gate: CheckReport | None, args) -> int:
