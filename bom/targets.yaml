@@ -39,3 +39,12 @@ total_mass_kg: 3.7               # the as-built robot (thesis section 4.10.2)
 # required incline, under the tolerances of bom/tolerances.yaml (`pdw robust`; `pdw check`
 # fails when the whole 95 % interval lies below it). Our choice: nine builds in ten.
 min_walk_probability: 0.9
+# The least 3D clearances along the design's planar gait on the required inclines
+# (pipeline.assembly.clearance; our choices). Between any part of the inner legs and any
+# part of the outer legs: 2 mm (print tolerance, bearing play and a little lateral
+# wobble). The swing shank's lowest point above the slope at mid-swing (between the
+# highest points after lift-off and before heel strike): 3 mm (a flat floor's unevenness
+# and the +-1 mm leg-length tolerance). The default design gives 5.65 mm and 7.0 mm
+# (at -2.5 deg, the gentlest required incline).
+min_leg_clearance_mm: 2
+min_foot_ground_clearance_mm: 3

@@ -342,7 +342,57 @@ def clearance_report(design, inclines_deg: Sequence[float] | None = None) -> Cle
     return ClearanceReport(rows, seconds=time.perf_counter() - t0)
 
 
-__all__ = ["ClearanceReport", "ClearanceRow", "Clearances", "FOOT_CLEARANCE_CRITERION",
+@dataclass(frozen=True)
+class ClearanceCriterion:
+    """One gate row, shaped like :class:`pipeline.stability.envelope.Criterion` (name,
+    value, limit, passed, detail; ``passed`` None: not gated)."""
+
+    name: str
+    value: str
+    limit: str
+    passed: bool | None
+    detail: str = ""
+
+    def to_dict(self) -> dict:
+        return {"criterion": self.name, "value": self.value, "limit": self.limit,
+                "passed": self.passed, "detail": self.detail}
+
+
+def _judge(value: float, limit: float | None) -> bool | None:
+    return None if limit is None else bool(math.isfinite(value) and value >= limit)
+
+
+def clearance_criteria(report: ClearanceReport, targets) -> list[ClearanceCriterion]:
+    """The leg and foot clearance rows of the gate: the minimum over the report's inclines
+    against ``targets.min_leg_clearance_mm`` / ``min_foot_ground_clearance_mm`` (None:
+    reported only). No rows (no gait found): both fail when gated."""
+    leg_lim = getattr(targets, "min_leg_clearance_mm", None)
+    foot_lim = getattr(targets, "min_foot_ground_clearance_mm", None)
+    if not report.rows:
+        return [ClearanceCriterion(n, "no gait", "-" if l is None else f">= {l:g} mm",
+                                   None if l is None else False, "no gait to move the parts")
+                for n, l in ((LEG_CLEARANCE_CRITERION, leg_lim),
+                             (FOOT_CLEARANCE_CRITERION, foot_lim))]
+    leg = min(report.rows, key=lambda r: r.leg.distance_mm)
+    foot = min(report.rows, key=lambda r: r.foot.clearance_mm)
+    lv = leg.leg.distance_mm
+    leg_value = (f">= {lv:.2f} mm" if leg.leg.capped else f"{lv:.2f} mm")
+    leg_detail = ("no inner/outer part pair within the search length" if leg.leg.capped
+                  else f"{leg.leg.inner_part} vs {leg.leg.outer_part} at "
+                       f"{leg.incline_deg:g} deg, {leg.leg.stance} stance, phase "
+                       f"{leg.leg.phase:.3f}")
+    fv = foot.foot.clearance_mm
+    foot_detail = (f"{foot.foot.swing} swing foot at {foot.incline_deg:g} deg, phase "
+                   f"{foot.foot.phase:.3f} (planar circle {foot.foot.planar_mm:.2f} mm)")
+    return [ClearanceCriterion(LEG_CLEARANCE_CRITERION, leg_value,
+                               "-" if leg_lim is None else f">= {leg_lim:g} mm",
+                               _judge(lv, leg_lim), leg_detail),
+            ClearanceCriterion(FOOT_CLEARANCE_CRITERION, f"{fv:.2f} mm",
+                               "-" if foot_lim is None else f">= {foot_lim:g} mm",
+                               _judge(fv, foot_lim), foot_detail)]
+
+
+__all__ = ["ClearanceCriterion", "clearance_criteria", "ClearanceReport", "ClearanceRow", "Clearances", "FOOT_CLEARANCE_CRITERION",
            "FOOT_SAMPLES", "FootGap", "INNER_SEGMENTS",
            "LEG_CLEARANCE_CRITERION", "LEG_SAMPLES", "LegGap", "OUTER_SEGMENTS", "PairGap",
            "REFINE_ITERATIONS", "REFINE_MINIMA", "SEARCH_MM", "SEARCH_STAGES_MM",

@@ -4,7 +4,10 @@ Its ``parameters`` are Table 3-2 (read by :func:`pipeline.model.read_table_row`,
 module docstring of :mod:`pipeline.model` says why the table lives in this file) with
 each parameter's ``margin`` from the edge of its stable interval; then the incline the
 robot must walk, the maps' incline axis, the fall-load factor, the stress safety factor,
-the total-mass target and, optionally, ``in_range_required``: the parameters whose design
+the total-mass target, optionally the least 3D clearances along the gait
+(``min_leg_clearance_mm`` between the inner and the outer legs,
+``min_foot_ground_clearance_mm`` of the swing foot at mid-swing; :mod:`pipeline.assembly
+.clearance`) and, optionally, ``in_range_required``: the parameters whose design
 value must lie inside their Table 3-2 range (none by default: the ranges are the thesis's
 sweep ranges around its nominal, not requirements; :mod:`pipeline.design.ranges` checks
 them).
@@ -22,7 +25,7 @@ from pipeline.model import SPECS, TABLE_3_2, TABLE_3_2_KEYS, read_table_row
 PARAMETER_KEYS = TABLE_3_2_KEYS + ("margin",)
 TARGET_KEYS = ("parameters", "margin_fraction_of_range", "walk_incline_deg", "map_incline_deg",
                "fall_load_factor", "stress_safety_factor", "total_mass_kg", "in_range_required",
-               "min_walk_probability")
+               "min_walk_probability", "min_leg_clearance_mm", "min_foot_ground_clearance_mm")
 
 
 def _parameters(src: YamlSource, top: YamlMap, frac: float | None
@@ -126,11 +129,19 @@ def load_targets(src: YamlSource) -> Targets | None:
     p_walk = top.number("min_walk_probability", required=False, lo=0.0, hi=1.0, nullable=True)
     if p_walk is None and top.d.get("min_walk_probability") is not None:
         return None
+    # the 3D clearance criteria (optional; pipeline.assembly.clearance)
+    clear = {}
+    for key in ("min_leg_clearance_mm", "min_foot_ground_clearance_mm"):
+        clear[key] = top.number(key, required=False, lo=0.0, hi=1000.0, nullable=True)
+        if clear[key] is None and top.d.get(key) is not None:
+            return None
     if not ok or None in (frac, walk, axis, fall, sf, total, required):
         return None
     return Targets(parameters=MappingProxyType(params), walk_incline_deg=walk, map_incline=axis,
                    fall_load_factor=fall, stress_safety_factor=sf, total_mass_kg=total,
-                   in_range_required=required, min_walk_probability=p_walk)
+                   in_range_required=required, min_walk_probability=p_walk,
+                   min_leg_clearance_mm=clear["min_leg_clearance_mm"],
+                   min_foot_ground_clearance_mm=clear["min_foot_ground_clearance_mm"])
 
 
 __all__ = ["PARAMETER_KEYS", "TARGET_KEYS", "load_targets"]

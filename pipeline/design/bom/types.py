@@ -354,6 +354,11 @@ class Targets:
     # the least acceptable P(walk on every required incline) of the robot as printed under
     # bom/tolerances.yaml (``pdw robust``; None: not gated)
     min_walk_probability: float | None = None
+    # the least 3D clearances along the gait [mm] (pipeline.assembly.clearance; None: not
+    # gated): between any part of the inner and of the outer legs, and of the swing shank
+    # above the slope at mid-swing
+    min_leg_clearance_mm: float | None = None
+    min_foot_ground_clearance_mm: float | None = None
 
     @property
     def walk_incline_rad(self) -> tuple[float, float]:
