@@ -101,6 +101,8 @@ class SolidSet:
 
     def vertices(self) -> np.ndarray:
         """Every vertex (n, 3) [mm] of the set's solids."""
+        if not self.solids:
+            return np.zeros((0, 3))
         return np.vstack([np.asarray(s.to_mesh().vert_properties)[:, :3] for s in self.solids])
 
 
@@ -226,7 +228,8 @@ class Clearances:
     Parameters
     ----------
     walker : PlanarWalker
-    solids : mapping SegmentName → sequence of PlacedSolid (segment frame, mm)
+    solids : mapping SegmentName → sequence of PlacedSolid, or of (name, Manifold) pairs
+        (segment frame, mm); a missing segment has no solids.
     """
 
     def __init__(self, walker: PlanarWalker, solids: Mapping[SegmentName, Sequence]):
@@ -260,7 +263,9 @@ class Clearances:
         swing = "inner" if stance == "outer" else "outer"
         shank = LEG_SEGMENTS[swing][1]
         v = self._verts[swing]
-        out = np.empty(len(qs))
+        out = np.full(len(qs), math.inf)
+        if not len(v):
+            return out
         for k, q in enumerate(qs):
             pose = robot_pose(self.walker, slope, stance, q)
             T = pose.T(shank)
