@@ -93,7 +93,8 @@ def test_the_glb_has_one_named_node_per_placed_solid_with_metadata(built):
     assert foot["mass_g"] > 0 and foot["mass_source"] in ("fdm model", "weighed")
     nuts = [x for x in n["nodes"] if x.get("extras", {}).get("part") == "nut_m3"]
     assert len({x["mesh"] for x in nuts}) <= 2                # shared: plain + mirrored
-    total = sum(x["extras"]["mass_g"] for x in n["nodes"] if "mass_g" in x.get("extras", {}))
+    total = sum(x["extras"]["mass_g"] * x["extras"]["quantity"] for x in n["nodes"]
+                if "mass_g" in x.get("extras", {}))
     assert 0 < total < 1e3 * built.total_mass_kg
 
 

@@ -38,6 +38,7 @@ Units: mm for distances, phases in [0, 1] of a step (0 just after heel strike).
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass
@@ -330,6 +331,17 @@ class Clearances:
         return ClearanceRow(float(incline_deg), leg, foot, self.evaluations - n0)
 
 
+def design_clearances(design) -> ClearanceReport:
+    """:func:`clearance_report` of ``design`` at its required inclines, kept for the last
+    few designs (the gate and the report of one run share it; a Design is immutable)."""
+    return _design_clearances(design)
+
+
+@functools.lru_cache(maxsize=4)
+def _design_clearances(design) -> ClearanceReport:
+    return clearance_report(design)
+
+
 def clearance_report(design, inclines_deg: Sequence[float] | None = None) -> ClearanceReport:
     """The clearances of ``design`` (a :class:`pipeline.design.build.Design`) along its
     gait at ``inclines_deg`` (default: every required incline of its targets).
@@ -397,7 +409,7 @@ def clearance_criteria(report: ClearanceReport, targets) -> list[ClearanceCriter
                                _judge(fv, foot_lim), foot_detail)]
 
 
-__all__ = ["ClearanceCriterion", "clearance_criteria", "ClearanceReport", "ClearanceRow", "Clearances", "FOOT_CLEARANCE_CRITERION",
+__all__ = ["ClearanceCriterion", "clearance_criteria", "design_clearances", "ClearanceReport", "ClearanceRow", "Clearances", "FOOT_CLEARANCE_CRITERION",
            "FOOT_SAMPLES", "FootGap", "INNER_SEGMENTS",
            "LEG_CLEARANCE_CRITERION", "LEG_SAMPLES", "LegGap", "OUTER_SEGMENTS", "PairGap",
            "REFINE_ITERATIONS", "REFINE_MINIMA", "SEARCH_MM", "SEARCH_STAGES_MM",

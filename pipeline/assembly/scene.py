@@ -8,15 +8,17 @@ one mesh per part in its own frame and one for its mirror image (a mirrored pose
 part reflected through its own z = 0, then placed), so 30 copies of a nut are one mesh.
 The ground is the node ``ground``: a square of :data:`GROUND_HALF_SIZE_MM` in the slope
 plane, under the stance foot. Each part node's glTF ``extras``: ``part``, ``segment``,
-``quantity``, ``mass_g`` (all the node's copies: quantity × unit mass), ``mass_source``.
+``quantity`` (copies at this pose), ``mass_g`` (one unit), ``mass_source``.
 
 World frame: X forward, Z up, Y left, mm (the MJCF's, in mm). :func:`assembly_glb` puts
 the design's gait at the gentlest required incline, step with the outer leg in stance, at
-a phase of that step (default :data:`MID_SWING_PHASE`).
+a phase of that step (default :data:`MID_SWING_PHASE`), and writes it in glTF's own
+convention (metres, +Y up: :data:`T_GLTF_WORLD`), which viewers assume.
 """
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -30,6 +32,9 @@ MID_SWING_PHASE = 0.5
 SCENE_STANCE = "outer"
 GROUND_HALF_SIZE_MM = 400.0
 GROUND_NODE = "ground"
+# glTF ← world: mm → m, and Z up → Y up (x stays forward: (x, y, z) → (x, z, −y))
+T_GLTF_WORLD = np.diag([1e-3, 1e-3, 1e-3, 1.0]) @ np.array(
+    [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]])
 
 
 def _mesh(solid) -> trimesh.Trimesh:
@@ -38,15 +43,18 @@ def _mesh(solid) -> trimesh.Trimesh:
                            faces=np.asarray(m.tri_verts, dtype=np.int64), process=False)
 
 
-def assembly_scene(design, pose: RobotPose) -> trimesh.Scene:
-    """The design's placed solids at ``pose`` (module docstring)."""
+def assembly_scene(design, pose: RobotPose, T_frame_world: np.ndarray | None = None
+                   ) -> trimesh.Scene:
+    """The design's placed solids at ``pose`` (module docstring); ``T_frame_world``: the
+    scene's frame ← the world frame (default the world frame itself, mm)."""
+    T_fw = np.eye(4) if T_frame_world is None else np.asarray(T_frame_world, dtype=float)
     bom = design.bom
     unit = part_solids_mm(bom, {n: b.stl for n, b in design.parts.items()})
     scene = trimesh.Scene(base_frame="world")
     meshes: dict[str, trimesh.Trimesh] = {}
     seen: dict[str, int] = {}
     for segment, placed in design_solids(design).items():
-        T_ws = pose.T(segment)
+        T_ws = T_fw @ pose.T(segment)
         for ps in placed:
             key = ps.part + (".mirrored" if ps.mirrored else "")
             if key not in meshes:
@@ -59,14 +67,14 @@ def assembly_scene(design, pose: RobotPose) -> trimesh.Scene:
                                matrix=T_ws @ ps.T_segment_part_mm, geometry=key,
                                metadata={"part": ps.part, "segment": segment.value,
                                          "quantity": int(ps.quantity),
-                                         "mass_g": round(1e3 * ps.unit_mass_kg * ps.quantity, 4),
+                                         "mass_g": round(1e3 * ps.unit_mass_kg, 4),
                                          "mass_source": ps.mass_source})
     h = GROUND_HALF_SIZE_MM
     ground = trimesh.Trimesh(vertices=[[-h, -h, 0.0], [h, -h, 0.0], [h, h, 0.0], [-h, h, 0.0]],
                              faces=[[0, 1, 2], [0, 2, 3]], process=False)
     scene.geometry[GROUND_NODE] = ground
     scene.graph.update(frame_from="world", frame_to=GROUND_NODE,
-                       matrix=pose.ground.transform_mm(), geometry=GROUND_NODE,
+                       matrix=T_fw @ pose.ground.transform_mm(), geometry=GROUND_NODE,
                        metadata={"slope_rad": float(pose.slope_rad)})
     return scene
 
@@ -82,11 +90,12 @@ def gait_pose(design, incline_deg: float, phase: float, stance: str = SCENE_STAN
     return robot_pose(design.walker, slope, stance, motion.q_at(phase))
 
 
+@functools.lru_cache(maxsize=4)
 def assembly_glb(design, phase: float = MID_SWING_PHASE) -> bytes:
     """GLB bytes of the robot at the gentlest required incline's gait at ``phase``
     (deterministic: same design and phase, same bytes)."""
     incline = required_inclines_deg(design.bom.targets)[0]
-    scene = assembly_scene(design, gait_pose(design, incline, phase))
+    scene = assembly_scene(design, gait_pose(design, incline, phase), T_GLTF_WORLD)
     scene.metadata["incline_deg"] = float(incline)
     scene.metadata["phase"] = float(phase)
     scene.metadata["stance"] = SCENE_STANCE

@@ -28,6 +28,8 @@ import numpy as np
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
                                add_no_cache, add_out, add_steps, assignment, check_choices,
                                check_names, integer, number)
+from pipeline.assembly.clearance import (ClearanceReport, clearance_criteria,
+                                         design_clearances)
 from pipeline.assembly.interference import interference_report
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
@@ -171,6 +173,18 @@ def assembly_criterion(design: Design) -> envelope.Criterion:
                               envelope.Gate.ASSEMBLY)
 
 
+def clearance_rows(design: Design) -> list[envelope.Criterion]:
+    """The gate's leg and swing-foot clearance rows along the design's gait
+    (:func:`pipeline.assembly.clearance.clearance_criteria`, thresholds of targets.yaml)."""
+    try:
+        report = design_clearances(design)
+    except PdwError:
+        report = ClearanceReport(rows=())   # no gait to move the parts: the rows fail
+    return [envelope.Criterion(c.name, c.value, c.limit, c.passed, c.detail,
+                               envelope.Gate.ASSEMBLY)
+            for c in clearance_criteria(report, design.bom.targets)]
+
+
 def robust_gate_criterion(design: Design, bom_dir: Path, out_dir: Path, executor
                           ) -> envelope.Criterion:
     """The gate's probability-of-walking row: the default ``pdw robust`` result of the
@@ -270,6 +284,7 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
             raise PdwError(str(e)) from None
     if not getattr(args, "only", None):
         report.criteria.append(assembly_criterion(design))
+        report.criteria += clearance_rows(design)
     return report
 
 

@@ -17,7 +17,10 @@ import json
 import sys
 from pathlib import Path
 
+from pipeline.assembly.clearance import design_clearances
 from pipeline.assembly.interference import INTERFERENCE_VOLUME_MM3, interference_report
+from pipeline.assembly.motion import required_inclines_deg
+from pipeline.assembly.scene import MID_SWING_PHASE, SCENE_STANCE, assembly_glb
 from pipeline.cli.args import add_bom, add_no_check, add_out, number
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
                                map_options, run_gate)
@@ -113,8 +116,37 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,
 
 
 def assembly_inputs(design: Design) -> AssemblyInputs:
-    """The assembly section: the assembled robot's model and its check tables."""
-    return AssemblyInputs(tables=interference_tables(design))
+    """The assembly section: the assembled robot at its gait (the release's
+    ``assembly.glb``) and its check tables."""
+    incline = required_inclines_deg(design.bom.targets)[0]
+    try:
+        glb = assembly_glb(design)
+        tables = interference_tables(design) + clearance_tables(design)
+    except PdwError as e:           # no gait to pose the robot on
+        glb, tables = NotAvailable(str(e)), interference_tables(design)
+    return AssemblyInputs(glb=glb, pose=f"{incline:g} deg incline, {SCENE_STANCE} leg in "
+                                        f"stance, phase {MID_SWING_PHASE:g} of the step",
+                          tables=tables)
+
+
+def clearance_tables(design: Design) -> tuple[ReportTable, ...]:
+    """The report's gait-clearance table (:func:`design_clearances`)."""
+    r = design_clearances(design)
+    rows = tuple({"incline deg": row.incline_deg,
+                  "legs mm": row.leg.distance_mm,
+                  "closest parts": f"{row.leg.inner_part} / {row.leg.outer_part}",
+                  "at phase": f"{row.leg.stance} stance, {row.leg.phase:.3f}",
+                  "swing foot mm": row.foot.clearance_mm,
+                  "planar foot circle mm": row.foot.planar_mm,
+                  "foot at phase": f"{row.foot.swing} swing, {row.foot.phase:.3f}"}
+                 for row in r.rows)
+    return (ReportTable("clearance", "Clearance along the gait (3D, the parts as placed)",
+                        ("incline deg", "legs mm", "closest parts", "at phase",
+                         "swing foot mm", "planar foot circle mm", "foot at phase"), rows,
+                        f"legs: the least distance between an inner-leg and an outer-leg "
+                        f"part, {r.leg_samples} samples per step refined; swing foot: the "
+                        f"lowest point of the swing shank's solids above the slope, "
+                        f"{r.foot_samples} samples per step refined"),)
 
 
 def interference_tables(design: Design) -> tuple[ReportTable, ...]:
