@@ -3,6 +3,18 @@
 # generator's params dataclass (mm / rad / enum values); omitted fields keep the
 # generator's defaults (= the thesis robot's part). `print` names a profile below or is an
 # inline mapping. weighed_mass_g: null until the part is weighed.
+#
+# `printer`: what `pdw print` checks the parts against and lays out the 3MF plates for
+# (bed_mm: x, y, z of the build volume; margin_mm: kept clear along each bed edge, default 5;
+# print_speed_mm_s: a rough mean extrusion speed, used for the rough print time only).
+# Omitted: a generic 220 x 220 x 250 mm bed printer with a 0.4 mm nozzle.
+printer:
+  name: generic 220 x 220 x 250 mm bed (0.4 mm nozzle)
+  bed_mm: [220, 220, 250]
+  nozzle_mm: 0.4
+  filament_diameter_mm: 1.75
+  print_speed_mm_s: 60
+
 print_profiles:
   petg_structural:      # joint pieces and feet: carry the fall load (peaks ~1-12 MPa, Table 4-1)
     perimeters: 3

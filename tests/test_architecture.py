@@ -35,6 +35,7 @@ STAGE_RANK = {
     "stability": 5,
     "strength": 5,
     "sim3d": 5,
+    "fabrication": 5,
     "report": 6,
     "cli": 7,
 }

@@ -18,7 +18,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import pipeline.cli as cli
-from pipeline.cli import gait, maps, parts, report, robust, sim3d, stress
+from pipeline.cli import fabrication, gait, maps, parts, report, robust, sim3d, stress
 from pipeline.core.errors import PdwError
 from pipeline.sim3d import mjcf
 from pipeline.strength import fea
@@ -33,7 +33,7 @@ COMMAND_FUNCTIONS = [
     (gait, "run_gait"), (gait, "run_simulate"), (stress, "run_fea"), (stress, "run_stress"),
     (maps, "cmd_maps"), (maps, "cmd_check"), (maps, "cmd_tune"), (robust, "cmd_robust"),
     (report, "cmd_report"), (sim3d, "cmd_mjcf"), (sim3d, "cmd_ramp"),
-    (sim3d, "cmd_compare3d"),
+    (sim3d, "cmd_compare3d"), (fabrication, "cmd_print"),
 ]
 
 
@@ -154,7 +154,7 @@ def test_sweep_needs_a_step_leading_from_from_to_to_and_a_bounded_count(
 
 def test_missing_files_and_folders_are_refused_at_argparse(unreachable, tmp_path, capsys):
     nope = tmp_path / "nope"
-    for argv in (["parts", "--bom", nope], ["check", "--bom", nope],
+    for argv in (["parts", "--bom", nope], ["check", "--bom", nope], ["print", "--bom", nope],
                  ["gait", "--model", "kneed", "--slope-deg", "-3", "--params", nope],
                  ["gait", "--model", "kneed", "--slope-deg", "-3", "--bom", nope],
                  ["robust", "--tolerances", nope], ["inertia", nope, "--density", "1000"],

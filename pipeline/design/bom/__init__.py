@@ -20,18 +20,19 @@ Pa, rad), converted once at load.
 from pipeline.design.bom.assembly import rotation_from_axis, rotation_from_euler_deg
 from pipeline.design.bom.bought import FROM_DENSITY
 from pipeline.design.bom.load import BOM_FILES, load_bom
-from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, Bom, BoughtPart,
-                                       BoxPrimitive, CylinderPrimitive, FootGeometry,
+from pipeline.design.bom.types import (DEFAULT_PRINTER, IDENTITY, SHANKS, Adjustable, Bom,
+                                       BoughtPart, BoxPrimitive, CylinderPrimitive, FootGeometry,
                                        InclineAxis, KneeStop, MassSource, Mat3, Material,
                                        ParameterTarget, PartKind, Placement, PointPrimitive,
-                                       Primitive, PrimitiveKind, PrintedPart, PrintSettings,
-                                       Segment, SegmentName, Targets, TubePrimitive, Vec3)
+                                       Primitive, PrimitiveKind, PrintedPart, Printer,
+                                       PrintSettings, Segment, SegmentName, Targets,
+                                       TubePrimitive, Vec3)
 
 __all__ = [
     "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
-    "FROM_DENSITY", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "MassSource",
-    "Mat3", "Material", "ParameterTarget", "PartKind", "Placement", "PointPrimitive",
-    "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart", "SHANKS", "Segment",
+    "DEFAULT_PRINTER", "FROM_DENSITY", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop",
+    "MassSource", "Mat3", "Material", "ParameterTarget", "PartKind", "Placement", "PointPrimitive",
+    "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart", "Printer", "SHANKS", "Segment",
     "SegmentName", "Targets", "TubePrimitive", "Vec3", "load_bom", "rotation_from_axis",
     "rotation_from_euler_deg",
 ]

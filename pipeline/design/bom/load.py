@@ -14,9 +14,9 @@ from pipeline.design.bom.assembly import load_assembly
 from pipeline.design.bom.bought import load_bought
 from pipeline.design.bom.checks import check_feet, check_quantities, check_unique_names
 from pipeline.design.bom.materials import load_materials
-from pipeline.design.bom.printed import load_printed
+from pipeline.design.bom.printed import load_printed, load_printer
 from pipeline.design.bom.targets import load_targets
-from pipeline.design.bom.types import Bom
+from pipeline.design.bom.types import DEFAULT_PRINTER, Bom
 
 BOM_FILES = ("materials.yaml", "bought.yaml", "printed.yaml", "assembly.yaml", "targets.yaml")
 # The files whose names each file refers to: when one of them cannot be read at all (not
@@ -79,9 +79,11 @@ def load_bom(bom_dir: Path | str, generators: Mapping[str, Any] = GENERATORS) ->
     if not bought_src.problems and "bought.yaml" not in skipped:
         bought, bought_names = load_bought(bought_src, materials, declared_materials)
     printed, printed_names = {}, _entry_names(printed_src, "parts")
+    printer = DEFAULT_PRINTER
     if not printed_src.problems and "printed.yaml" not in skipped:
+        printer = load_printer(printed_src)
         printed, printed_names = load_printed(printed_src, materials, declared_materials,
-                                              generators)
+                                              generators, printer)
     check_unique_names(bought_names, printed_names, printed_src)
     segments, knee, counts, skip = {}, None, {}, None
     placed_lines: dict[str, list[int]] = {}
@@ -102,7 +104,7 @@ def load_bom(bom_dir: Path | str, generators: Mapping[str, Any] = GENERATORS) ->
                printed=MappingProxyType(printed), segments=MappingProxyType(segments),
                knee_stop=knee, targets=targets,
                source_files=tuple(bom_dir / n for n in BOM_FILES), hash=digest.hexdigest(),
-               sources=MappingProxyType(srcs))
+               sources=MappingProxyType(srcs), printer=printer or DEFAULT_PRINTER)
 
 
 __all__ = ["BOM_FILES", "load_bom"]

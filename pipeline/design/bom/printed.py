@@ -1,6 +1,6 @@
-"""``printed.yaml``: the print profiles and the printed parts, each made by a generator of
-``parts.registry`` from its params dataclass (mm, as the generators build; print
-settings in mm in the file, m here)."""
+"""``printed.yaml``: the printer, the print profiles and the printed parts, each made by a
+generator of ``parts.registry`` from its params dataclass (mm, as the generators build; print
+settings and the printer in mm in the file, m here)."""
 
 from __future__ import annotations
 
@@ -15,8 +15,18 @@ from pipeline.core.units import GRAM_KG, MM
 from pipeline.core.validate import YamlMap, did_you_mean, is_number, top_mapping
 from pipeline.core.yamlsrc import YamlSource
 from pipeline.design.bom.materials import material_ref
-from pipeline.design.bom.types import Material, PrintedPart, PrintSettings
+from pipeline.design.bom.types import (DEFAULT_PRINTER, Material, PrintedPart, Printer,
+                                       PrintSettings)
 
+TOP_KEYS = ("printer", "print_profiles", "parts")
+PRINTER_KEYS = ("name", "bed_mm", "nozzle_mm", "filament_diameter_mm", "print_speed_mm_s",
+                "margin_mm")
+# Upper bounds of the printer's numbers: beyond them the value is a unit slip, not a printer.
+PRINTER_LIMITS_MM = {"nozzle_mm": 2.0, "filament_diameter_mm": 5.0, "margin_mm": 100.0}
+PRINT_SPEED_MAX_MM_S = 1000.0
+# A print profile's line width must lie within these multiples of the printer's nozzle
+# diameter (our choice: narrower lines under-extrude, wider ones do not bond reliably).
+LINE_WIDTH_PER_NOZZLE = (0.75, 2.0)
 PROFILE_KEYS = ("perimeters", "line_width_mm", "layer_height_mm", "top_layers", "bottom_layers",
                 "infill_fraction")
 PRINTED_KEYS = ("description", "generator", "params", "material", "print", "quantity",
@@ -26,8 +36,11 @@ DIMENSION_WORDS = ("diameter", "radius", "length", "width", "thickness", "height
                    "depth", "size")
 
 
-def load_profile(src: YamlSource, path: tuple, body: Any) -> PrintSettings | None:
-    """Print settings from a profile mapping (of ``print_profiles`` or inline)."""
+def load_profile(src: YamlSource, path: tuple, body: Any,
+                 nozzle_m: float | None = None) -> PrintSettings | None:
+    """Print settings from a profile mapping (of ``print_profiles`` or inline); with
+    ``nozzle_m`` (the printer's nozzle [m]) the line width must lie within
+    :data:`LINE_WIDTH_PER_NOZZLE` times it."""
     m = YamlMap(src, path, body, PROFILE_KEYS, what="a print-settings mapping")
     if not m.ok:
         return None
@@ -43,11 +56,54 @@ def load_profile(src: YamlSource, path: tuple, body: Any) -> PrintSettings | Non
         m.reject("layer_height_mm", vals["layer_height_mm"],
                  f"must not exceed line_width_mm = {vals['line_width_mm']}")
         return None
+    if nozzle_m is not None:
+        lo, hi = (k * nozzle_m / MM for k in LINE_WIDTH_PER_NOZZLE)
+        if not lo - 1e-9 <= vals["line_width_mm"] <= hi + 1e-9:
+            m.reject("line_width_mm", vals["line_width_mm"],
+                     f"must lie in [{lo:g}, {hi:g}] mm, {LINE_WIDTH_PER_NOZZLE[0]:g} to "
+                     f"{LINE_WIDTH_PER_NOZZLE[1]:g} times the printer's {nozzle_m / MM:g} mm "
+                     "nozzle (printer.nozzle_mm)")
+            return None
     return PrintSettings(perimeters=vals["perimeters"],
                          line_width_m=vals["line_width_mm"] * MM,
                          layer_height_m=vals["layer_height_mm"] * MM,
                          top_layers=vals["top_layers"], bottom_layers=vals["bottom_layers"],
                          infill_fraction=vals["infill_fraction"])
+
+
+def load_printer(src: YamlSource) -> Printer | None:
+    """The ``printer:`` mapping of printed.yaml as a :class:`Printer` (SI), the
+    :data:`DEFAULT_PRINTER` when the file has none, None (after reporting) when it is bad.
+
+    Keys: ``name`` (text), ``bed_mm`` (x, y, z, each > 0), ``nozzle_mm``,
+    ``filament_diameter_mm``, ``print_speed_mm_s`` (each > 0) and the optional ``margin_mm``
+    (>= 0, the strip kept clear along each bed edge; default 5 mm).
+    """
+    data = src.data
+    if not isinstance(data, dict) or "printer" not in data:
+        return DEFAULT_PRINTER
+    m = YamlMap(src, ("printer",), data["printer"], PRINTER_KEYS, what="a printer mapping")
+    if not m.ok:
+        return None
+    vals = dict(
+        name=m.text("name"),
+        bed=m.vector("bed_mm", 3, positive=True),
+        nozzle=m.number("nozzle_mm", positive=True, hi=PRINTER_LIMITS_MM["nozzle_mm"]),
+        filament=m.number("filament_diameter_mm", positive=True,
+                          hi=PRINTER_LIMITS_MM["filament_diameter_mm"]),
+        speed=m.number("print_speed_mm_s", positive=True, hi=PRINT_SPEED_MAX_MM_S),
+        margin=m.number("margin_mm", required=False, default=DEFAULT_PRINTER.margin_m / MM,
+                        nonneg=True, hi=PRINTER_LIMITS_MM["margin_mm"]))
+    if any(v is None for v in vals.values()):
+        return None
+    bed, margin = vals["bed"], vals["margin"]
+    if 2 * margin >= min(bed[0], bed[1]):
+        m.reject("margin_mm", margin, f"twice the margin must be less than the bed's x and y, "
+                                      f"{bed[0]:g} x {bed[1]:g} mm")
+        return None
+    return Printer(name=vals["name"], bed_m=tuple(b * MM for b in bed),
+                   nozzle_m=vals["nozzle"] * MM, filament_diameter_m=vals["filament"] * MM,
+                   print_speed_m_s=vals["speed"] * MM, margin_m=margin * MM)
 
 
 def _field_types(params_type: type) -> dict[str, Any]:
@@ -133,14 +189,17 @@ def load_params(src: YamlSource, path: tuple, body: Any, gen_name: str, generato
 
 
 def load_printed(src: YamlSource, materials: dict[str, Material], declared_materials: set[str],
-                 generators: Mapping[str, Any]) -> tuple[dict[str, PrintedPart], set[str]]:
+                 generators: Mapping[str, Any], printer: Printer | None = DEFAULT_PRINTER
+                 ) -> tuple[dict[str, PrintedPart], set[str]]:
     """(the valid printed parts by name, every name listed); ``generators``: name →
-    ``parts.registry.Generator``."""
-    top = top_mapping(src, ("print_profiles", "parts"))
+    ``parts.registry.Generator``; ``printer``: the line widths are checked against its
+    nozzle (None: not checked, the printer declaration being bad)."""
+    nozzle_m = None if printer is None else printer.nozzle_m
+    top = top_mapping(src, TOP_KEYS)
     profiles: dict[str, PrintSettings] = {}
     profile_entries = top.entries("print_profiles", "print profile")
     for name, body in profile_entries.items():
-        ps = load_profile(src, ("print_profiles", name), body)
+        ps = load_profile(src, ("print_profiles", name), body, nozzle_m)
         if ps is not None:
             profiles[name] = ps
     gen_names = tuple(sorted(generators))
@@ -178,7 +237,7 @@ def load_printed(src: YamlSource, materials: dict[str, Material], declared_mater
                              + ", ".join(sorted(profile_entries)) + ")"
                              + did_you_mean(pv, profile_entries) + " or be a mapping")
             else:
-                settings = load_profile(src, m.sub("print"), pv)
+                settings = load_profile(src, m.sub("print"), pv, nozzle_m)
         if quantity is not None and spare is not None and spare > quantity:
             m.reject("spare", spare, f"must be <= quantity = {quantity}")
             spare = None
@@ -194,5 +253,6 @@ def load_printed(src: YamlSource, materials: dict[str, Material], declared_mater
     return out, set(entries)
 
 
-__all__ = ["DIMENSION_WORDS", "PRINTED_KEYS", "PROFILE_KEYS", "load_params", "load_printed",
-           "load_profile"]
+__all__ = ["DIMENSION_WORDS", "LINE_WIDTH_PER_NOZZLE", "PRINTED_KEYS", "PRINTER_KEYS",
+           "PRINTER_LIMITS_MM", "PRINT_SPEED_MAX_MM_S", "PROFILE_KEYS", "TOP_KEYS", "load_params",
+           "load_printed", "load_printer", "load_profile"]

@@ -208,6 +208,45 @@ class PrintedPart:
     print_profile: str = ""  # the print profile's name, "<part>:inline" for an inline mapping
 
 
+@dataclass(frozen=True)
+class Printer:
+    """The FDM printer the parts are printed on (``printer:`` of printed.yaml), SI units.
+
+    ``bed_m``: the build volume (x, y, z) [m], z up = the parts' print direction;
+    ``nozzle_m``: the nozzle diameter; ``filament_diameter_m``: the filament's diameter;
+    ``print_speed_m_s``: a rough mean extrusion speed, for the rough print time only;
+    ``margin_m``: the strip kept clear along each bed edge (skirt, brim, clips) [m].
+    """
+
+    name: str
+    bed_m: Vec3
+    nozzle_m: float
+    filament_diameter_m: float
+    print_speed_m_s: float
+    margin_m: float = 0.005
+
+    def __post_init__(self) -> None:
+        if not (len(self.bed_m) == 3 and all(b > 0 for b in self.bed_m)):
+            raise ValueError(f"bed_m must be three lengths > 0, got {self.bed_m}")
+        if min(self.nozzle_m, self.filament_diameter_m, self.print_speed_m_s) <= 0:
+            raise ValueError("nozzle_m, filament_diameter_m and print_speed_m_s must be > 0")
+        if not (0 <= 2 * self.margin_m < min(self.bed_m[0], self.bed_m[1])):
+            raise ValueError(f"margin_m {self.margin_m} leaves no room on the bed {self.bed_m}")
+
+    @property
+    def usable_m(self) -> Vec3:
+        """The build volume less the margin along each bed edge (x, y, z) [m]."""
+        return (self.bed_m[0] - 2 * self.margin_m, self.bed_m[1] - 2 * self.margin_m,
+                self.bed_m[2])
+
+
+# A common 220 x 220 x 250 mm bed printer with a 0.4 mm nozzle and 1.75 mm filament: the
+# printer of a printed.yaml without a ``printer:`` declaration.
+DEFAULT_PRINTER = Printer(name="generic 220 x 220 x 250 mm bed", bed_m=(0.220, 0.220, 0.250),
+                          nozzle_m=0.4e-3, filament_diameter_m=1.75e-3, print_speed_m_s=0.060,
+                          margin_m=0.005)
+
+
 # --------------------------------------------------------------------------- assembly
 @dataclass(frozen=True)
 class Adjustable:
@@ -377,6 +416,8 @@ class Bom:
     # the parsed files by name (``"printed.yaml"``), for messages about a value found
     # wrong after loading (a part that cannot be built, a weighed mass far from its model)
     sources: Mapping[str, YamlSource] = field(default_factory=lambda: MappingProxyType({}))
+    # the printer of printed.yaml's ``printer:`` (DEFAULT_PRINTER when not declared)
+    printer: Printer = DEFAULT_PRINTER
 
     def problem_at(self, file_name: str, path: tuple, message: str, *,
                    value_line: bool = False) -> str:
@@ -403,8 +444,9 @@ class Bom:
 
 
 __all__ = [
-    "Adjustable", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive", "FootGeometry",
-    "IDENTITY", "InclineAxis", "KneeStop", "Mat3", "MassSource", "Material", "ParameterTarget",
-    "PartKind", "Placement", "PointPrimitive", "Primitive", "PrimitiveKind", "PrintSettings",
-    "PrintedPart", "SHANKS", "Segment", "SegmentName", "Targets", "TubePrimitive", "Vec3",
+    "Adjustable", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive", "DEFAULT_PRINTER",
+    "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "Mat3", "MassSource", "Material",
+    "ParameterTarget", "PartKind", "Placement", "PointPrimitive", "Primitive", "PrimitiveKind",
+    "PrintSettings", "PrintedPart", "Printer", "SHANKS", "Segment", "SegmentName", "Targets",
+    "TubePrimitive", "Vec3",
 ]
