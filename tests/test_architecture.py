@@ -36,6 +36,7 @@ STAGE_RANK = {
     "strength": 5,
     "sim3d": 5,
     "assembly": 5,
+    "fabrication": 5,
     "report": 6,
     "cli": 7,
 }
