@@ -31,6 +31,7 @@ from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_
 from pipeline.assembly.clearance import (ClearanceReport, clearance_criteria,
                                          design_clearances)
 from pipeline.assembly.interference import interference_report
+from pipeline.fabrication.printability import design_printability, not_fitting
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
 from pipeline.core.cache import digest, library_versions, sources_sha256
@@ -173,6 +174,21 @@ def assembly_criterion(design: Design) -> envelope.Criterion:
                               envelope.Gate.ASSEMBLY)
 
 
+BED_CRITERION = "parts fit the print bed"
+
+
+def bed_criterion(design: Design) -> envelope.Criterion:
+    """The gate's print-bed row: every printed part fits the declared printer's bed (turned
+    90 deg about z if need be; :func:`pipeline.fabrication.printability.printability`)."""
+    results = design_printability(design)
+    bad = not_fitting(results)
+    bed = design.bom.printer
+    limit = " x ".join(f"{1e3 * b:g}" for b in bed.bed_m) + " mm"
+    return envelope.Criterion(BED_CRITERION, f"{len(results) - len(bad)}/{len(results)} parts",
+                              limit, not bad, ", ".join(bad) if bad else bed.name,
+                              envelope.Gate.ASSEMBLY)
+
+
 def clearance_rows(design: Design) -> list[envelope.Criterion]:
     """The gate's leg and swing-foot clearance rows along the design's gait
     (:func:`pipeline.assembly.clearance.clearance_criteria`, thresholds of targets.yaml)."""
@@ -285,6 +301,7 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     if not getattr(args, "only", None):
         report.criteria.append(assembly_criterion(design))
         report.criteria += clearance_rows(design)
+        report.criteria.append(bed_criterion(design))
     return report
 
 

@@ -31,6 +31,8 @@ from pipeline.cli.args import (add_bom, add_json, add_no_check, add_out, existin
 from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
 from pipeline.cli.report import report_arguments, report_design, stored_form
 from pipeline.assembly.scene import assembly_glb
+from pipeline.fabrication.printability import design_printability, not_fitting
+from pipeline.fabrication.threemf import THREEMF_DIR, threemf_files
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import GeometryError, PdwError
 from pipeline.design.build import (CANDIDATE_DIR, MASSPROPS_FILE, Design, compute, release,
@@ -113,7 +115,7 @@ def cmd_parts(args) -> int:
 
 # the folders of the release made by the later stages, owned completely (a file no longer
 # produced there is removed with the release)
-RELEASE_OWNS = (urdf.URDF_DIR,)
+RELEASE_OWNS = (urdf.URDF_DIR, THREEMF_DIR)
 ASSEMBLY_GLB = "assembly.glb"
 
 
@@ -121,10 +123,15 @@ def release_files(design: Design) -> dict[str, bytes]:
     """The files of the release beyond the design's own (:attr:`Design.files`): the robot
     descriptions: the MuJoCo model ``walker.xml`` (``pdw mjcf``'s, on its default slope) and
     ``urdf/`` (the URDF and the visual meshes the two share); the assembled robot at a
-    phase of its gait, ``assembly.glb`` (:func:`pipeline.assembly.scene.assembly_glb`)."""
+    phase of its gait, ``assembly.glb`` (:func:`pipeline.assembly.scene.assembly_glb`); the
+    slicer projects ``print/<profile>.3mf`` with the BOM's print settings per object (none
+    when a part does not fit the bed: the gate's bed row fails then)."""
     meshes = body_meshes(design)
-    return {**mjcf.mjcf_files(design, meshes=meshes), **urdf_files(design, meshes),
-            ASSEMBLY_GLB: assembly_glb(design)}
+    files = {**mjcf.mjcf_files(design, meshes=meshes), **urdf_files(design, meshes),
+             ASSEMBLY_GLB: assembly_glb(design)}
+    if not not_fitting(design_printability(design)):
+        files.update(threemf_files(design))
+    return files
 
 
 def _release(design: Design, gate: CheckReport | None, args) -> int:

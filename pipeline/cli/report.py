@@ -21,6 +21,7 @@ from pipeline.assembly.clearance import design_clearances
 from pipeline.assembly.interference import INTERFERENCE_VOLUME_MM3, interference_report
 from pipeline.assembly.motion import required_inclines_deg
 from pipeline.assembly.scene import MID_SWING_PHASE, SCENE_STANCE, assembly_glb
+from pipeline.fabrication.printability import design_printability
 from pipeline.cli.args import add_bom, add_no_check, add_out, number
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
                                map_options, run_gate)
@@ -124,9 +125,34 @@ def assembly_inputs(design: Design) -> AssemblyInputs:
         tables = interference_tables(design) + clearance_tables(design)
     except PdwError as e:           # no gait to pose the robot on
         glb, tables = NotAvailable(str(e)), interference_tables(design)
+    tables += printability_tables(design)
     return AssemblyInputs(glb=glb, pose=f"{incline:g} deg incline, {SCENE_STANCE} leg in "
                                         f"stance, phase {MID_SWING_PHASE:g} of the step",
                           tables=tables)
+
+
+def printability_tables(design: Design) -> tuple[ReportTable, ...]:
+    """The report's printability table (:func:`design_printability`, ``pdw print``)."""
+    rows = []
+    for name, r in sorted(design_printability(design).items()):
+        w = r.walls
+        rows.append({"part": name, "profile": r.profile, "copies": r.quantity,
+                     "fits bed": r.fits, "overhang mm^2": round(r.overhang_mm2, 1),
+                     "thinnest wall mm": None if w.thinnest_mm is None else
+                     round(w.thinnest_mm, 2),
+                     "thin walls": len(w.thin),
+                     "filament g": round(1e3 * r.total.mass_kg, 1),
+                     "filament m": round(r.total.length_m, 2),
+                     "rough time h": round(r.total.rough_time_s / 3600.0, 2)})
+    p = design.bom.printer
+    note = (f"{p.name}; overhang: area steeper than 45 deg from vertical, off the bed (needs "
+            "support); thin: below two line widths (sides) or one layer (skins); time: rough "
+            "(extruded volume / line width x layer height x speed; a slicer's estimate is "
+            "longer); the slicer projects are generated/print/*.3mf")
+    return (ReportTable("printability", "Printability of the printed parts",
+                        ("part", "profile", "copies", "fits bed", "overhang mm^2",
+                         "thinnest wall mm", "thin walls", "filament g", "filament m",
+                         "rough time h"), tuple(rows), note),)
 
 
 def clearance_tables(design: Design) -> tuple[ReportTable, ...]:

@@ -35,6 +35,8 @@ package, which the project does not pin, and the parts have a few thousand trian
 
 from __future__ import annotations
 
+import functools
+
 import enum
 import io
 import math
@@ -361,6 +363,13 @@ def part_printability(name: str, mesh: trimesh.Trimesh, settings: PrintSettings,
                             overhang_mm2=overhang_area_mm2(mesh),
                             walls=wall_thickness(mesh, settings),
                             filament=filament_use(mass_kg, density_kg_m3, printer, settings))
+
+
+@functools.lru_cache(maxsize=4)
+def design_printability(design: Design) -> dict[str, PartPrintability]:
+    """:func:`printability` kept for the last few designs (the gate and the report of one
+    run share it; a Design is immutable). Do not mutate the result."""
+    return printability(design)
 
 
 def printability(design: Design) -> dict[str, PartPrintability]:
