@@ -114,7 +114,7 @@ def test_a_label_used_twice_in_a_segment_is_an_error(tmp_path):
 
 
 def _assembly_json(bom_dir: Path, capsys) -> tuple[int, dict]:
-    rc = main(["assembly", "--bom", str(bom_dir), "--json"])
+    rc = main(["assembly", "--bom", str(bom_dir), "--json", "--no-clearance"])
     return rc, json.loads(capsys.readouterr().out)
 
 

@@ -1,11 +1,14 @@
 """``pdw assembly``: the assembled robot's interference and declared fits.
 
-    pdw assembly [--bom DIR] [--json]
+    pdw assembly [--bom DIR] [--json] [--no-clearance]
 
 Every printed part (its generated mesh) and every bought part (its BOM primitive) placed as
 ``bom/assembly.yaml`` says, the robot at its zero pose: each pair of solids that intersects
-is listed with its volume, each declared fit with its measured clearance. Exit 1 when an
-undeclared pair intersects or a fit is outside its band, naming them.
+is listed with its volume, each declared fit with its measured clearance. Then the parts
+move along the design's gait at every required incline: the least distance between the
+inner and outer legs' parts and the swing foot's height above the slope, against the
+thresholds of ``bom/targets.yaml``. Exit 1 when an undeclared pair intersects, a fit is
+outside its band or a clearance is below its threshold, naming them.
 """
 
 from __future__ import annotations
@@ -15,7 +18,9 @@ import sys
 
 from pipeline.assembly.interference import (INTERFERENCE_VOLUME_MM3, interference_report,
                                             report_document)
+from pipeline.assembly.clearance import clearance_criteria, design_clearances
 from pipeline.cli.args import add_bom, add_json
+from pipeline.core.errors import PdwError
 from pipeline.design.build import compute
 
 
@@ -27,14 +32,27 @@ def register(sub) -> None:
                                    "its band.")
     add_bom(p)
     add_json(p, help="print the JSON document (volumes mm^3, clearances mm)")
+    p.add_argument("--no-clearance", action="store_true",
+                   help="only the interference at the zero pose (no gait, no clearances)")
     p.set_defaults(func=cmd_assembly)
 
 
 def cmd_assembly(args) -> int:
     design = compute(args.bom)
     r = interference_report(design)
+    clearance, rows = None, []
+    if not args.no_clearance:
+        try:
+            clearance = design_clearances(design)
+        except PdwError as e:
+            raise PdwError(f"{e}: the parts cannot be moved along the gait (--no-clearance "
+                           "checks the interference alone)") from None
+        rows = clearance_criteria(clearance, design.bom.targets)
     if args.json:
-        sys.stdout.write(json.dumps(report_document(r), indent=2, sort_keys=True) + "\n")
+        doc = report_document(r)
+        if clearance is not None:
+            doc["clearance"] = {**clearance.to_dict(), "criteria": [c.to_dict() for c in rows]}
+        sys.stdout.write(json.dumps(doc, indent=2, sort_keys=True) + "\n")
     else:
         print(f"{r.solids} placed solids, {r.pairs_checked} pairs with overlapping bounds "
               f"intersected; {len(r.point_masses)} point-mass line(s) have no solid")
@@ -48,13 +66,27 @@ def cmd_assembly(args) -> int:
               f"{len(r.intersections)}")
         for x in r.intersections:
             print(f"  {x.volume_mm3:10.1f} mm^3  {x.a}  x  {x.b}")
-    if r.passed:
+        if clearance is not None:
+            print(f"\nclearance along the gait ({clearance.leg_samples} samples per step for "
+                  f"the legs, {clearance.foot_samples} for the swing foot, refined):")
+            for row in clearance.rows:
+                print(f"  {row.incline_deg:+.2f} deg: legs {row.leg.distance_mm:.2f} mm "
+                      f"({row.leg.inner_part} / {row.leg.outer_part}), swing foot "
+                      f"{row.foot.clearance_mm:.2f} mm above the slope")
+            for c in rows:
+                verdict = "info" if c.passed is None else ("ok" if c.passed else "FAIL")
+                print(f"  {verdict:4s} {c.name}: {c.value} (limit {c.limit})")
+    low = [c for c in rows if c.passed is False]
+    if r.passed and not low:
         if not args.json:
-            print("\nassembly: no interference")
+            print("\nassembly: no interference" + ("" if clearance is None else
+                                                   ", clearances above their limits"))
         return 0
-    failed = [f"{x.a} x {x.b}" for x in r.intersections] + \
-        [f"fit {f.inner} in {f.outer}" for f in r.failed_fits]
+    failed = ([f"{x.a} x {x.b}" for x in r.intersections]
+              + [f"fit {f.inner} in {f.outer}" for f in r.failed_fits]
+              + [f"{c.name} {c.value} (limit {c.limit})" for c in low])
     print(f"pdw assembly: {len(r.intersections)} undeclared intersection(s), "
-          f"{len(r.failed_fits)} fit(s) outside their band: {'; '.join(failed[:6])}"
-          + (" ..." if len(failed) > 6 else ""), file=sys.stderr)
+          f"{len(r.failed_fits)} fit(s) outside their band, {len(low)} clearance(s) below "
+          f"their limit: {'; '.join(failed[:6])}" + (" ..." if len(failed) > 6 else ""),
+          file=sys.stderr)
     return 1
