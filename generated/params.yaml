@@ -346,4 +346,4 @@ hip_com:
   - 0.0
   unit: m
   note: hip CoM in the hip frame; the planar model puts M on the hip axis
-bom_sha256: 37ae4df048e65841f0efa4981b7e79fb518c79f035d0794c9f359199d7bc07e6
+bom_sha256: b1bf9c0b13e6e24b6f35eb2c2bd8882e317c0fdbbf9906c6743affda6c18e56e

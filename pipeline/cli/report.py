@@ -179,7 +179,7 @@ def interference_tables(design: Design) -> tuple[ReportTable, ...]:
     """The report's interference and fit tables (:func:`interference_report`, zero pose)."""
     r = interference_report(design)
     fits = ReportTable(
-        "fits", "Declared fits (diametral clearance, mm; < 0 interference)",
+        "fits", "Declared fits (diametral clearance, mm; negative: an interference)",
         ("inner", "outer", "kind", "clearance mm", "band mm", "ok"),
         tuple({"inner": f.inner, "outer": f.outer, "kind": f.kind.value,
                "clearance mm": "no contact" if f.clearance_mm is None else f.clearance_mm,
