@@ -37,17 +37,28 @@ def to_trimesh(solid: m3d.Manifold) -> trimesh.Trimesh:
     return trimesh.Trimesh(vertices=v, faces=f, process=False)
 
 
-def stl_bytes(solid: m3d.Manifold) -> bytes:
-    """Binary STL of ``solid`` (mm): fixed 80-byte header, float32 facet normals and vertices."""
-    v, f = mesh_arrays(solid)
-    tri = v[f]                                        # (m, 3, 3)
+# one facet of a binary STL: its normal, three vertices (float32) and a uint16 attribute
+STL_FACET = np.dtype([("n", "<f4", (3,)), ("v", "<f4", (9,)), ("a", "<u2")])
+
+
+def triangles_stl_bytes(tri: np.ndarray, header: bytes = STL_HEADER) -> bytes:
+    """Binary STL of triangles, shape (m, 3, 3) [mm]: the fixed 80-byte ``header``, float32
+    unit facet normals (zero for a degenerate facet) and vertices."""
+    tri = np.asarray(tri, dtype=np.float64).reshape(-1, 3, 3)
     n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     norm = np.linalg.norm(n, axis=1, keepdims=True)
     n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
-    rec = np.zeros(len(f), dtype=[("n", "<f4", (3,)), ("v", "<f4", (9,)), ("a", "<u2")])
+    rec = np.zeros(len(tri), dtype=STL_FACET)
     rec["n"] = n
     rec["v"] = tri.reshape(-1, 9)
-    return STL_HEADER + struct.pack("<I", len(f)) + rec.tobytes()
+    return header.ljust(BINARY_HEADER_BYTES, b" ")[:BINARY_HEADER_BYTES] \
+        + struct.pack("<I", len(tri)) + rec.tobytes()
+
+
+def stl_bytes(solid: m3d.Manifold) -> bytes:
+    """Binary STL of ``solid`` (mm): fixed 80-byte header, float32 facet normals and vertices."""
+    v, f = mesh_arrays(solid)
+    return triangles_stl_bytes(v[f])
 
 
 def binary_stl_problem(data: bytes) -> str | None:

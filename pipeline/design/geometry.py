@@ -22,6 +22,7 @@ from typing import Mapping
 import manifold3d as m3d
 import numpy as np
 
+from parts.mesh import BINARY_HEADER_BYTES, BINARY_PREFIX_BYTES, STL_FACET
 from pipeline.core.errors import GeometryError
 from pipeline.design.bom import BoughtPart, PartKind, PrimitiveKind, SegmentName
 
@@ -84,11 +85,11 @@ def stl_solid_mm(stl: bytes, name: str) -> m3d.Manifold:
     GeometryError
         The STL is empty or not a closed manifold.
     """
-    count = struct.unpack_from("<I", stl, 80)[0] if len(stl) >= 84 else 0
+    count = (struct.unpack_from("<I", stl, BINARY_HEADER_BYTES)[0]
+             if len(stl) >= BINARY_PREFIX_BYTES else 0)
     if count == 0:
         raise GeometryError(f"part {name!r}: its mesh is empty")
-    rec = np.frombuffer(stl, dtype=[("n", "<f4", (3,)), ("v", "<f4", (9,)), ("a", "<u2")],
-                        count=count, offset=84)
+    rec = np.frombuffer(stl, dtype=STL_FACET, count=count, offset=BINARY_PREFIX_BYTES)
     corners = rec["v"].reshape(-1, 3)
     verts, index = np.unique(corners, axis=0, return_inverse=True)
     mesh = m3d.Mesh(vert_properties=np.ascontiguousarray(verts, dtype=np.float32),

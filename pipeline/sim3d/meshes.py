@@ -18,12 +18,11 @@ deterministic (fixed header, the solids in BOM order).
 from __future__ import annotations
 
 import enum
-import struct
 from typing import Mapping, Sequence
 
 import numpy as np
 
-from parts.mesh import mesh_arrays
+from parts.mesh import mesh_arrays, triangles_stl_bytes
 from pipeline.design.bom import SegmentName
 from pipeline.design.geometry import PlacedSolid, design_solids
 
@@ -90,15 +89,9 @@ def select(solids: Sequence[PlacedSolid], side: Side
 
 
 def stl_of_triangles(tri: np.ndarray) -> bytes:
-    """Binary STL of triangles (m, 3, 3) [mm]: fixed header, float32 unit facet normals."""
-    tri = np.asarray(tri, dtype=np.float64).reshape(-1, 3, 3)
-    n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    norm = np.linalg.norm(n, axis=1, keepdims=True)
-    n = np.divide(n, norm, out=np.zeros_like(n), where=norm > 0)
-    rec = np.zeros(len(tri), dtype=[("n", "<f4", (3,)), ("v", "<f4", (9,)), ("a", "<u2")])
-    rec["n"] = n
-    rec["v"] = tri.reshape(-1, 9)
-    return STL_HEADER + struct.pack("<I", len(tri)) + rec.tobytes()
+    """Binary STL of triangles (m, 3, 3) [mm] with this module's header
+    (:func:`parts.mesh.triangles_stl_bytes`)."""
+    return triangles_stl_bytes(tri, STL_HEADER)
 
 
 def body_parts(design) -> dict[str, list[PlacedSolid]]:
