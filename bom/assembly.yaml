@@ -33,6 +33,8 @@ fits:
   - {inner: inner_thigh/knee bearings, outer: inner_thigh/knee piece, kind: bearing_seat}
   - {inner: outer_shank/shank shaft, outer: outer_shank/knee hub, kind: line_to_line}
   - {inner: hip/hip shaft, outer: outer_thigh/hip bearings inner face, kind: line_to_line}
+  - {inner: outer_thigh/CF tube, outer: outer_thigh/CF ring A, kind: press}
+  - {inner: outer_thigh/CF tube, outer: outer_thigh/CF ring B, kind: press}
 
 segments:
   # ======================================================================= hip
@@ -48,14 +50,14 @@ segments:
         position_mm: [0, 0, 60]
         axis: [0, 0, 1]
         mirror_z: true
-        adjustable: {direction: [0, 0, 1], min_mm: 40, max_mm: 90}
+        adjustable: {direction: [0, 0, 1], min_mm: 49, max_mm: 62}
       - {part: bearing_mf126zz, label: hip-weight bearings, quantity: 2, position_mm: [0, 0, 60], mirror_z: true}
-      - {part: collar_6mm, label: hip-weight retaining collars, position_mm: [0, 0, 74], mirror_z: true}
+      - {part: collar_6mm, label: hip-weight retaining collars, position_mm: [0, 0, 82.8], mirror_z: true}
       - {part: collar_6mm, label: hip-shaft end collars, position_mm: [0, 0, 146], mirror_z: true}
       - {part: pulley_gt2_16t_6mm, label: hip belt pulleys, position_mm: [0, 0, 129], mirror_z: true}
       - {part: spacer_id6_l2, label: spacer outer hip piece / pulley, position_mm: [0, 0, 120], mirror_z: true}
       - {part: spacer_id6_l3p45, label: spacer inner hip piece / weight, position_mm: [0, 0, 30], mirror_z: true}
-      - {part: spacer_id6_l3p45, label: spacer weight / collar, position_mm: [0, 0, 66.55], mirror_z: true}
+      - {part: spacer_id6_l3p45, label: spacer weight / collar, position_mm: [0, 0, 75.35], mirror_z: true}
       - {part: spacer_id6_l11, label: centre spacer, position_mm: [0, 0, -5.5]}
 
   # ======================================================================= outer thighs
@@ -68,14 +70,14 @@ segments:
       # one bearing seated from each face of the hip piece (z 100 ... 120)
       - {part: bearing_mf126zz, label: hip bearings inner face, position_mm: [0, 0, 102], mirror_z: true}
       - {part: bearing_mf126zz, label: hip bearings outer face, position_mm: [0, 0, 118], mirror_z: true}
-      - {part: cf_tube_12p7x300, label: CF tube, position_mm: [0, -26, 0], axis: [0, 0, 1]}
-      - {part: clamp, label: CF clamp A, position_mm: [0, -26, 100], rotation_deg: [0, 0, 180], mirror_z: true}
-      - {part: clamp, label: CF clamp B, position_mm: [0, -26, 110], rotation_deg: [0, 0, 180], mirror_z: true}
-      - {part: clamping_ring, label: CF ring A, position_mm: [0, -26, 101], mirror_z: true}
-      - {part: clamping_ring, label: CF ring B, position_mm: [0, -26, 111], mirror_z: true}
-      - {part: screw_m3x14, label: clamp screws, quantity: 4, position_mm: [0, -36, 110], mirror_z: true}
-      - {part: nut_m3, label: clamp nuts, quantity: 4, position_mm: [0, -36, 110], mirror_z: true}
-      - {part: washer_m3, label: clamp washers, quantity: 4, position_mm: [0, -36, 110], mirror_z: true}
+      - {part: cf_tube_12p7x300, label: CF tube, position_mm: [0, -42, 0], axis: [0, 0, 1]}
+      - {part: clamp, label: CF clamp A, position_mm: [0, -42.3, 100], rotation_deg: [0, 0, 180], mirror_z: true}
+      - {part: clamp, label: CF clamp B, position_mm: [0, -42.3, 110], rotation_deg: [0, 0, 180], mirror_z: true}
+      - {part: clamping_ring, label: CF ring A, position_mm: [0, -42, 101], mirror_z: true}
+      - {part: clamping_ring, label: CF ring B, position_mm: [0, -42, 111], mirror_z: true}
+      - {part: screw_m3x14, label: clamp screws, quantity: 4, position_mm: [0, -49, 110], mirror_z: true}
+      - {part: nut_m3, label: clamp nuts, quantity: 4, position_mm: [0, -49, 110], mirror_z: true}
+      - {part: washer_m3, label: clamp washers, quantity: 4, position_mm: [0, -49, 110], mirror_z: true}
       - {part: shaft_6x200, label: rear thigh shaft, position_mm: [-20, 140, 110], axis: [0, 1, 0], mirror_z: true}
       - {part: shaft_6x200, label: front thigh shaft, position_mm: [20, 140, 110], axis: [0, 1, 0], mirror_z: true}
       - {part: hub_6mm, label: upper hub rear, position_mm: [-20, 62, 110], axis: [0, 1, 0], mirror_z: true}

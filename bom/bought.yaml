@@ -245,9 +245,10 @@ parts:
     mass_source: estimate
     source_note: >-
       tuning knob: sized so the robot totals 3.7 kg (thesis sections 3.6 and 4.10.2);
-      a steel disc 100/12 x 13.1 mm weighs 7850 x pi/4 x (100^2-12^2) x 13.1 mm3 = 0.796 kg
+      a steel disc 66/12 x 30.7 mm weighs 7850 x pi/4 x (66^2-12^2) x 30.7 mm3 = 0.797 kg
+      (Ø66: clear of the CF tube 42 mm from the hip axis at every thigh angle)
     material: steel
-    geometry: {kind: tube, outer_diameter_mm: 100, inner_diameter_mm: 12, length_mm: 13.1}
+    geometry: {kind: tube, outer_diameter_mm: 66, inner_diameter_mm: 12, length_mm: 30.7}
   thigh_mass:
     description: Thigh mass (appendix B item 38, inner leg) - steel block on the inner thigh shafts
     quantity: 2

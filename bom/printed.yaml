@@ -81,8 +81,9 @@ parts:
     description: Hip joint - thigh (outer legs), with the CF-tube seat
     generator: hip_joint_thigh
     # body lengths 58 + 54 leave 276 - 112 = 164 mm between the faces: a 200 mm shaft
-    # with 18 mm in each bore
-    params: {variant: outer, body_length_mm: 58.0}
+    # with 18 mm in each bore; the CF tube 42 mm above the hip axis (clear of the Ø66 hip
+    # weights over the whole swing), its TPU rings in a saddle under the two clamps
+    params: {variant: outer, body_length_mm: 58.0, cf_offset_y_mm: -42.0, cf_ring_diameter_mm: 16.7}
     material: petg
     print: petg_structural
     quantity: 2
@@ -90,7 +91,8 @@ parts:
   hip_joint_thigh_inner:
     description: Hip joint - thigh (inner leg pair, one piece, 4 shafts)
     generator: hip_joint_thigh
-    params: {variant: inner, body_length_mm: 58.0}
+    # the hip shaft's centre spacer (Ø10) lies in the passage between the two bearings
+    params: {variant: inner, body_length_mm: 58.0, passage_diameter_mm: 10.5}
     material: petg
     print: petg_structural
     quantity: 1
@@ -114,7 +116,9 @@ parts:
   clamp:
     description: Clamp of the carbon-fibre tube (in its TPU clamping ring) on the outer hip pieces
     generator: clamp
-    params: {}
+    # channel = ring + 0.1 mm, 0.3 mm off the mounting face: the cap is placed where it
+    # meets the ring, 0.3 mm from the saddle; the screws close that gap to squeeze the ring
+    params: {channel_diameter_mm: 16.8}
     material: petg
     print: petg_light
     quantity: 4
@@ -246,7 +250,7 @@ parts:
   clamping_ring:
     description: Clamping ring, TPU, around the carbon-fibre tube in each clamp
     generator: clamping_ring
-    params: {}
+    params: {grip_mm: 0.15}   # a press on the tube (bore 12.55): inside the press band
     material: tpu
     print: tpu_soft
     quantity: 4

@@ -22,19 +22,26 @@ class Cut:
 
 def hub_shaft_bore(index: int, x: float, y_face: float, z: float, into: int,
                    shaft_d: float, clearance: float, depth: float, bolt_circle: float,
-                   segments: int, screw_depth: float = fits.HUB_SCREW_DEPTH_MM) -> Cut:
+                   segments: int, screw_depth: float = fits.HUB_SCREW_DEPTH_MM,
+                   spot_face_d: float = 0.0) -> Cut:
     """Blind Ø(shaft+clearance) bore along y from the face y = y_face into the part.
 
     ``into`` = +1: the part lies at y > y_face; -1: at y < y_face. Around the bore, the 4 M3
     screw holes of a 6 mm shaft hub (bolt circle ``bolt_circle``, 45 deg pattern in x-z),
     ``screw_depth`` deep, each with an embedded M3 nut trap (inserted at a print pause) at its
-    bottom. Regions: shaft_bore_{index}, hub_screw_{index}_{j}, nut_trap_{index}_{j}.
+    bottom. ``spot_face_d`` > 0 adds a Ø``spot_face_d`` cutter just outside the face, on the
+    bore axis: it removes nothing from a straight bore, and once the cut is tilted (see
+    :func:`tilted_about_z`) it is the spot face square to the bore on which the hub's flange
+    seats. Regions: shaft_bore_{index}, hub_screw_{index}_{j}, nut_trap_{index}_{j}.
     """
     d = shaft_d + clearance
     # each cutter extends 1 mm out of the face so the mouth is clean (one solid: no slivers)
     y0 = y_face - 1.0 if into > 0 else y_face - depth
     cutters = [cylinder(d, depth + 1.0, "y", (x, y0, z), segments)]
     regs = [bore(f"shaft_bore_{index}", (x, y_face, z), (0, into, 0), d, depth, shaft_d)]
+    if spot_face_d > 0.0:
+        ys = y_face - 3.0 if into > 0 else y_face
+        cutters.append(cylinder(spot_face_d, 3.0, "y", (x, ys, z), segments))
     af, nt = nut_trap_af(fits.M3_NUT_AF_MM), nut_trap_t(fits.M3_NUT_T_MM)
     for j, (du, dv) in enumerate(hub_screw_offsets(bolt_circle)):
         sx, sz = x + du, z + dv
@@ -58,12 +65,13 @@ def hub_footprint_radius(bolt_circle: float) -> float:
 
 def bearing_seats(prefix: str, x: float, y: float, thickness: float, od: float, width: float,
                   shaft_d: float, segments: int, flange_d: float = 0.0,
-                  flange_t: float = 0.0) -> Cut:
+                  flange_t: float = 0.0, passage_d: float = 0.0, depth: float = 0.0) -> Cut:
     """Two bearing seats along z at (x, y): one from z = 0 and one from z = thickness, a shaft
     passage between them, and (if flange_d > 0) flange counterbores. Regions
     {prefix}.bearing_seat_0/1, {prefix}.shaft_passage, {prefix}.flange_seat_0/1."""
     sd = od + fits.BEARING_SEAT_ALLOWANCE_MM
-    pd = shaft_d + fits.SHAFT_PASSAGE_CLEARANCE_MM
+    pd = passage_d if passage_d > 0.0 else shaft_d + fits.SHAFT_PASSAGE_CLEARANCE_MM
+    width = depth if depth > 0.0 else width
     T = thickness
     cutters = [
         cylinder(sd, width + 1.0, "z", (x, y, -1.0), segments),

@@ -26,6 +26,8 @@ NUT_TRAP_CLEARANCE_MM = 0.2       # added to nut across-flats and thickness
 
 # 6 mm shaft hub (4 x M3 on a 16 mm bolt circle, pattern at 45 deg to the part axes: chosen)
 HUB_BOLT_CIRCLE_MM = 16.0
+HUB_OD_MM = 16.0                  # the hub's flange (bought.yaml hub_6mm)
+SPOT_FACE_ALLOWANCE_MM = 1.0      # spot face diameter = hub flange + this
 HUB_SCREW_DEPTH_MM = 10.0         # M3x10 screws into the printed part
 CF_TUBE_OD_MM = 12.7
 

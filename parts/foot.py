@@ -181,7 +181,9 @@ def _cross_y(p: FootParams) -> float:
 
 def _hub(p: FootParams):
     c = hub_shaft_bore(0, hub_x(p), deck_top_y(p), 0.5 * p.width_mm, +1, p.shaft_diameter_mm,
-                       p.shaft_clearance_mm, p.shaft_bore_depth_mm, p.hub_bolt_circle_mm, 64)
+                       p.shaft_clearance_mm, p.shaft_bore_depth_mm, p.hub_bolt_circle_mm, 64,
+                       spot_face_d=(fits.HUB_OD_MM + fits.SPOT_FACE_ALLOWANCE_MM
+                                    if p.shaft_tilt_deg else 0.0))
     return tilted_about_z(c, hub_x(p), deck_top_y(p), p.shaft_tilt_deg)
 
 

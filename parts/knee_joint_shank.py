@@ -87,6 +87,11 @@ def validate(p: KneeJointShankParams) -> None:
             NAME, "shaft_bore_depth_mm", p.shaft_bore_depth_mm, "shank bore runs into the knee bore")
 
 
+def _spot_face_d(p) -> float:
+    """Ø of the spot face square to a tilted bore (0: a straight bore needs none)."""
+    return fits.HUB_OD_MM + fits.SPOT_FACE_ALLOWANCE_MM if p.shaft_tilt_deg else 0.0
+
+
 def _cuts(p: KneeJointShankParams):
     """Hub bores, each tilted by shaft_tilt_deg about z through its mouth on the bottom face."""
     cuts = []
@@ -94,7 +99,7 @@ def _cuts(p: KneeJointShankParams):
                                         p.lateral_row_pitch_mm)):
         c = hub_shaft_bore(i, x, p.body_length_mm, z, -1, p.shaft_diameter_mm,
                            p.shaft_clearance_mm, p.shaft_bore_depth_mm,
-                           p.hub_bolt_circle_mm, p.segments)
+                           p.hub_bolt_circle_mm, p.segments, spot_face_d=_spot_face_d(p))
         cuts.append(tilted_about_z(c, x, p.body_length_mm, p.shaft_tilt_deg))
     return cuts
 
