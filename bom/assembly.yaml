@@ -33,6 +33,8 @@ fits:
   - {inner: inner_thigh/knee bearings, outer: inner_thigh/knee piece, kind: bearing_seat}
   - {inner: outer_shank/shank shaft, outer: outer_shank/knee hub, kind: line_to_line}
   - {inner: hip/hip shaft, outer: outer_thigh/hip bearings inner face, kind: line_to_line}
+  - {inner: inner_thigh/rear thigh shafts, outer: inner_thigh/thigh masses, kind: slip}
+  - {inner: inner_thigh/front thigh shafts, outer: inner_thigh/thigh masses, kind: slip}
   - {inner: outer_thigh/CF tube, outer: outer_thigh/CF ring A, kind: press}
   - {inner: outer_thigh/CF tube, outer: outer_thigh/CF ring B, kind: press}
 

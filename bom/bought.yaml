@@ -257,6 +257,12 @@ parts:
     source_note: >-
       tuning knob: the thesis overrides its mass properties; chosen so the inner thigh's
       mass matches the outer pair's (generated/params.yaml m_U); a steel block
-      40 x 23 x 8 mm weighs 7850 x 7360 mm3 = 58 g
+      50 x 16.8 x 10 mm with two Ø6.2 bores (slides on the two shafts of a row, 40 mm
+      apart) weighs 7850 x (8400 - 2 x 507) mm3 = 58 g
     material: steel
-    geometry: {kind: box, size_mm: [40, 23, 8]}
+    geometry:
+      kind: box
+      size_mm: [50, 16.8, 10]
+      bores:
+        - {axis: y, diameter_mm: 6.2, at_mm: [-20, 0, 0]}
+        - {axis: y, diameter_mm: 6.2, at_mm: [20, 0, 0]}

@@ -23,7 +23,7 @@ import manifold3d as m3d
 import numpy as np
 
 from pipeline.core.errors import GeometryError
-from pipeline.design.bom import BoughtPart, PartKind, PrimitiveKind, SegmentName
+from pipeline.design.bom import AXIS_ROTATION, BoughtPart, PartKind, PrimitiveKind, SegmentName
 
 # facets of a primitive's circle: fine enough that a 0.1 mm fit on a 6 mm shaft is
 # resolved (the chord error of a 3 mm radius over 96 facets is 1.6 µm)
@@ -118,7 +118,15 @@ def primitive_solid_mm(part: BoughtPart) -> m3d.Manifold | None:
         return (_cylinder(g.outer_diameter_m * M_TO_MM, length)
                 - _cylinder(g.inner_diameter_m * M_TO_MM, length + 1.0))
     if g.kind is PrimitiveKind.BOX:
-        return m3d.Manifold.cube(tuple(float(s) * M_TO_MM for s in g.size_m), True)
+        solid = m3d.Manifold.cube(tuple(float(s) * M_TO_MM for s in g.size_m), True)
+        for b in g.bores:
+            # cut longer than the box so no face of the two coincides
+            c = _cylinder(b.diameter_m * M_TO_MM, g.size_m[b.axis.index] * M_TO_MM + 1.0)
+            T = np.eye(4)
+            T[:3, :3] = AXIS_ROTATION[b.axis]
+            T[:3, 3] = np.asarray(b.at_m) * M_TO_MM
+            solid = solid - c.transform(np.ascontiguousarray(T[:3, :]))
+        return solid
     raise ValueError(f"{part.name}: unknown primitive kind {g.kind!r}")
 
 

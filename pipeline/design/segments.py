@@ -19,7 +19,7 @@ from typing import Mapping
 import numpy as np
 
 from pipeline.core.errors import ValidationError
-from pipeline.design.bom import Bom, BoughtPart, PartKind, PrimitiveKind, Segment, SegmentName
+from pipeline.design.bom import AXIS_ROTATION, Bom, BoughtPart, PartKind, PrimitiveKind, Segment, SegmentName
 from pipeline.design.massprops import MassProps, box, cylinder, point_mass, total, tube
 
 MIRROR_Z = np.diag([1.0, 1.0, -1.0])
@@ -68,7 +68,15 @@ def bought_props(part: BoughtPart) -> MassProps:
     if kind is PrimitiveKind.TUBE:
         return tube(m, g.outer_diameter_m, g.inner_diameter_m, g.length_m, frame)
     if kind is PrimitiveKind.BOX:
-        return box(m, g.size_m, frame)
+        if not g.bores:
+            return box(m, g.size_m, frame)
+        # uniform density over the box less its bores: the box's props minus each bore's
+        rho = m / g.volume_m3
+        props = box(rho * g.solid_volume_m3, g.size_m, frame)
+        for b in g.bores:
+            c = cylinder(rho * g.bore_volume_m3(b), b.diameter_m, g.size_m[b.axis.index], frame)
+            props = props - c.transformed(AXIS_ROTATION[b.axis], np.asarray(b.at_m), frame)
+        return props
     raise ValueError(f"{part.name}: unknown primitive kind {kind!r}")
 
 

@@ -20,8 +20,8 @@ Pa, rad), converted once at load.
 from pipeline.design.bom.assembly import rotation_from_axis, rotation_from_euler_deg
 from pipeline.design.bom.bought import FROM_DENSITY
 from pipeline.design.bom.load import BOM_FILES, load_bom
-from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, Bom, BoughtPart,
-                                       BoxPrimitive, CylinderPrimitive, FitDeclaration,
+from pipeline.design.bom.types import (AXIS_ROTATION, IDENTITY, SHANKS, Adjustable, Axis, Bom,
+                                       BoughtPart, BoxBore, BoxPrimitive, CylinderPrimitive, FitDeclaration,
                                        FootGeometry,
                                        InclineAxis, KneeStop, MassSource, Mat3, Material,
                                        ParameterTarget, PartKind, Placement, PointPrimitive,
@@ -29,7 +29,7 @@ from pipeline.design.bom.types import (IDENTITY, SHANKS, Adjustable, Bom, Bought
                                        Segment, SegmentName, Targets, TubePrimitive, Vec3)
 
 __all__ = [
-    "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
+    "AXIS_ROTATION", "Axis", "BoxBore", "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
     "FROM_DENSITY", "FitDeclaration", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "MassSource",
     "Mat3", "Material", "ParameterTarget", "PartKind", "Placement", "PointPrimitive",
     "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart", "SHANKS", "Segment",

@@ -10,7 +10,7 @@ from pipeline.core.units import GRAM_KG, MM
 from pipeline.core.validate import YamlMap, is_number, top_mapping
 from pipeline.core.yamlsrc import YamlSource
 from pipeline.design.bom.materials import material_ref
-from pipeline.design.bom.types import (BoughtPart, BoxPrimitive, CylinderPrimitive, MassSource,
+from pipeline.design.bom.types import (Axis, BoughtPart, BoxBore, BoxPrimitive, CylinderPrimitive, MassSource,
                                        Material, PointPrimitive, Primitive, PrimitiveKind,
                                        TubePrimitive)
 
@@ -20,8 +20,9 @@ GEOMETRY_KEYS = {
     PrimitiveKind.POINT: ("kind",),
     PrimitiveKind.CYLINDER: ("kind", "diameter_mm", "length_mm"),
     PrimitiveKind.TUBE: ("kind", "outer_diameter_mm", "inner_diameter_mm", "length_mm"),
-    PrimitiveKind.BOX: ("kind", "size_mm"),
+    PrimitiveKind.BOX: ("kind", "size_mm", "bores"),
 }
+BORE_KEYS = ("axis", "diameter_mm", "at_mm")
 # ``mass_g: from_density``: the mass is the material's density × the primitive's volume.
 FROM_DENSITY = "from_density"
 
@@ -51,7 +52,35 @@ def load_primitive(src: YamlSource, path: tuple, body: Any) -> Primitive | None:
             return None
         return TubePrimitive(od * MM, idia * MM, length * MM)
     size = m.vector("size_mm", positive=True)
-    return None if size is None else BoxPrimitive(tuple(s * MM for s in size))
+    if size is None:
+        return None
+    present, raw = m.get("bores", required=False)
+    bores: list[BoxBore] = []
+    if present:
+        if not isinstance(raw, list):
+            m.reject("bores", raw, "must be a list of {axis, diameter_mm, at_mm} mappings")
+            return None
+        for i, body_i in enumerate(raw):
+            b = YamlMap(src, m.sub("bores") + (i,), body_i, BORE_KEYS, what="a bore mapping")
+            if not b.ok:
+                return None
+            axis, d = b.enum("axis", Axis), b.number("diameter_mm", positive=True)
+            at = b.vector("at_mm")
+            if axis is None or d is None or at is None:
+                return None
+            k = axis.index
+            if at[k] != 0.0:
+                b.reject("at_mm", list(at), f"its {axis.value} component must be 0 (the bore "
+                                            f"runs along {axis.value})")
+                return None
+            half = [0.5 * s for j, s in enumerate(size) if j != k]
+            off = [abs(a) + 0.5 * d for j, a in enumerate(at) if j != k]
+            if any(o >= h for o, h in zip(off, half)):
+                b.reject("at_mm", list(at), f"the Ø{d:g} bore must lie inside the box "
+                                            f"{list(size)} mm")
+                return None
+            bores.append(BoxBore(axis, d * MM, tuple(a * MM for a in at)))
+    return BoxPrimitive(tuple(s * MM for s in size), tuple(bores))
 
 
 def load_bought(src: YamlSource, materials: dict[str, Material],

@@ -47,6 +47,26 @@ class PrimitiveKind(enum.Enum):
     BOX = "box"
 
 
+class Axis(enum.Enum):
+    """A part's local axis."""
+
+    X = "x"
+    Y = "y"
+    Z = "z"
+
+    @property
+    def index(self) -> int:
+        return "xyz".index(self.value)
+
+
+# A rotation taking the local z axis (a cylinder's axis) to each local axis.
+AXIS_ROTATION: Mapping[Axis, np.ndarray] = MappingProxyType({
+    Axis.X: np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]]),
+    Axis.Y: np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]]),
+    Axis.Z: np.eye(3),
+})
+
+
 class SegmentName(enum.Enum):
     """Rigid segments of the planar-equivalent robot (each leg segment = a physical pair)."""
 
@@ -130,15 +150,36 @@ class TubePrimitive:
 
 
 @dataclass(frozen=True)
+class BoxBore:
+    """A through bore of a box: diameter ``diameter_m``, along the local ``axis``, its axis
+    through ``at_m`` (local frame, m; the component along ``axis`` is 0)."""
+
+    axis: Axis
+    diameter_m: float
+    at_m: Vec3
+
+
+@dataclass(frozen=True)
 class BoxPrimitive:
-    """Solid box with edge lengths ``size_m`` = (x, y, z) along the local axes, centred [m]."""
+    """Solid box with edge lengths ``size_m`` = (x, y, z) along the local axes, centred [m],
+    less its through ``bores`` (e.g. a block that slides on shafts)."""
 
     size_m: Vec3
+    bores: tuple[BoxBore, ...] = ()
     kind: ClassVar[PrimitiveKind] = PrimitiveKind.BOX
 
     @property
-    def volume_m3(self) -> float:
+    def solid_volume_m3(self) -> float:
+        """The box's volume without its bores [m^3]."""
         return self.size_m[0] * self.size_m[1] * self.size_m[2]
+
+    def bore_volume_m3(self, b: BoxBore) -> float:
+        """One bore's volume [m^3] (through the box along its axis)."""
+        return math.pi / 4 * b.diameter_m ** 2 * self.size_m[b.axis.index]
+
+    @property
+    def volume_m3(self) -> float:
+        return self.solid_volume_m3 - sum(self.bore_volume_m3(b) for b in self.bores)
 
 
 Primitive = Union[PointPrimitive, CylinderPrimitive, TubePrimitive, BoxPrimitive]
