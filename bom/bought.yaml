@@ -139,6 +139,8 @@ parts:
     source_note: ~7.5 g/m for a 6 mm glass-fibre GT2 belt x 0.6 m
     material: null
     geometry: {kind: box, size_mm: [12, 276, 6]}   # the two strands between hip and knee pulleys
+    # as assembled: the loop around the hip and knee pulleys (Ø14, 276 mm apart)
+    assembly_shape: {kind: belt_loop, pulley_diameter_mm: 14, centre_distance_mm: 276, thickness_mm: 1.4, width_mm: 6}
   # ---------------------------------------------------------------- fasteners (point masses)
   screw_nylon_m2p5x6:
     description: White nylon screw M2.5 x 6 (foot IMUs; no conduction, no magnetometer interference)

@@ -103,6 +103,16 @@ def merge(cuts) -> Cut:
     return Cut(tuple(cs), tuple(rs))
 
 
+def shifted_z(cut: Cut, dz: float) -> Cut:
+    """``cut`` (cutters and regions) moved by ``dz`` (mm) along z."""
+    if dz == 0.0:
+        return cut
+    cutters = tuple(k.translate((0.0, 0.0, dz)) for k in cut.cutters)
+    regs = tuple(replace(r, centre_mm=tuple(float(v) for v in r.centre_array() + (0.0, 0.0, dz)))
+                 for r in cut.regions)
+    return Cut(cutters, regs)
+
+
 def tilted_about_z(cut: Cut, x: float, y: float, tilt_deg: float) -> Cut:
     """``cut`` (cutters and regions) rotated by ``-tilt_deg`` about the z axis through (x, y).
 

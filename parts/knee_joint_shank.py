@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 from . import fits
 from ._features import hub_footprint_radius, hub_shaft_bore, merge, tilted_about_z
@@ -26,6 +27,16 @@ from .regions import Region, bore, face
 
 NAME = "knee_joint_shank"
 SUSPECTS = ("width_mm", "thickness_mm", "body_length_mm", "shaft_bore_depth_mm", "shaft_tilt_deg")
+
+
+class KneePlates(Enum):
+    """Where the piece reaches the knee axis (above body_top_y_mm): over its whole
+    thickness, only a plate at its top z face, or a plate at each z face (a clevis: the
+    thigh piece's lobe turns between them)."""
+
+    FULL = "full"
+    TOP = "top"
+    BOTH = "both"
 
 
 @dataclass(frozen=True)
@@ -48,6 +59,10 @@ class KneeJointShankParams:
     core_window_mm: float = 0.0          # inner only: z width of a lightening window through x
                                          # between the two shaft rows (0 = solid)
     core_window_wall_mm: float = 6.0     # material kept around the knee bore and above the bottom face
+    knee_plates: KneePlates = KneePlates.FULL
+    knee_plate_thickness_mm: float = 7.0  # TOP/BOTH: each plate's thickness (z)
+    body_top_y_mm: float = 16.0          # TOP/BOTH: the full-thickness body starts below this y
+                                         # (clear of the thigh's knee lobe, collars, pulley)
     segments: int = 64
 
 
@@ -75,6 +90,19 @@ def validate(p: KneeJointShankParams) -> None:
     require(p.knee_shaft_diameter_mm + 2 * 3.0 <= p.width_mm, NAME, "knee_shaft_diameter_mm",
             p.knee_shaft_diameter_mm, "knee bore leaves < 3 mm wall")
     require_nonneg(NAME, p, "core_window_mm", "core_window_wall_mm")
+    require(isinstance(p.knee_plates, KneePlates), NAME, "knee_plates", p.knee_plates,
+            "must be a KneePlates")
+    if p.knee_plates is not KneePlates.FULL:
+        require_positive(NAME, p, "knee_plate_thickness_mm", "body_top_y_mm")
+        n = 2 if p.knee_plates is KneePlates.BOTH else 1
+        require(n * p.knee_plate_thickness_mm < part_thickness(p), NAME,
+                "knee_plate_thickness_mm", p.knee_plate_thickness_mm,
+                "the plates must be thinner than the part")
+        require(p.body_top_y_mm + fits.MIN_WALL_MM
+                <= p.body_length_mm - p.shaft_bore_depth_mm * math.cos(math.radians(p.shaft_tilt_deg))
+                - 0.5 * p.shaft_diameter_mm * abs(math.sin(math.radians(p.shaft_tilt_deg))),
+                NAME, "body_top_y_mm", p.body_top_y_mm,
+                "the hub bore must end inside the body (below body_top_y_mm)")
     if p.core_window_mm > 0.0:
         require(p.variant is LegVariant.INNER, NAME, "core_window_mm", p.core_window_mm,
                 "only the inner (two-row) piece has a core window")
@@ -108,8 +136,15 @@ def build(p: KneeJointShankParams) -> Manifold:
     validate(p)
     T = part_thickness(p)
     r = 0.5 * p.width_mm
-    body = union_all([cylinder(p.width_mm, T, "z", (0, 0, 0), p.segments),
-                      box(-r, r, 0.0, p.body_length_mm, 0.0, T)])
+    if p.knee_plates is KneePlates.FULL:
+        body = union_all([cylinder(p.width_mm, T, "z", (0, 0, 0), p.segments),
+                          box(-r, r, 0.0, p.body_length_mm, 0.0, T)])
+    else:
+        t, yb = p.knee_plate_thickness_mm, p.body_top_y_mm
+        zs = [T - t] + ([0.0] if p.knee_plates is KneePlates.BOTH else [])
+        body = union_all([box(-r, r, yb, p.body_length_mm, 0.0, T)]
+                         + [cylinder(p.width_mm, t, "z", (0, 0, z), p.segments) for z in zs]
+                         + [box(-r, r, 0.0, yb + 1.0, z, z + t) for z in zs])
     cutters = list(merge(_cuts(p)).cutters)
     d = p.knee_shaft_diameter_mm + p.knee_shaft_fit_mm
     cutters.append(cylinder(d, T + 2.0, "z", (0, 0, -1.0), p.segments))

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import fits
-from ._features import bearing_seats, hub_footprint_radius, hub_shaft_bore, merge
+from ._features import bearing_seats, hub_footprint_radius, hub_shaft_bore, merge, shifted_z
 from ._geom import (Manifold, box, cylinder, require, require_nonneg, require_positive,
                     require_segments, subtract_all, union_all)
 from ._layout import LegVariant, lateral_thickness, shaft_xz
@@ -58,11 +58,22 @@ class KneeJointThighParams:
     stop_lug_height_mm: float = 10.0     # rise above the top z face (into the shank layer)
     belt_passage_width_mm: float = 20.0  # outer only: channel width (x), centred on x = 0
     belt_passage_depth_mm: float = 8.0   # outer only: channel depth from the top z face
+    lobe_thickness_mm: float = 0.0       # the knee lobe's thickness at the top z face (0: the
+                                         # full thickness); the rest of the axle, on the bed
+                                         # side of the lobe, is free for its collar and spacer
+    bearings_per_seat: int = 1           # bearings stacked in each seat
+    passage_diameter_mm: float = 0.0     # knee-shaft passage between the seats (0: shaft +
+                                         # passage clearance; wider for spacers on the shaft)
     segments: int = 64
 
 
 def part_thickness(p: KneeJointThighParams) -> float:
     return lateral_thickness(p.variant, p.thickness_mm, p.lateral_row_pitch_mm)
+
+
+def lobe_thickness(p: KneeJointThighParams) -> float:
+    """The knee lobe's thickness (mm), at the top z face."""
+    return p.lobe_thickness_mm if p.lobe_thickness_mm > 0.0 else part_thickness(p)
 
 
 def shafts(p: KneeJointThighParams) -> list[tuple[float, float]]:
@@ -86,11 +97,20 @@ def validate(p: KneeJointThighParams) -> None:
                      "belt_passage_width_mm", "belt_passage_depth_mm")
     require_nonneg(NAME, p, "shaft_clearance_mm", "hyperextension_deg", "stop_pad_thickness_mm")
     require_segments(NAME, p)
+    require_nonneg(NAME, p, "lobe_thickness_mm", "passage_diameter_mm")
+    require(isinstance(p.bearings_per_seat, int) and p.bearings_per_seat >= 1, NAME,
+            "bearings_per_seat", p.bearings_per_seat, "must be an int >= 1")
     hub = hub_footprint_radius(p.hub_bolt_circle_mm)
     T = part_thickness(p)
     check_hub_patterns(NAME, p, hub)
-    require(2 * p.bearing_width_mm + 1.0 <= T, NAME, "thickness_mm", p.thickness_mm,
-            "the two bearing seats need thickness >= 2 x bearing width + 1 mm")
+    require(lobe_thickness(p) <= T, NAME, "lobe_thickness_mm", p.lobe_thickness_mm,
+            "must not exceed the part's thickness")
+    require(2 * p.bearings_per_seat * p.bearing_width_mm + 1.0 <= lobe_thickness(p), NAME,
+            "thickness_mm", p.thickness_mm,
+            "the two bearing seats need (lobe) thickness >= 2 x their depth + 1 mm")
+    require(p.passage_diameter_mm == 0.0 or p.knee_shaft_diameter_mm < p.passage_diameter_mm
+            <= p.bearing_od_mm - 1.0, NAME, "passage_diameter_mm", p.passage_diameter_mm,
+            "must lie between the shaft and the bearing OD - 1 mm (the bearing's shoulder)")
     require(p.bearing_od_mm + 2 * 2.0 <= 2 * p.lobe_radius_mm, NAME, "bearing_od_mm",
             p.bearing_od_mm, "bearing seat leaves < 2 mm wall in lobe_radius_mm")
     require(p.knee_shaft_diameter_mm < p.bearing_od_mm - 2.0, NAME, "knee_shaft_diameter_mm",
@@ -126,12 +146,14 @@ def build(p: KneeJointThighParams) -> Manifold:
     validate(p)
     T = part_thickness(p)
     W, H, r = p.width_mm, p.body_length_mm, p.lobe_radius_mm
+    t = lobe_thickness(p)
+    z0 = T - t
     body = union_all([
         box(-0.5 * W, 0.5 * W, -H, -r, 0.0, T),
-        box(-r, r, -r - 1.0, 0.0, 0.0, T),
-        cylinder(2 * r, T, "z", (0, 0, 0), p.segments),
+        box(-r, r, -r - 1.0, 0.0, z0, T),
+        cylinder(2 * r, t, "z", (0, 0, z0), p.segments),
         # fillet-like web from the lobe to the full width
-        box(-0.5 * W, 0.5 * W, -r - 1.0, -0.5 * r, 0.0, T),
+        box(-0.5 * W, 0.5 * W, -r - 1.0, -0.5 * r, z0, T),
         _stop_arm(p),
     ])
     cut = merge(_cuts(p))
@@ -144,8 +166,11 @@ def build(p: KneeJointThighParams) -> Manifold:
 
 def _cuts(p: KneeJointThighParams):
     T = part_thickness(p)
-    cuts = [bearing_seats("knee", 0.0, 0.0, T, p.bearing_od_mm, p.bearing_width_mm,
-                          p.knee_shaft_diameter_mm, p.segments)]
+    t = lobe_thickness(p)
+    cuts = [shifted_z(bearing_seats("knee", 0.0, 0.0, t, p.bearing_od_mm, p.bearing_width_mm,
+                                    p.knee_shaft_diameter_mm, p.segments,
+                                    passage_d=p.passage_diameter_mm,
+                                    depth=p.bearings_per_seat * p.bearing_width_mm), T - t)]
     for i, (x, z) in enumerate(shafts(p)):
         cuts.append(hub_shaft_bore(i, x, -p.body_length_mm, z, +1, p.shaft_diameter_mm,
                                    p.shaft_clearance_mm, p.shaft_bore_depth_mm,

@@ -104,9 +104,26 @@ def _cylinder(d_mm: float, length_mm: float) -> m3d.Manifold:
     return m3d.Manifold.cylinder(length_mm, 0.5 * d_mm, 0.5 * d_mm, CIRCLE_SEGMENTS, True)
 
 
+def belt_loop_solid_mm(loop) -> m3d.Manifold:
+    """A :class:`~pipeline.design.bom.BeltLoop` as a solid [mm]: the band between the hull
+    of the two pulley circles and the hull of those circles grown by the belt's thickness,
+    extruded over its width along z, centred."""
+    r, h = 0.5 * loop.pulley_diameter_m * M_TO_MM, 0.5 * loop.centre_distance_m * M_TO_MM
+
+    def stadium(radius: float) -> m3d.CrossSection:
+        c = m3d.CrossSection.circle(radius, CIRCLE_SEGMENTS)
+        return m3d.CrossSection.batch_hull([c.translate((0.0, -h)), c.translate((0.0, h))])
+
+    band = stadium(r + loop.thickness_m * M_TO_MM) - stadium(r)
+    w = loop.width_m * M_TO_MM
+    return m3d.Manifold.extrude(band, w).translate((0.0, 0.0, -0.5 * w))
+
+
 def primitive_solid_mm(part: BoughtPart) -> m3d.Manifold | None:
-    """A bought part's BOM primitive as a solid [mm] (axis = local z, centred), or None for
-    a point mass."""
+    """A bought part's solid [mm]: its ``assembly_shape`` if it has one, else its BOM
+    primitive (axis = local z, centred); None for a point mass."""
+    if part.assembly_shape is not None:
+        return belt_loop_solid_mm(part.assembly_shape)
     g = part.geometry
     if g.kind is PrimitiveKind.POINT:
         return None
@@ -208,6 +225,6 @@ def design_solids(design) -> dict[SegmentName, tuple[PlacedSolid, ...]]:
 
 
 __all__ = [
-    "CIRCLE_SEGMENTS", "PlacedSolid", "design_solids", "part_solids_mm", "placed",
+    "CIRCLE_SEGMENTS", "PlacedSolid", "belt_loop_solid_mm", "design_solids", "part_solids_mm", "placed",
     "point_masses", "primitive_solid_mm", "segment_solids", "stl_solid_mm", "transform_mm",
 ]

@@ -21,7 +21,7 @@ from pipeline.design.bom.assembly import rotation_from_axis, rotation_from_euler
 from pipeline.design.bom.bought import FROM_DENSITY
 from pipeline.design.bom.load import BOM_FILES, load_bom
 from pipeline.design.bom.types import (AXIS_ROTATION, IDENTITY, SHANKS, Adjustable, Axis, Bom,
-                                       BoughtPart, BoxBore, BoxPrimitive, CylinderPrimitive, FitDeclaration,
+                                       BeltLoop, BoughtPart, BoxBore, BoxPrimitive, CylinderPrimitive, FitDeclaration,
                                        FootGeometry,
                                        InclineAxis, KneeStop, MassSource, Mat3, Material,
                                        ParameterTarget, PartKind, Placement, PointPrimitive,
@@ -29,7 +29,7 @@ from pipeline.design.bom.types import (AXIS_ROTATION, IDENTITY, SHANKS, Adjustab
                                        Segment, SegmentName, Targets, TubePrimitive, Vec3)
 
 __all__ = [
-    "AXIS_ROTATION", "Axis", "BoxBore", "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
+    "AXIS_ROTATION", "Axis", "BeltLoop", "BoxBore", "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
     "FROM_DENSITY", "FitDeclaration", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "MassSource",
     "Mat3", "Material", "ParameterTarget", "PartKind", "Placement", "PointPrimitive",
     "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart", "SHANKS", "Segment",

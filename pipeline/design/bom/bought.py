@@ -10,12 +10,17 @@ from pipeline.core.units import GRAM_KG, MM
 from pipeline.core.validate import YamlMap, is_number, top_mapping
 from pipeline.core.yamlsrc import YamlSource
 from pipeline.design.bom.materials import material_ref
-from pipeline.design.bom.types import (Axis, BoughtPart, BoxBore, BoxPrimitive, CylinderPrimitive, MassSource,
+from pipeline.design.bom.types import (Axis, BeltLoop, BoughtPart, BoxBore, BoxPrimitive, CylinderPrimitive, MassSource,
                                        Material, PointPrimitive, Primitive, PrimitiveKind,
                                        TubePrimitive)
 
 BOUGHT_KEYS = ("description", "quantity", "mass_g", "mass_source", "source_note", "material",
-               "geometry", "spare")
+               "geometry", "spare", "assembly_shape")
+# ``assembly_shape``: the solid ``pdw assembly`` places instead of ``geometry`` (the mass
+# model keeps ``geometry``); kind ``belt_loop`` only.
+ASSEMBLY_SHAPE_KEYS = ("kind", "pulley_diameter_mm", "centre_distance_mm", "thickness_mm",
+                       "width_mm")
+BELT_LOOP = "belt_loop"
 GEOMETRY_KEYS = {
     PrimitiveKind.POINT: ("kind",),
     PrimitiveKind.CYLINDER: ("kind", "diameter_mm", "length_mm"),
@@ -83,6 +88,25 @@ def load_primitive(src: YamlSource, path: tuple, body: Any) -> Primitive | None:
     return BoxPrimitive(tuple(s * MM for s in size), tuple(bores))
 
 
+def load_assembly_shape(src: YamlSource, path: tuple, body: Any) -> BeltLoop | None:
+    """The ``assembly_shape`` mapping of a bought part (kind ``belt_loop``)."""
+    m = YamlMap(src, path, body, ASSEMBLY_SHAPE_KEYS, what="an assembly-shape mapping")
+    if not m.ok:
+        return None
+    present, kind = m.get("kind")
+    if present and kind != BELT_LOOP:
+        m.reject("kind", kind, f"must be {BELT_LOOP!r}")
+        return None
+    vals = [m.number(k, positive=True) for k in ASSEMBLY_SHAPE_KEYS[1:]]
+    if None in vals:
+        return None
+    d, c, t, w = vals
+    if c <= d + 2 * t:
+        m.reject("centre_distance_mm", c, "the two pulleys' loops overlap")
+        return None
+    return BeltLoop(d * MM, c * MM, t * MM, w * MM)
+
+
 def load_bought(src: YamlSource, materials: dict[str, Material],
                 declared_materials: set[str]) -> tuple[dict[str, BoughtPart], set[str]]:
     """(the valid bought parts by name, every name listed)."""
@@ -101,6 +125,11 @@ def load_bought(src: YamlSource, materials: dict[str, Material],
         mat_ok, material = material_ref(m, "material", materials, declared_materials, nullable=True)
         geo_present, geo_body = m.get("geometry")
         geometry = load_primitive(src, m.sub("geometry"), geo_body) if geo_present else None
+        shape_present, shape_body = m.get("assembly_shape", required=False)
+        shape = (load_assembly_shape(src, m.sub("assembly_shape"), shape_body)
+                 if shape_present else None)
+        if shape_present and shape is None:
+            continue
         mass_kg = None
         present, raw = m.get("mass_g")
         if present and raw == FROM_DENSITY:
@@ -126,8 +155,9 @@ def load_bought(src: YamlSource, materials: dict[str, Material],
             continue
         out[name] = BoughtPart(name=name, description=description, quantity=quantity,
                                mass_kg=mass_kg, mass_source=source, source_note=note,
-                               material=material, geometry=geometry, spare=spare)
+                               material=material, geometry=geometry, spare=spare,
+                               assembly_shape=shape)
     return out, set(entries)
 
 
-__all__ = ["BOUGHT_KEYS", "FROM_DENSITY", "GEOMETRY_KEYS", "load_bought", "load_primitive"]
+__all__ = ["ASSEMBLY_SHAPE_KEYS", "BELT_LOOP", "BOUGHT_KEYS", "FROM_DENSITY", "GEOMETRY_KEYS", "load_assembly_shape", "load_bought", "load_primitive"]

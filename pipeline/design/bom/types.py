@@ -185,6 +185,19 @@ class BoxPrimitive:
 Primitive = Union[PointPrimitive, CylinderPrimitive, TubePrimitive, BoxPrimitive]
 
 
+@dataclass(frozen=True)
+class BeltLoop:
+    """A closed belt's shape in the assembly (not its mass model): the loop around two
+    pulleys of diameter ``pulley_diameter_m`` whose centres lie ``centre_distance_m`` apart
+    on the local y axis (at ±half of it), belt ``thickness_m`` outside the pulleys'
+    circles, ``width_m`` along local z, centred [m]."""
+
+    pulley_diameter_m: float
+    centre_distance_m: float
+    thickness_m: float
+    width_m: float
+
+
 # --------------------------------------------------------------------------- parts
 @dataclass(frozen=True)
 class BoughtPart:
@@ -201,6 +214,7 @@ class BoughtPart:
     material: Material | None
     geometry: Primitive
     spare: int = 0
+    assembly_shape: BeltLoop | None = None   # the solid `pdw assembly` places, if not geometry
 
 
 @dataclass(frozen=True)
