@@ -31,6 +31,7 @@ fits:
   - {inner: outer_thigh/knee bearings outer face, outer: outer_thigh/knee piece, kind: bearing_seat}
   - {inner: inner_thigh/hip bearings, outer: inner_thigh/hip piece, kind: bearing_seat}
   - {inner: inner_thigh/knee bearings, outer: inner_thigh/knee piece, kind: bearing_seat}
+  - {inner: inner_thigh/knee bearings second, outer: inner_thigh/knee piece, kind: bearing_seat}
   - {inner: outer_shank/shank shaft, outer: outer_shank/knee hub, kind: line_to_line}
   - {inner: hip/hip shaft, outer: outer_thigh/hip bearings inner face, kind: line_to_line}
   - {inner: inner_thigh/rear thigh shafts, outer: inner_thigh/thigh masses, kind: slip}
@@ -207,8 +208,11 @@ segments:
       - {part: washer_m3, label: upper hub washers, quantity: 8, position_mm: [0, 62, 20], mirror_z: true}
       - {part: washer_m3, label: lower hub washers, quantity: 8, position_mm: [0, 218, 20], mirror_z: true}
       - {part: knee_joint_thigh_inner, label: knee piece, position_mm: [0, 276, -30]}
-      - {part: bearing_604zz, label: knee bearings, quantity: 2, position_mm: [0, 276, 28], mirror_z: true}
-      - {part: knee_stop, label: knee stop pads, position_mm: [16, 287, 20], rotation_deg: [0, -90, 0], mirror_z: true}
+      # two 604ZZ stacked in each face's seat (z 22 ... 30)
+      - {part: bearing_604zz, label: knee bearings, position_mm: [0, 276, 28], mirror_z: true}
+      - {part: bearing_604zz, label: knee bearings second, position_mm: [0, 276, 24], mirror_z: true}
+      # on the stop arm's face, against the front face of the shank piece's bridge
+      - {part: knee_stop, label: knee stop pads, position_mm: [16, 299, 20], rotation_deg: [0, -90, 0], mirror_z: true}
       - {part: imu_base_inner, label: IMU base, position_mm: [0, 185, -25]}
       - {part: collar_6mm, label: IMU-base collars rear, position_mm: [-20, 180, 20], axis: [0, 1, 0], mirror_z: true}
       - {part: collar_6mm, label: IMU-base collars front, position_mm: [20, 180, 20], axis: [0, 1, 0], mirror_z: true}
@@ -242,40 +246,43 @@ segments:
     lateral_mm: [20, -20]
     foot: {radius_mm: 120, eps_rad: 0.3662}
     placements:
-      - {part: knee_joint_shank_inner, label: knee piece, position_mm: [0, 0, -30]}
+      # a clevis (z -44 ... 44): its plates (+-30.5 ... +-37.5) flank the thigh piece
+      # (+-30); the axle pressed in both plates, two collars outside each (37.5 ... 49.5),
+      # the two L21 spacers inside the thigh piece between its bearings' inner races
+      - {part: knee_joint_shank_inner, label: knee piece, position_mm: [0, 0, -44]}
       - {part: shaft_4x100, label: knee axle, position_mm: [0, 0, 0], axis: [0, 0, 1]}
-      - {part: collar_4mm, label: knee axle collars outer, position_mm: [0, 0, 47], mirror_z: true}
-      - {part: collar_4mm, label: knee axle collars inner, position_mm: [0, 0, 36], mirror_z: true}
-      - {part: spacer_id4_l21, label: knee axle spacers, position_mm: [0, 0, 30], mirror_z: true}
+      - {part: collar_4mm, label: knee axle collars outer, position_mm: [0, 0, 46.5], mirror_z: true}
+      - {part: collar_4mm, label: knee axle collars inner, position_mm: [0, 0, 40.5], mirror_z: true}
+      - {part: spacer_id4_l21, label: knee axle spacers, position_mm: [0, 0, 1], mirror_z: true}
       # shank shafts tilted 7 deg (lower end forward) from the knee piece's bore mouth
       # (3, 45) to the foot's bore mouth (34.3, 299.95): puts the shank CoM forward (l_BX)
-      - {part: shaft_6x300, label: shank shafts, position_mm: [17.49, 163.01, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: knee hubs, position_mm: [3.49, 48.97, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: foot hubs, position_mm: [33.82, 295.98, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 48.97, 20], mirror_z: true}
-      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 48.97, 20], mirror_z: true}
-      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 48.97, 20], mirror_z: true}
-      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 295.98, 20], mirror_z: true}
-      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 20], mirror_z: true}
-      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 20], mirror_z: true}
+      - {part: shaft_6x300, label: shank shafts, position_mm: [17.49, 163.01, 34], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: knee hubs, position_mm: [3.49, 48.97, 34], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: foot hubs, position_mm: [33.82, 295.98, 34], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 48.97, 34], mirror_z: true}
+      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 48.97, 34], mirror_z: true}
+      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 48.97, 34], mirror_z: true}
+      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 295.98, 34], mirror_z: true}
+      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 34], mirror_z: true}
+      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 34], mirror_z: true}
       - part: collar_6mm
         label: upper inertia collars
-        position_mm: [4.46, 56.91, 20]
+        position_mm: [4.46, 56.91, 34]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
       - part: collar_6mm
         label: lower inertia collars
-        position_mm: [5.44, 64.85, 20]
+        position_mm: [5.44, 64.85, 34]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
-      - {part: spacer_id6_l15, label: foot-hub spacers, position_mm: [31.5, 277.12, 20], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: foot_inner, label: feet, position_mm: [42.97, 211.96, 10.0], mirror_z: true}
-      - {part: sole, label: soles, position_mm: [42.97, 211.96, 12.0], mirror_z: true}
+      - {part: spacer_id6_l15, label: foot-hub spacers, position_mm: [31.5, 277.12, 34], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: foot_inner, label: feet, position_mm: [42.97, 211.96, 24.0], mirror_z: true}
+      - {part: sole, label: soles, position_mm: [42.97, 211.96, 26.0], mirror_z: true}
       # the shaft joining the inner feet, through their cross holes (foot x = -30, deck middle)
       - {part: shaft_4x100, label: inner-feet link, position_mm: [12.97, 307.95, 0], axis: [0, 0, 1]}
-      - {part: collar_4mm, label: inner-feet link collars, position_mm: [12.97, 307.95, 40], mirror_z: true}
-      - {part: imu_bno055, label: foot IMUs, position_mm: [60.97, 312.45, 30], mirror_z: true}
-      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 312.45, 29], mirror_z: true}
-      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 312.45, 25], mirror_z: true}
+      - {part: collar_4mm, label: inner-feet link collars, position_mm: [12.97, 307.95, 47], mirror_z: true}
+      - {part: imu_bno055, label: foot IMUs, position_mm: [60.97, 312.45, 44], mirror_z: true}
+      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 312.45, 43], mirror_z: true}
+      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 312.45, 39], mirror_z: true}

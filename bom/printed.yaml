@@ -73,7 +73,10 @@ parts:
     description: Knee joint - shank (inner leg pair, one piece)
     generator: knee_joint_shank
     # shafts as knee_joint_shank_outer; a 20 mm lightening window between the two rows
-    params: {variant: inner, core_window_mm: 20.0, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
+    # a clevis: two 7 mm plates flank a 61 mm slot in which the inner thigh's knee piece
+    # (60 mm) turns; the bridge below 16 mm clears its lobe (r 14); shaft rows 68 mm apart
+    # (z = +-34) so the shank shafts pass outside the thigh piece
+    params: {variant: inner, core_window_mm: 20.0, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7, lateral_row_pitch_mm: 68.0, knee_plates: both, knee_plate_thickness_mm: 7.0, body_top_y_mm: 16.0, clevis_gap_mm: 61.0}
     material: petg
     print: petg_structural
     quantity: 1
@@ -112,7 +115,8 @@ parts:
   knee_joint_thigh_inner:
     description: Knee joint - thigh (inner leg pair, one piece)
     generator: knee_joint_thigh
-    params: {variant: inner, body_length_mm: 54.0}
+    # two 604ZZ stacked in each seat; the Ø9 passage holds the axle's two L21 spacers
+    params: {variant: inner, body_length_mm: 54.0, bearings_per_seat: 2, passage_diameter_mm: 9.0, stop_lug_length_mm: 30.0}
     material: petg
     print: petg_structural
     quantity: 1

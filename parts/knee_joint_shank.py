@@ -63,6 +63,8 @@ class KneeJointShankParams:
     knee_plate_thickness_mm: float = 7.0  # TOP/BOTH: each plate's thickness (z)
     body_top_y_mm: float = 16.0          # TOP/BOTH: the full-thickness body starts below this y
                                          # (clear of the thigh's knee lobe, collars, pulley)
+    clevis_gap_mm: float = 0.0           # BOTH: the plates flank a central slot this wide
+                                         # (the thigh piece turns in it); 0: plates at the faces
     segments: int = 64
 
 
@@ -98,7 +100,11 @@ def validate(p: KneeJointShankParams) -> None:
         require(n * p.knee_plate_thickness_mm < part_thickness(p), NAME,
                 "knee_plate_thickness_mm", p.knee_plate_thickness_mm,
                 "the plates must be thinner than the part")
-        require(p.body_top_y_mm + fits.MIN_WALL_MM
+        require_nonneg(NAME, p, "clevis_gap_mm")
+        require(p.clevis_gap_mm + 2 * p.knee_plate_thickness_mm <= part_thickness(p), NAME,
+                "clevis_gap_mm", p.clevis_gap_mm, "the slot and its plates exceed the part")
+        # with the plates at the faces the bore of the top-face-less side must end in the body
+        require(p.knee_plates is KneePlates.BOTH or p.body_top_y_mm + fits.MIN_WALL_MM
                 <= p.body_length_mm - p.shaft_bore_depth_mm * math.cos(math.radians(p.shaft_tilt_deg))
                 - 0.5 * p.shaft_diameter_mm * abs(math.sin(math.radians(p.shaft_tilt_deg))),
                 NAME, "body_top_y_mm", p.body_top_y_mm,
@@ -141,7 +147,12 @@ def build(p: KneeJointShankParams) -> Manifold:
                           box(-r, r, 0.0, p.body_length_mm, 0.0, T)])
     else:
         t, yb = p.knee_plate_thickness_mm, p.body_top_y_mm
-        zs = [T - t] + ([0.0] if p.knee_plates is KneePlates.BOTH else [])
+        if p.knee_plates is KneePlates.TOP:
+            zs = [T - t]
+        elif p.clevis_gap_mm > 0.0:
+            zs = [0.5 * (T - p.clevis_gap_mm) - t, 0.5 * (T + p.clevis_gap_mm)]
+        else:
+            zs = [0.0, T - t]
         body = union_all([box(-r, r, yb, p.body_length_mm, 0.0, T)]
                          + [cylinder(p.width_mm, t, "z", (0, 0, z), p.segments) for z in zs]
                          + [box(-r, r, 0.0, yb + 1.0, z, z + t) for z in zs])
