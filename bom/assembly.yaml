@@ -9,8 +9,11 @@
 # adjustable: the coordinate of position_mm along `direction` must stay in [min_mm, max_mm]
 # (checked for the listed copy; the mirrored copy follows symmetrically).
 # Lateral layout (our choice; thesis figures are missing): outer physical legs on the planes
-# z = +-110 (thigh pieces) / +-130 (shank pieces), inner pair rows at z = +-20.
-# Lateral (z) stacking is indicative only: it matters for the 3D model, not the planar one.
+# z = +-110 (thigh pieces) / +-134.55 (shank rows), inner thigh rows at z = +-20, inner shank
+# rows at z = +-34 (its clevis flanks the inner thigh's knee piece).
+# Lateral (z) stacking is the assembled one: `pdw assembly` intersects every placed solid at
+# the zero pose (no undeclared overlap, every fit below in its band); z does not enter the
+# planar model.
 
 knee_stop:                       # thesis Table 3-2 and section 4.5
   stiffness_nm_per_rad: 880

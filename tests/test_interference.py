@@ -141,3 +141,10 @@ def test_the_default_fits_pass_and_a_moved_part_is_named(tmp_path, capsys):
                      ("hip/hip-weight bearings (mirrored)",
                       "hip/hip-weight retaining collars (mirrored)")}
     assert all(new[p] > 50.0 for p in added)
+
+
+@pytest.mark.slow
+def test_default_design_assembles():
+    """The default design in bom/ passes `pdw assembly`: no undeclared intersection at the
+    zero pose and every declared fit in its band (exit 0)."""
+    assert main(["assembly"]) == 0
