@@ -40,8 +40,9 @@ def hub_shaft_bore(index: int, x: float, y_face: float, z: float, into: int,
     cutters = [cylinder(d, depth + 1.0, "y", (x, y0, z), segments)]
     regs = [bore(f"shaft_bore_{index}", (x, y_face, z), (0, into, 0), d, depth, shaft_d)]
     if spot_face_d > 0.0:
-        ys = y_face - 3.0 if into > 0 else y_face
-        cutters.append(cylinder(spot_face_d, 3.0, "y", (x, ys, z), segments))
+        # 0.05 mm into the part: the tilted spot face then meets the face along no edge
+        ys = y_face - 3.0 if into > 0 else y_face - 0.05
+        cutters.append(cylinder(spot_face_d, 3.05, "y", (x, ys, z), segments))
     af, nt = nut_trap_af(fits.M3_NUT_AF_MM), nut_trap_t(fits.M3_NUT_T_MM)
     for j, (du, dv) in enumerate(hub_screw_offsets(bolt_circle)):
         sx, sz = x + du, z + dv

@@ -134,7 +134,8 @@ def _stop_arm(p: KneeJointThighParams) -> Manifold:
     T = part_thickness(p)
     stop_x = p.shank_front_x_mm + p.stop_pad_thickness_mm
     x1 = stop_x + p.stop_lug_depth_mm
-    arm = box(stop_x - 3.0, x1, -p.lobe_radius_mm, p.stop_lug_length_mm, 0.0,
+    # from 1 mm inside the body's lower face (no coplanar contact where the lobe is thin)
+    arm = box(stop_x - 3.0, x1, -p.lobe_radius_mm - 1.0, p.stop_lug_length_mm, 0.0,
               T + p.stop_lug_height_mm)
     # keep n'.p >= stop_x: half-space cutter = big box rotated by -hyperextension about z
     big = box(-200.0, stop_x, -200.0, 200.0, -1.0, T + p.stop_lug_height_mm + 1.0)
@@ -146,16 +147,20 @@ def build(p: KneeJointThighParams) -> Manifold:
     validate(p)
     T = part_thickness(p)
     W, H, r = p.width_mm, p.body_length_mm, p.lobe_radius_mm
-    t = lobe_thickness(p)
-    z0 = T - t
     body = union_all([
         box(-0.5 * W, 0.5 * W, -H, -r, 0.0, T),
-        box(-r, r, -r - 1.0, 0.0, z0, T),
-        cylinder(2 * r, t, "z", (0, 0, z0), p.segments),
+        box(-r, r, -r - 1.0, 0.0, 0.0, T),
+        cylinder(2 * r, T, "z", (0, 0, 0), p.segments),
         # fillet-like web from the lobe to the full width
-        box(-0.5 * W, 0.5 * W, -r - 1.0, -0.5 * r, z0, T),
+        box(-0.5 * W, 0.5 * W, -r - 1.0, -0.5 * r, 0.0, T),
         _stop_arm(p),
     ])
+    z0 = T - lobe_thickness(p)
+    if z0 > 0.0:
+        # the lobe thinned from the bed side: a recess behind the stop arm, 0.5 mm below
+        # the body's lower face (no coplanar faces)
+        stop_x = p.shank_front_x_mm + p.stop_pad_thickness_mm
+        body = body - box(-0.5 * W - 1.0, stop_x - 3.5, -r + 0.5, r + 1.0, -1.0, z0)
     cut = merge(_cuts(p))
     extra = []
     if p.variant is LegVariant.OUTER:
