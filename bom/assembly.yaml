@@ -9,7 +9,7 @@
 # adjustable: the coordinate of position_mm along `direction` must stay in [min_mm, max_mm]
 # (checked for the listed copy; the mirrored copy follows symmetrically).
 # Lateral layout (our choice; thesis figures are missing): outer physical legs on the planes
-# z = +-110 (thigh pieces) / +-134.55 (shank rows), inner thigh rows at z = +-20, inner shank
+# z = +-110 (thigh pieces) / +-133.45 (shank rows), inner thigh rows at z = +-20, inner shank
 # rows at z = +-34 (its clevis flanks the inner thigh's knee piece).
 # Lateral (z) stacking is the assembled one: `pdw assembly` intersects every placed solid at
 # the zero pose (no undeclared overlap, every fit below in its band); z does not enter the
@@ -60,7 +60,7 @@ segments:
       - {part: bearing_mf126zz, label: hip-weight bearings, quantity: 2, position_mm: [0, 0, 60], mirror_z: true}
       - {part: collar_6mm, label: hip-weight retaining collars, position_mm: [0, 0, 82.8], mirror_z: true}
       - {part: collar_6mm, label: hip-shaft end collars, position_mm: [0, 0, 146], mirror_z: true}
-      - {part: pulley_gt2_16t_6mm, label: hip belt pulleys, position_mm: [0, 0, 129], mirror_z: true}
+      - {part: pulley_gt2_16t_6mm, label: hip belt pulleys, position_mm: [0, 0, 132], mirror_z: true}
       - {part: spacer_id6_l2, label: spacer outer hip piece / pulley, position_mm: [0, 0, 120], mirror_z: true}
       - {part: spacer_id6_l3p45, label: spacer inner hip piece / weight, position_mm: [0, 0, 30], mirror_z: true}
       - {part: spacer_id6_l3p45, label: spacer weight / collar, position_mm: [0, 0, 75.35], mirror_z: true}
@@ -108,9 +108,9 @@ segments:
         position_mm: [0, 120, 105]
         mirror_z: true
         adjustable: {direction: [0, 1, 0], min_mm: 70, max_mm: 170}
-      - {part: idler_gt2_16t_smooth, label: upper smooth idlers, quantity: 2, position_mm: [0, 88, 127.5], mirror_z: true}
-      - {part: idler_gt2_16t_smooth, label: lower smooth idlers, quantity: 2, position_mm: [0, 158, 127.5], mirror_z: true}
-      - {part: idler_gt2_16t_toothed, label: tensioner idlers, quantity: 2, position_mm: [0, 128, 127.5], mirror_z: true}
+      - {part: idler_gt2_16t_smooth, label: upper smooth idlers, quantity: 2, position_mm: [0, 88, 134.5], mirror_z: true}
+      - {part: idler_gt2_16t_smooth, label: lower smooth idlers, quantity: 2, position_mm: [0, 158, 134.5], mirror_z: true}
+      - {part: idler_gt2_16t_toothed, label: tensioner idlers, quantity: 2, position_mm: [0, 128, 134.5], mirror_z: true}
       - {part: screw_m3x25, label: upper idler axles, quantity: 2, position_mm: [0, 88, 115], mirror_z: true}
       - {part: screw_m3x25, label: lower idler axles, quantity: 2, position_mm: [0, 158, 115], mirror_z: true}
       - {part: screw_m3x25, label: tensioner idler axles, quantity: 2, position_mm: [0, 128, 115], mirror_z: true}
@@ -134,7 +134,7 @@ segments:
       - {part: imu_counterweight, label: thigh IMU counterweight, position_mm: [0, 197, 101], mirror_z: true}
       - {part: screw_nylon_m2p5x10, label: IMU screws, quantity: 4, position_mm: [0, 197, 116], mirror_z: true}
       - {part: nut_nylon_m2p5, label: IMU nuts, quantity: 4, position_mm: [0, 197, 106], mirror_z: true}
-      - {part: belt_gt2_600, label: timing belt, position_mm: [0, 138, 127.5], mirror_z: true}
+      - {part: belt_gt2_600, label: timing belt, position_mm: [0, 138, 134.5], mirror_z: true}
 
   # ======================================================================= outer shanks
   outer_shank:
@@ -143,9 +143,9 @@ segments:
     foot: {radius_mm: 120, eps_rad: 0.3662}
     placements:
       # the knee stack along the axle (z): collar 100.55-106.55, spacer -110, the thigh's
-      # lobe and its two 604ZZ 110-120, spacer -123.45, knee pulley -137.45 (the belt plane
-      # 124.5-130.5), the piece's plate -144.55 (axle pressed), collar -150.55
-      - {part: knee_joint_shank_outer, label: knee piece, position_mm: [0, 0, 124.55], mirror_z: true}
+      # lobe and its two 604ZZ 110-120, spacer -123.45, the piece's plate -130.55 (axle
+      # pressed), knee pulley -144.55 (the belt plane 131.5-137.5), collar -150.55
+      - {part: knee_joint_shank_outer, label: knee piece, position_mm: [0, 0, 123.45], mirror_z: true}
       - {part: shaft_4x50, label: knee axle, position_mm: [0, 0, 125.55], axis: [0, 0, 1], mirror_z: true}
       - {part: collar_4mm, label: knee axle collar inner, position_mm: [0, 0, 103.55], mirror_z: true}
       - {part: collar_4mm, label: knee axle collar outer, position_mm: [0, 0, 147.55], mirror_z: true}
@@ -153,40 +153,40 @@ segments:
       - {part: spacer_id4_l3p45, label: knee axle spacer outer, position_mm: [0, 0, 120], mirror_z: true}
       # the BOM has one 4 mm-bore pulley and five 6 mm ones: we read one outer knee pulley
       # as 4 mm bore and the other as a 6 mm-bore pulley (on a sleeve); 2 x 6 mm are spares
-      - {part: pulley_gt2_16t_4mm, label: left knee pulley, position_mm: [0, 0, 130.45]}
-      - {part: pulley_gt2_16t_6mm, label: right knee pulley, position_mm: [0, 0, -130.45]}
+      - {part: pulley_gt2_16t_4mm, label: left knee pulley, position_mm: [0, 0, 137.55]}
+      - {part: pulley_gt2_16t_6mm, label: right knee pulley, position_mm: [0, 0, -137.55]}
       # shank shaft tilted 7 deg (lower end forward) from the knee piece's bore mouth
       # (3, 45) to the foot's bore mouth (34.3, 299.95): puts the shank CoM forward (l_BX)
-      - {part: shaft_6x300, label: shank shaft, position_mm: [17.49, 163.01, 134.55], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: knee hub, position_mm: [3.49, 48.97, 134.55], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: hub_6mm, label: foot hub, position_mm: [33.82, 295.98, 134.55], axis: [0.12187, 0.99255, 0], mirror_z: true}
-      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 48.97, 134.55], mirror_z: true}
-      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 48.97, 134.55], mirror_z: true}
-      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 48.97, 134.55], mirror_z: true}
-      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 295.98, 134.55], mirror_z: true}
-      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 134.55], mirror_z: true}
-      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 134.55], mirror_z: true}
+      - {part: shaft_6x300, label: shank shaft, position_mm: [17.49, 163.01, 133.45], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: knee hub, position_mm: [3.49, 48.97, 133.45], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: hub_6mm, label: foot hub, position_mm: [33.82, 295.98, 133.45], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: screw_m3x20, label: knee hub screws, quantity: 4, position_mm: [3.49, 48.97, 133.45], mirror_z: true}
+      - {part: nut_m3, label: knee hub nuts, quantity: 4, position_mm: [3.49, 48.97, 133.45], mirror_z: true}
+      - {part: washer_m3, label: knee hub washers, quantity: 4, position_mm: [3.49, 48.97, 133.45], mirror_z: true}
+      - {part: screw_m3x20, label: foot hub screws, quantity: 4, position_mm: [33.82, 295.98, 133.45], mirror_z: true}
+      - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 133.45], mirror_z: true}
+      - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 133.45], mirror_z: true}
       # two equal collars moved symmetrically about the CoM change I_B at constant mass;
       # here both sit high, against the knee hub, to bring l_B down (Table 3-2 range)
       - part: collar_6mm
         label: upper inertia collar
-        position_mm: [4.46, 56.91, 134.55]
+        position_mm: [4.46, 56.91, 133.45]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
       - part: collar_6mm
         label: lower inertia collar
-        position_mm: [5.44, 64.85, 134.55]
+        position_mm: [5.44, 64.85, 133.45]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
-      - {part: spacer_id6_l15, label: foot-hub spacer, position_mm: [31.5, 277.12, 134.55], axis: [0.12187, 0.99255, 0], mirror_z: true}
+      - {part: spacer_id6_l15, label: foot-hub spacer, position_mm: [31.5, 277.12, 133.45], axis: [0.12187, 0.99255, 0], mirror_z: true}
       # foot origin = foot-circle centre = (R sin eps, L_B - R cos eps) = (42.97, 211.96)
-      - {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 124.55], mirror_z: true}
-      - {part: sole, label: sole, position_mm: [42.97, 211.96, 126.55], mirror_z: true}
-      - {part: imu_bno055, label: foot IMU, position_mm: [60.97, 312.45, 144.55], mirror_z: true}
-      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 312.45, 143.55], mirror_z: true}
-      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 312.45, 139.55], mirror_z: true}
+      - {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 123.45], mirror_z: true}
+      - {part: sole, label: sole, position_mm: [42.97, 211.96, 125.45], mirror_z: true}
+      - {part: imu_bno055, label: foot IMU, position_mm: [60.97, 312.45, 143.45], mirror_z: true}
+      - {part: screw_nylon_m2p5x6, label: foot IMU screws, quantity: 4, position_mm: [60.97, 312.45, 142.45], mirror_z: true}
+      - {part: nut_nylon_m2p5, label: foot IMU nuts, quantity: 4, position_mm: [60.97, 312.45, 138.45], mirror_z: true}
 
   # ======================================================================= inner thigh
   # one wide thigh for the inner pair: four shafts in two rows (z = +-20), MCU and battery

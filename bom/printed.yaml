@@ -62,9 +62,10 @@ parts:
     # the D6 x 300 shank shaft leaves the bottom face at x = 3 mm, tilted 7 deg (lower end
     # forward) so the shank CoM lies forward of the knee-foot line (Table 3-2 l_BX); the 31.1 mm
     # bore makes the shaft bottom in the foot's 12 mm bore; body 45 mm moves the shaft up (l_B)
-    # the knee axle is pressed in a 7.1 mm plate at the top face, outside the knee pulley;
-    # the body starts 11.5 mm below the axis, clear of the pulley and the belt (r <= 8.4)
-    params: {variant: outer, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7, knee_plates: top, knee_plate_thickness_mm: 7.1, body_top_y_mm: 11.5}
+    # the knee axle is pressed in a 7.1 mm plate at the bed face, next to the thigh's
+    # bearings (short overhang), the knee pulley outside it; the body starts 11.5 mm below
+    # the axis, clear of the pulley and the belt (r <= 8.4)
+    params: {variant: outer, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7, knee_plates: bottom, knee_plate_thickness_mm: 7.1, body_top_y_mm: 11.5}
     material: petg
     print: petg_structural
     quantity: 2

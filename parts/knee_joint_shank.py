@@ -31,11 +31,12 @@ SUSPECTS = ("width_mm", "thickness_mm", "body_length_mm", "shaft_bore_depth_mm",
 
 class KneePlates(Enum):
     """Where the piece reaches the knee axis (above body_top_y_mm): over its whole
-    thickness, only a plate at its top z face, or a plate at each z face (a clevis: the
+    thickness, only a plate at its top or at its bottom (bed) z face, or two plates (a clevis: the
     thigh piece's lobe turns between them)."""
 
     FULL = "full"
     TOP = "top"
+    BOTTOM = "bottom"
     BOTH = "both"
 
 
@@ -104,7 +105,7 @@ def validate(p: KneeJointShankParams) -> None:
         require(p.clevis_gap_mm + 2 * p.knee_plate_thickness_mm <= part_thickness(p), NAME,
                 "clevis_gap_mm", p.clevis_gap_mm, "the slot and its plates exceed the part")
         # with the plates at the faces the bore of the top-face-less side must end in the body
-        require(p.knee_plates is KneePlates.BOTH or p.body_top_y_mm + fits.MIN_WALL_MM
+        require(p.knee_plates is not KneePlates.TOP or p.body_top_y_mm + fits.MIN_WALL_MM
                 <= p.body_length_mm - p.shaft_bore_depth_mm * math.cos(math.radians(p.shaft_tilt_deg))
                 - 0.5 * p.shaft_diameter_mm * abs(math.sin(math.radians(p.shaft_tilt_deg))),
                 NAME, "body_top_y_mm", p.body_top_y_mm,
@@ -149,6 +150,8 @@ def build(p: KneeJointShankParams) -> Manifold:
         t, yb = p.knee_plate_thickness_mm, p.body_top_y_mm
         if p.knee_plates is KneePlates.TOP:
             zs = [T - t]
+        elif p.knee_plates is KneePlates.BOTTOM:
+            zs = [0.0]
         elif p.clevis_gap_mm > 0.0:
             zs = [0.5 * (T - p.clevis_gap_mm) - t, 0.5 * (T + p.clevis_gap_mm)]
         else:
@@ -171,7 +174,13 @@ def regions(p: KneeJointShankParams) -> dict[str, Region]:
     T = part_thickness(p)
     rs = list(merge(_cuts(p)).regions)
     d = p.knee_shaft_diameter_mm + p.knee_shaft_fit_mm
-    rs.append(bore("knee.shaft_bore", (0, 0, 0), (0, 0, 1), d, T, p.knee_shaft_diameter_mm))
+    # the press bore: the whole thickness, or only the one plate that holds the axle
+    z0, length = 0.0, T
+    if p.knee_plates is KneePlates.TOP:
+        z0, length = T - p.knee_plate_thickness_mm, p.knee_plate_thickness_mm
+    elif p.knee_plates is KneePlates.BOTTOM:
+        length = p.knee_plate_thickness_mm
+    rs.append(bore("knee.shaft_bore", (0, 0, z0), (0, 0, 1), d, length, p.knee_shaft_diameter_mm))
     rs.append(face("knee.stop_contact", (0.5 * p.width_mm, 0.5 * p.body_length_mm, 0.5 * T),
                    (1, 0, 0), p.body_length_mm))
     rs.append(face("shank.bottom_face", (0.0, p.body_length_mm, 0.5 * T), (0, 1, 0), p.width_mm))

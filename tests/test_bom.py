@@ -308,7 +308,7 @@ def test_quantity_mismatch(tmp_path):
 
 def test_unplaced_part(tmp_path):
     d = _copy(tmp_path)
-    _edit(d, "assembly.yaml", "      - {part: belt_gt2_600, label: timing belt, position_mm: [0, 138, 127.5], mirror_z: true}\n", "")
+    _edit(d, "assembly.yaml", "      - {part: belt_gt2_600, label: timing belt, position_mm: [0, 138, 134.5], mirror_z: true}\n", "")
     msg = _one(_problems(d), "bought.yaml:", "parts.belt_gt2_600.quantity")
     assert "0 are placed" in msg and "not placed" in msg
 
@@ -375,7 +375,7 @@ def test_feet_of_one_leg_must_share_their_arc(tmp_path):
     d = _copy(tmp_path)
     _edit(d, "printed.yaml", "params: {variant: outer, shaft_offset_x_mm: 34.30,",
           "params: {variant: outer, arc_half_angle_rad: 0.55, shaft_offset_x_mm: 34.30,")
-    _edit(d, "assembly.yaml", "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 124.55], mirror_z: true}",
+    _edit(d, "assembly.yaml", "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 123.45], mirror_z: true}",
           "- {part: foot_outer, label: foot, position_mm: [42.97, 211.96, 120.0]}\n"
           "      - {part: foot_inner, label: foot, position_mm: [42.97, 211.96, -120.0]}")
     probs = _problems(d)
