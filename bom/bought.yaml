@@ -139,6 +139,8 @@ parts:
     source_note: ~7.5 g/m for a 6 mm glass-fibre GT2 belt x 0.6 m
     material: null
     geometry: {kind: box, size_mm: [12, 276, 6]}   # the two strands between hip and knee pulleys
+    # as assembled: the loop around the hip and knee pulleys (Ø14, 276 mm apart)
+    assembly_shape: {kind: belt_loop, pulley_diameter_mm: 14, centre_distance_mm: 276, thickness_mm: 1.4, width_mm: 6}
   # ---------------------------------------------------------------- fasteners (point masses)
   screw_nylon_m2p5x6:
     description: White nylon screw M2.5 x 6 (foot IMUs; no conduction, no magnetometer interference)
@@ -245,9 +247,10 @@ parts:
     mass_source: estimate
     source_note: >-
       tuning knob: sized so the robot totals 3.7 kg (thesis sections 3.6 and 4.10.2);
-      a steel disc 100/12 x 13.1 mm weighs 7850 x pi/4 x (100^2-12^2) x 13.1 mm3 = 0.796 kg
+      a steel disc 66/12 x 30.7 mm weighs 7850 x pi/4 x (66^2-12^2) x 30.7 mm3 = 0.797 kg
+      (Ø66: clear of the CF tube 42 mm from the hip axis at every thigh angle)
     material: steel
-    geometry: {kind: tube, outer_diameter_mm: 100, inner_diameter_mm: 12, length_mm: 13.1}
+    geometry: {kind: tube, outer_diameter_mm: 66, inner_diameter_mm: 12, length_mm: 30.7}
   thigh_mass:
     description: Thigh mass (appendix B item 38, inner leg) - steel block on the inner thigh shafts
     quantity: 2
@@ -256,6 +259,12 @@ parts:
     source_note: >-
       tuning knob: the thesis overrides its mass properties; chosen so the inner thigh's
       mass matches the outer pair's (generated/params.yaml m_U); a steel block
-      40 x 23 x 8 mm weighs 7850 x 7360 mm3 = 58 g
+      50 x 16.8 x 10 mm with two Ø6.2 bores (slides on the two shafts of a row, 40 mm
+      apart) weighs 7850 x (8400 - 2 x 507) mm3 = 58 g
     material: steel
-    geometry: {kind: box, size_mm: [40, 23, 8]}
+    geometry:
+      kind: box
+      size_mm: [50, 16.8, 10]
+      bores:
+        - {axis: y, diameter_mm: 6.2, at_mm: [-20, 0, 0]}
+        - {axis: y, diameter_mm: 6.2, at_mm: [20, 0, 0]}

@@ -74,7 +74,10 @@ parts:
     # the D6 x 300 shank shaft leaves the bottom face at x = 3 mm, tilted 7 deg (lower end
     # forward) so the shank CoM lies forward of the knee-foot line (Table 3-2 l_BX); the 31.1 mm
     # bore makes the shaft bottom in the foot's 12 mm bore; body 45 mm moves the shaft up (l_B)
-    params: {variant: outer, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
+    # the knee axle is pressed in a 7.1 mm plate at the bed face, next to the thigh's
+    # bearings (short overhang), the knee pulley outside it; the body starts 11.5 mm below
+    # the axis, clear of the pulley and the belt (r <= 8.4)
+    params: {variant: outer, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7, knee_plates: bottom, knee_plate_thickness_mm: 7.1, body_top_y_mm: 11.5}
     material: petg
     print: petg_structural
     quantity: 2
@@ -83,7 +86,10 @@ parts:
     description: Knee joint - shank (inner leg pair, one piece)
     generator: knee_joint_shank
     # shafts as knee_joint_shank_outer; a 20 mm lightening window between the two rows
-    params: {variant: inner, core_window_mm: 20.0, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7}
+    # a clevis: two 7 mm plates flank a 61 mm slot in which the inner thigh's knee piece
+    # (60 mm) turns; the bridge below 16 mm clears its lobe (r 14); shaft rows 68 mm apart
+    # (z = +-34) so the shank shafts pass outside the thigh piece
+    params: {variant: inner, core_window_mm: 20.0, body_length_mm: 45, shaft_offset_x_mm: 3, shaft_bore_depth_mm: 31.1, shaft_tilt_deg: 7, lateral_row_pitch_mm: 68.0, knee_plates: both, knee_plate_thickness_mm: 7.0, body_top_y_mm: 16.0, clevis_gap_mm: 61.0}
     material: petg
     print: petg_structural
     quantity: 1
@@ -93,8 +99,9 @@ parts:
     description: Hip joint - thigh (outer legs), with the CF-tube seat
     generator: hip_joint_thigh
     # body lengths 58 + 54 leave 276 - 112 = 164 mm between the faces: a 200 mm shaft
-    # with 18 mm in each bore
-    params: {variant: outer, body_length_mm: 58.0}
+    # with 18 mm in each bore; the CF tube 42 mm above the hip axis (clear of the Ø66 hip
+    # weights over the whole swing), its TPU rings in a saddle under the two clamps
+    params: {variant: outer, body_length_mm: 58.0, cf_offset_y_mm: -42.0, cf_ring_diameter_mm: 16.7}
     material: petg
     print: petg_structural
     quantity: 2
@@ -102,7 +109,8 @@ parts:
   hip_joint_thigh_inner:
     description: Hip joint - thigh (inner leg pair, one piece, 4 shafts)
     generator: hip_joint_thigh
-    params: {variant: inner, body_length_mm: 58.0}
+    # the hip shaft's centre spacer (Ø10) lies in the passage between the two bearings
+    params: {variant: inner, body_length_mm: 58.0, passage_diameter_mm: 10.5}
     material: petg
     print: petg_structural
     quantity: 1
@@ -110,7 +118,9 @@ parts:
   knee_joint_thigh_outer:
     description: Knee joint - thigh (outer legs), 604ZZ seats and the knee-stop face
     generator: knee_joint_thigh
-    params: {variant: outer, body_length_mm: 54.0}
+    # the knee lobe 10 mm thick at the top face (the axle's inner collar and spacer sit on
+    # its bed side); the stop lug reaches the shank body's front face 16 mm below the axis
+    params: {variant: outer, body_length_mm: 54.0, lobe_thickness_mm: 10.0, stop_lug_height_mm: 16.0, stop_lug_length_mm: 30.0}
     material: petg
     print: petg_structural
     quantity: 2
@@ -118,7 +128,8 @@ parts:
   knee_joint_thigh_inner:
     description: Knee joint - thigh (inner leg pair, one piece)
     generator: knee_joint_thigh
-    params: {variant: inner, body_length_mm: 54.0}
+    # two 604ZZ stacked in each seat; the Ø9 passage holds the axle's two L21 spacers
+    params: {variant: inner, body_length_mm: 54.0, bearings_per_seat: 2, passage_diameter_mm: 9.0, stop_lug_length_mm: 30.0}
     material: petg
     print: petg_structural
     quantity: 1
@@ -126,7 +137,9 @@ parts:
   clamp:
     description: Clamp of the carbon-fibre tube (in its TPU clamping ring) on the outer hip pieces
     generator: clamp
-    params: {}
+    # channel = ring + 0.1 mm, 0.3 mm off the mounting face: the cap is placed where it
+    # meets the ring, 0.3 mm from the saddle; the screws close that gap to squeeze the ring
+    params: {channel_diameter_mm: 16.8}
     material: petg
     print: petg_light
     quantity: 4
@@ -258,7 +271,7 @@ parts:
   clamping_ring:
     description: Clamping ring, TPU, around the carbon-fibre tube in each clamp
     generator: clamping_ring
-    params: {}
+    params: {grip_mm: 0.15}   # a press on the tube (bore 12.55): inside the press band
     material: tpu
     print: tpu_soft
     quantity: 4

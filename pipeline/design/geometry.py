@@ -24,7 +24,7 @@ import numpy as np
 
 from parts.mesh import BINARY_HEADER_BYTES, BINARY_PREFIX_BYTES, STL_FACET
 from pipeline.core.errors import GeometryError
-from pipeline.design.bom import BoughtPart, PartKind, PrimitiveKind, SegmentName
+from pipeline.design.bom import AXIS_ROTATION, BoughtPart, PartKind, PrimitiveKind, SegmentName
 
 # facets of a primitive's circle: fine enough that a 0.1 mm fit on a 6 mm shaft is
 # resolved (the chord error of a 3 mm radius over 96 facets is 1.6 µm)
@@ -105,9 +105,26 @@ def _cylinder(d_mm: float, length_mm: float) -> m3d.Manifold:
     return m3d.Manifold.cylinder(length_mm, 0.5 * d_mm, 0.5 * d_mm, CIRCLE_SEGMENTS, True)
 
 
+def belt_loop_solid_mm(loop) -> m3d.Manifold:
+    """A :class:`~pipeline.design.bom.BeltLoop` as a solid [mm]: the band between the hull
+    of the two pulley circles and the hull of those circles grown by the belt's thickness,
+    extruded over its width along z, centred."""
+    r, h = 0.5 * loop.pulley_diameter_m * M_TO_MM, 0.5 * loop.centre_distance_m * M_TO_MM
+
+    def stadium(radius: float) -> m3d.CrossSection:
+        c = m3d.CrossSection.circle(radius, CIRCLE_SEGMENTS)
+        return m3d.CrossSection.batch_hull([c.translate((0.0, -h)), c.translate((0.0, h))])
+
+    band = stadium(r + loop.thickness_m * M_TO_MM) - stadium(r)
+    w = loop.width_m * M_TO_MM
+    return m3d.Manifold.extrude(band, w).translate((0.0, 0.0, -0.5 * w))
+
+
 def primitive_solid_mm(part: BoughtPart) -> m3d.Manifold | None:
-    """A bought part's BOM primitive as a solid [mm] (axis = local z, centred), or None for
-    a point mass."""
+    """A bought part's solid [mm]: its ``assembly_shape`` if it has one, else its BOM
+    primitive (axis = local z, centred); None for a point mass."""
+    if part.assembly_shape is not None:
+        return belt_loop_solid_mm(part.assembly_shape)
     g = part.geometry
     if g.kind is PrimitiveKind.POINT:
         return None
@@ -119,7 +136,15 @@ def primitive_solid_mm(part: BoughtPart) -> m3d.Manifold | None:
         return (_cylinder(g.outer_diameter_m * M_TO_MM, length)
                 - _cylinder(g.inner_diameter_m * M_TO_MM, length + 1.0))
     if g.kind is PrimitiveKind.BOX:
-        return m3d.Manifold.cube(tuple(float(s) * M_TO_MM for s in g.size_m), True)
+        solid = m3d.Manifold.cube(tuple(float(s) * M_TO_MM for s in g.size_m), True)
+        for b in g.bores:
+            # cut longer than the box so no face of the two coincides
+            c = _cylinder(b.diameter_m * M_TO_MM, g.size_m[b.axis.index] * M_TO_MM + 1.0)
+            T = np.eye(4)
+            T[:3, :3] = AXIS_ROTATION[b.axis]
+            T[:3, 3] = np.asarray(b.at_m) * M_TO_MM
+            solid = solid - c.transform(np.ascontiguousarray(T[:3, :]))
+        return solid
     raise ValueError(f"{part.name}: unknown primitive kind {g.kind!r}")
 
 
@@ -201,6 +226,6 @@ def design_solids(design) -> dict[SegmentName, tuple[PlacedSolid, ...]]:
 
 
 __all__ = [
-    "CIRCLE_SEGMENTS", "PlacedSolid", "design_solids", "part_solids_mm", "placed",
+    "CIRCLE_SEGMENTS", "PlacedSolid", "belt_loop_solid_mm", "design_solids", "part_solids_mm", "placed",
     "point_masses", "primitive_solid_mm", "segment_solids", "stl_solid_mm", "transform_mm",
 ]

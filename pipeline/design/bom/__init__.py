@@ -20,9 +20,10 @@ Pa, rad), converted once at load.
 from pipeline.design.bom.assembly import rotation_from_axis, rotation_from_euler_deg
 from pipeline.design.bom.bought import FROM_DENSITY
 from pipeline.design.bom.load import BOM_FILES, load_bom
-from pipeline.design.bom.types import (DEFAULT_PRINTER, IDENTITY, SHANKS, Adjustable, Bom,
-                                       BoughtPart, BoxPrimitive, CylinderPrimitive,
-                                       FitDeclaration, FootGeometry,
+from pipeline.design.bom.types import (AXIS_ROTATION, DEFAULT_PRINTER, IDENTITY, SHANKS,
+                                       Adjustable, Axis, BeltLoop, Bom, BoughtPart, BoxBore,
+                                       BoxPrimitive, CylinderPrimitive, FitDeclaration,
+                                       FootGeometry,
                                        InclineAxis, KneeStop, MassSource, Mat3, Material,
                                        ParameterTarget, PartKind, Placement, PointPrimitive,
                                        Primitive, PrimitiveKind, PrintedPart, Printer,
@@ -30,11 +31,12 @@ from pipeline.design.bom.types import (DEFAULT_PRINTER, IDENTITY, SHANKS, Adjust
                                        TubePrimitive, Vec3)
 
 __all__ = [
-    "Adjustable", "BOM_FILES", "Bom", "BoughtPart", "BoxPrimitive", "CylinderPrimitive",
-    "DEFAULT_PRINTER", "FROM_DENSITY", "FitDeclaration", "FootGeometry", "IDENTITY",
-    "InclineAxis", "KneeStop", "MassSource", "Mat3", "Material", "ParameterTarget", "PartKind",
-    "Placement", "PointPrimitive", "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart",
-    "Printer", "SHANKS", "Segment",
+    "AXIS_ROTATION", "Adjustable", "Axis", "BOM_FILES", "BeltLoop", "Bom", "BoughtPart",
+    "BoxBore", "BoxPrimitive", "CylinderPrimitive", "DEFAULT_PRINTER", "FROM_DENSITY",
+    "FitDeclaration", "FootGeometry", "IDENTITY", "InclineAxis", "KneeStop", "MassSource",
+    "Mat3", "Material", "ParameterTarget", "PartKind", "Placement", "PointPrimitive",
+    "Primitive", "PrimitiveKind", "PrintSettings", "PrintedPart", "Printer", "SHANKS",
+    "Segment",
     "SegmentName", "Targets", "TubePrimitive", "Vec3", "load_bom", "rotation_from_axis",
     "rotation_from_euler_deg",
 ]
