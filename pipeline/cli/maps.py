@@ -161,15 +161,14 @@ ASSEMBLY_CRITERION = "assembly interference"
 
 def assembly_criterion(design: Design) -> envelope.Criterion:
     """The gate's interference row (:func:`pipeline.assembly.interference.interference_report`
-    at the zero pose). Reported, not yet gating: the default layout's open conflicts are
-    listed in the README's findings."""
+    at the zero pose): no undeclared intersection and every declared fit in its band."""
     r = interference_report(design)
     bad = len(r.intersections) + len(r.failed_fits)
     value = (f"{len(r.intersections)} undeclared intersection(s), {len(r.failed_fits)} of "
              f"{len(r.fits)} fit(s) out of band")
     detail = "; ".join([f"{x.a} x {x.b} ({x.volume_mm3:g} mm^3)" for x in r.intersections[:3]]
                        + [f"fit {f.inner} in {f.outer}" for f in r.failed_fits[:3]])
-    return envelope.Criterion(ASSEMBLY_CRITERION, value, "0", None if bad else True,
+    return envelope.Criterion(ASSEMBLY_CRITERION, value, "0", not bad,
                               detail or "no interference (pdw assembly lists the pairs)",
                               envelope.Gate.ASSEMBLY)
 
