@@ -99,7 +99,9 @@ segments:
       - {part: knee_joint_thigh_outer, label: knee piece, position_mm: [0, 276, 100], mirror_z: true}
       - {part: bearing_604zz, label: knee bearings inner face, position_mm: [0, 276, 112], mirror_z: true}
       - {part: bearing_604zz, label: knee bearings outer face, position_mm: [0, 276, 118], mirror_z: true}
-      - {part: knee_stop, label: knee stop pad, position_mm: [16, 299, 129.5], rotation_deg: [0, -90, 0], mirror_z: true}
+      # the pad on the stop arm's face: its flat pose at (16, 299) turned about the knee axis
+      # by the stop's 1 deg hyperextension, so the shank's front face meets it at 1 deg
+      - {part: knee_stop, label: knee stop pad, position_mm: [16.399, 298.717, 129.5], rotation_deg: [0, -90, -1], mirror_z: true}
       # belt tensioner ("the pulley assembly ... constitutes the predominant mass of the thigh")
       - {part: idler_base_smooth, label: upper smooth idler base, position_mm: [0, 80, 105], mirror_z: true}
       - {part: idler_base_smooth, label: lower smooth idler base, position_mm: [0, 150, 105], mirror_z: true}
@@ -214,8 +216,9 @@ segments:
       # two 604ZZ stacked in each face's seat (z 22 ... 30)
       - {part: bearing_604zz, label: knee bearings, position_mm: [0, 276, 28], mirror_z: true}
       - {part: bearing_604zz, label: knee bearings second, position_mm: [0, 276, 24], mirror_z: true}
-      # on the stop arm's face, against the front face of the shank piece's bridge
-      - {part: knee_stop, label: knee stop pads, position_mm: [16, 299, 20], rotation_deg: [0, -90, 0], mirror_z: true}
+      # on the stop arm's face, against the front face of the shank piece's bridge (turned by
+      # the stop's 1 deg about the knee axis, like the outer pads)
+      - {part: knee_stop, label: knee stop pads, position_mm: [16.399, 298.717, 20], rotation_deg: [0, -90, -1], mirror_z: true}
       - {part: imu_base_inner, label: IMU base, position_mm: [0, 185, -25]}
       - {part: collar_6mm, label: IMU-base collars rear, position_mm: [-20, 180, 20], axis: [0, 1, 0], mirror_z: true}
       - {part: collar_6mm, label: IMU-base collars front, position_mm: [20, 180, 20], axis: [0, 1, 0], mirror_z: true}

@@ -20,6 +20,7 @@ are listed, not checked.
 from __future__ import annotations
 
 import functools
+import math
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
 
@@ -27,6 +28,8 @@ import manifold3d as m3d
 import numpy as np
 
 from parts.fits import FIT_CLEARANCE_MM, FitKind
+from pipeline.assembly.motion import gait_motions, required_inclines_deg
+from pipeline.assembly.pose import robot_pose
 from pipeline.design.bom import Bom, PrimitiveKind, SegmentName
 from pipeline.design.geometry import PlacedSolid, design_solids, point_masses
 
@@ -222,9 +225,11 @@ def check_fit(fit, by_line: Mapping[str, Sequence[AssembledSolid]], bom: Bom
     return out
 
 
-def interference(bom: Bom, solids: Sequence[AssembledSolid],
-                 fits: Iterable = ()) -> tuple[tuple[Intersection, ...], tuple[FitResult, ...], int]:
-    """(undeclared intersections, fit results, pairs intersected) of ``solids``."""
+def interference(bom: Bom, solids: Sequence[AssembledSolid], fits: Iterable = (),
+                 across_segments_only: bool = False
+                 ) -> tuple[tuple[Intersection, ...], tuple[FitResult, ...], int]:
+    """(undeclared intersections, fit results, pairs intersected) of ``solids``;
+    ``across_segments_only``: only pairs and fits of two segments (those a pose moves)."""
     fits = tuple(fits)
     by_line: dict[str, list[AssembledSolid]] = {}
     for s in solids:
@@ -237,12 +242,16 @@ def interference(bom: Bom, solids: Sequence[AssembledSolid],
             b = solids[j]
             if a.line == b.line or not _boxes_overlap(boxes[i], boxes[j]):
                 continue
+            if across_segments_only and a.placed.segment is b.placed.segment:
+                continue
             if frozenset((a.line, b.line)) in declared:
                 continue
             pairs += 1
             v = intersection_volume_mm3(a.solid_mm, b.solid_mm)
             if v > INTERFERENCE_VOLUME_MM3:
                 found.append(Intersection(a.name, b.name, round(v, 3)))
+    if across_segments_only:
+        fits = [f for f in fits if f.inner.split("/", 1)[0] != f.outer.split("/", 1)[0]]
     results = [r for f in fits for r in check_fit(f, by_line, bom)]
     return tuple(found), tuple(results), pairs
 
@@ -259,6 +268,73 @@ def interference_report(design) -> InterferenceReport:
     points = tuple((f"{seg.value}/{label}", part, n) for seg in bom.segments
                    for label, part, n in point_masses(bom, seg))
     return InterferenceReport(found, fits, len(solids), pairs, points)
+
+
+@dataclass(frozen=True)
+class PoseInterference:
+    """The intersections and cross-segment fits at one pose of the gait: ``incline_deg``,
+    the planar leg in ``stance``, ``phase`` of its step and ``what`` the pose is."""
+
+    incline_deg: float
+    stance: str
+    phase: float
+    what: str
+    intersections: tuple[Intersection, ...]
+    fits: tuple[FitResult, ...]
+
+    @property
+    def passed(self) -> bool:
+        return not self.intersections and all(f.passed for f in self.fits)
+
+
+def gait_poses(motion) -> list[tuple[float, str]]:
+    """The phases of a step that bend the robot most: the swing knee's deepest flexion
+    (its most negative knee angle) and the widest hip angle between the thighs."""
+    q = np.asarray(motion.q)
+    n = len(q) - 1
+    flex = int(np.argmin(q[:, 5]))
+    spread = int(np.argmax(np.abs(q[:, 4] - q[:, 2])))
+    return [(flex / n, "swing knee most flexed"), (spread / n, "thighs furthest apart")]
+
+
+def at_the_stop(q: np.ndarray, stop_rad: float) -> np.ndarray:
+    """``q`` (6,) with both knee angles held at most at the stop's hyperextension [rad].
+
+    A knee on its compliant stop goes past it by the stop's deflection (τ/k, a few
+    hundredths of a degree to a few tenths): that is the TPU pad's compression, which rigid
+    solids show as a pad–shank overlap; the solids are placed at the stop itself."""
+    q = np.array(q, dtype=float)
+    q[3] = min(q[3], stop_rad)
+    q[5] = min(q[5], stop_rad)
+    return q
+
+
+@functools.lru_cache(maxsize=4)
+def gait_interference(design) -> tuple[PoseInterference, ...]:
+    """Intersections between the segments' parts (and the fits across segments) at the
+    poses of :func:`gait_poses` of each step of the design's gait at every required
+    incline; pairs within one segment do not move and are :func:`interference_report`'s.
+
+    Raises
+    ------
+    pipeline.core.errors.PdwError
+        No gait of the design at a required incline.
+    """
+    bom, walker = design.bom, design.walker
+    placed = design_solids(design)
+    stop = bom.knee_stop.hyperextension_rad
+    out = []
+    for incline in required_inclines_deg(bom.targets):
+        slope = math.radians(incline)
+        for motion in gait_motions(walker, slope):
+            for phase, what in gait_poses(motion):
+                q = at_the_stop(motion.q[round(phase * (len(motion.q) - 1))], stop)
+                pose = robot_pose(walker, slope, motion.stance, q)
+                solids = assembled(placed, {s: pose.T(s) for s in placed})
+                found, fits, _ = interference(bom, solids, bom.fits, across_segments_only=True)
+                out.append(PoseInterference(float(incline), motion.stance, round(phase, 4),
+                                            what, found, fits))
+    return tuple(out)
 
 
 def report_document(r: InterferenceReport) -> dict:
@@ -278,7 +354,8 @@ def report_document(r: InterferenceReport) -> dict:
 
 
 __all__ = [
-    "AssembledSolid", "FIT_RESOLUTION_MM", "FIT_SEARCH_MM", "FitResult",
+    "AssembledSolid", "FIT_RESOLUTION_MM", "PoseInterference", "at_the_stop", "gait_interference",
+    "gait_poses", "FIT_SEARCH_MM", "FitResult",
     "INTERFERENCE_VOLUME_MM3", "InterferenceReport", "Intersection", "assembled",
     "check_fit", "fit_clearance_mm", "interference", "interference_report",
     "intersection_volume_mm3", "report_document", "translation_mm", "zero_pose_transforms",

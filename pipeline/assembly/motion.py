@@ -16,6 +16,8 @@ The required inclines (:func:`required_inclines_deg`) are ``bom/targets.yaml``'s
 
 from __future__ import annotations
 
+import functools
+
 import math
 from dataclasses import dataclass
 
@@ -79,8 +81,11 @@ def _motion(tr, slope: float, stance: str, period: float) -> StepMotion:
     return StepMotion(slope, stance, t, q, qd, float(period))
 
 
+@functools.lru_cache(maxsize=16)
 def gait_motions(walker: PlanarWalker, slope_rad: float) -> tuple[StepMotion, StepMotion]:
-    """The gait's stride at ``slope_rad``: (outer-stance step, inner-stance step).
+    """The gait's stride at ``slope_rad``: (outer-stance step, inner-stance step); kept for
+    the last few walkers and slopes (the clearances, the interference along the gait and
+    the assembly model of one run share them; do not mutate the arrays).
 
     Raises
     ------

@@ -5,7 +5,9 @@
 Every printed part (its generated mesh) and every bought part (its BOM primitive) placed as
 ``bom/assembly.yaml`` says, the robot at its zero pose: each pair of solids that intersects
 is listed with its volume, each declared fit with its measured clearance. Then the parts
-move along the design's gait at every required incline: the least distance between the
+move along the design's gait at every required incline: the segments' parts are intersected
+at its most bent poses (the swing knee most flexed, the thighs furthest apart), and the
+least distance between the
 inner and outer legs' parts and the swing foot's height above the slope, against the
 thresholds of ``bom/targets.yaml``. Exit 1 when an undeclared pair intersects, a fit is
 outside its band or a clearance is below its threshold, naming them.
@@ -16,8 +18,8 @@ from __future__ import annotations
 import json
 import sys
 
-from pipeline.assembly.interference import (INTERFERENCE_VOLUME_MM3, interference_report,
-                                            report_document)
+from pipeline.assembly.interference import (INTERFERENCE_VOLUME_MM3, gait_interference,
+                                            interference_report, report_document)
 from pipeline.assembly.clearance import clearance_criteria, design_clearances
 from pipeline.cli.args import add_bom, add_json
 from pipeline.core.errors import PdwError
@@ -40,18 +42,28 @@ def register(sub) -> None:
 def cmd_assembly(args) -> int:
     design = compute(args.bom)
     r = interference_report(design)
-    clearance, rows = None, []
+    clearance, rows, moving = None, [], ()
     if not args.no_clearance:
         try:
             clearance = design_clearances(design)
+            moving = gait_interference(design)
         except PdwError as e:
             raise PdwError(f"{e}: the parts cannot be moved along the gait (--no-clearance "
                            "checks the interference alone)") from None
         rows = clearance_criteria(clearance, design.bom.targets)
+    moving_bad = [p for p in moving if not p.passed]
     if args.json:
         doc = report_document(r)
         if clearance is not None:
             doc["clearance"] = {**clearance.to_dict(), "criteria": [c.to_dict() for c in rows]}
+            doc["gait_poses"] = [
+                {"incline_deg": p.incline_deg, "stance": p.stance, "phase": p.phase,
+                 "pose": p.what, "passed": p.passed,
+                 "intersections": [{"a": x.a, "b": x.b, "volume_mm3": x.volume_mm3}
+                                   for x in p.intersections],
+                 "failed_fits": [{"inner": f.inner, "outer": f.outer,
+                                  "clearance_mm": f.clearance_mm} for f in p.fits
+                                 if not f.passed]} for p in moving]
         sys.stdout.write(json.dumps(doc, indent=2, sort_keys=True) + "\n")
     else:
         print(f"{r.solids} placed solids, {r.pairs_checked} pairs with overlapping bounds "
@@ -66,6 +78,14 @@ def cmd_assembly(args) -> int:
               f"{len(r.intersections)}")
         for x in r.intersections:
             print(f"  {x.volume_mm3:10.1f} mm^3  {x.a}  x  {x.b}")
+        if moving:
+            print(f"\nbetween the segments at {len(moving)} poses of the gait (the swing "
+                  f"knee most flexed, the thighs furthest apart; knees held at their stop): "
+                  f"{len(moving_bad)} with an intersection or a fit out of band")
+            for p in moving_bad:
+                for x in p.intersections:
+                    print(f"  {p.incline_deg:+.2f} deg, {p.stance} stance, phase "
+                          f"{p.phase:.3f} ({p.what}): {x.volume_mm3:.1f} mm^3  {x.a}  x  {x.b}")
         if clearance is not None:
             print(f"\nclearance along the gait ({clearance.leg_samples} samples per step for "
                   f"the legs, {clearance.foot_samples} for the swing foot, refined):")
@@ -77,16 +97,19 @@ def cmd_assembly(args) -> int:
                 verdict = "info" if c.passed is None else ("ok" if c.passed else "FAIL")
                 print(f"  {verdict:4s} {c.name}: {c.value} (limit {c.limit})")
     low = [c for c in rows if c.passed is False]
-    if r.passed and not low:
+    if r.passed and not low and not moving_bad:
         if not args.json:
             print("\nassembly: no interference" + ("" if clearance is None else
                                                    ", clearances above their limits"))
         return 0
     failed = ([f"{x.a} x {x.b}" for x in r.intersections]
               + [f"fit {f.inner} in {f.outer}" for f in r.failed_fits]
-              + [f"{c.name} {c.value} (limit {c.limit})" for c in low])
+              + [f"{c.name} {c.value} (limit {c.limit})" for c in low]
+              + [f"{x.a} x {x.b} at {p.incline_deg:g} deg phase {p.phase:.3f}"
+                 for p in moving_bad for x in p.intersections])
     print(f"pdw assembly: {len(r.intersections)} undeclared intersection(s), "
-          f"{len(r.failed_fits)} fit(s) outside their band, {len(low)} clearance(s) below "
-          f"their limit: {'; '.join(failed[:6])}" + (" ..." if len(failed) > 6 else ""),
+          f"{len(r.failed_fits)} fit(s) outside their band, {len(moving_bad)} gait pose(s) "
+          f"with an intersection, {len(low)} clearance(s) below their limit: "
+          f"{'; '.join(failed[:6])}" + (" ..." if len(failed) > 6 else ""),
           file=sys.stderr)
     return 1

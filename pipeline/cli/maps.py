@@ -30,7 +30,7 @@ from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_
                                check_names, integer, number)
 from pipeline.assembly.clearance import (ClearanceReport, clearance_criteria,
                                          design_clearances)
-from pipeline.assembly.interference import interference_report
+from pipeline.assembly.interference import gait_interference, interference_report
 from pipeline.fabrication.printability import design_printability, not_fitting
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
@@ -160,15 +160,22 @@ ASSEMBLY_CRITERION = "assembly interference"
 
 
 def assembly_criterion(design: Design) -> envelope.Criterion:
-    """The gate's interference row (:func:`pipeline.assembly.interference.interference_report`
-    at the zero pose): no undeclared intersection and every declared fit in its band."""
+    """The gate's interference row: no undeclared intersection and every declared fit in
+    its band, at the zero pose (:func:`pipeline.assembly.interference.interference_report`)
+    and, between the segments, at the most bent poses of the gait on every required
+    incline (:func:`pipeline.assembly.interference.gait_interference`)."""
     r = interference_report(design)
-    bad = len(r.intersections) + len(r.failed_fits)
-    value = (f"{len(r.intersections)} undeclared intersection(s), {len(r.failed_fits)} of "
-             f"{len(r.fits)} fit(s) out of band")
-    detail = "; ".join([f"{x.a} x {x.b} ({x.volume_mm3:g} mm^3)" for x in r.intersections[:3]]
-                       + [f"fit {f.inner} in {f.outer}" for f in r.failed_fits[:3]])
-    return envelope.Criterion(ASSEMBLY_CRITERION, value, "0", not bad,
+    try:
+        moving = gait_interference(design)
+    except PdwError:
+        moving = ()     # no gait: the clearance rows fail and say so
+    hits = list(r.intersections) + [x for p in moving for x in p.intersections]
+    fits = list(r.failed_fits) + [f for p in moving for f in p.fits if not f.passed]
+    value = (f"{len(hits)} undeclared intersection(s), {len(fits)} fit(s) out of band "
+             f"({len(r.fits)} fits, {len(moving)} gait poses)")
+    detail = "; ".join([f"{x.a} x {x.b} ({x.volume_mm3:g} mm^3)" for x in hits[:3]]
+                       + [f"fit {f.inner} in {f.outer}" for f in fits[:3]])
+    return envelope.Criterion(ASSEMBLY_CRITERION, value, "0", not hits and not fits,
                               detail or "no interference (pdw assembly lists the pairs)",
                               envelope.Gate.ASSEMBLY)
 
