@@ -148,3 +148,50 @@ def test_default_design_assembles():
     """The default design in bom/ passes `pdw assembly`: no undeclared intersection at the
     zero pose and every declared fit in its band (exit 0)."""
     assert main(["assembly"]) == 0
+
+
+def test_at_the_stop_holds_only_a_knee_past_its_stop():
+    stop = 0.0175
+    q = np.array([0.1, 0.6, 0.2, stop + 0.003, -0.3, -0.4])
+    held = I.at_the_stop(q, stop)
+    assert held[3] == stop and held[5] == -0.4
+    assert np.array_equal(held[[0, 1, 2, 4]], q[[0, 1, 2, 4]])
+    assert q[3] == stop + 0.003                         # the input is not changed
+
+
+def _posed(design, knee_rad: float):
+    """The design's solids with the outer knee at ``knee_rad`` (hyperextension > 0)."""
+    from pipeline.assembly.pose import robot_pose
+    from pipeline.design.geometry import design_solids
+    q = np.array([0.0, 0.6, 0.0, knee_rad, 0.0, 0.0])
+    pose = robot_pose(design.walker, 0.0, "outer", q)
+    placed = design_solids(design)
+    return I.assembled(placed, {s: pose.T(s) for s in placed})
+
+
+@pytest.mark.slow
+def test_the_knee_stop_pad_meets_the_shank_at_the_stop_angle(tmp_path):
+    """The pads turned by the stop's 1 deg: no overlap up to the stop, an overlap past it;
+    the pads laid flat (as first placed) overlap the shank at the stop by ~48 mm^3."""
+    from pipeline.design.build import compute
+    design = compute(BOM, progress=False)
+    stop = design.bom.knee_stop.hyperextension_rad
+    pairs = {}
+    for knee in (0.0, stop, stop + np.radians(0.25)):
+        found, _, _ = I.interference(design.bom, _posed(design, knee), design.bom.fits,
+                                     across_segments_only=True)
+        pairs[knee] = {(x.a, x.b): x.volume_mm3 for x in found}
+    assert pairs[0.0] == {} and pairs[stop] == {}
+    past = pairs[stop + np.radians(0.25)]
+    assert past.get(("outer_thigh/knee stop pad", "outer_shank/knee piece"), 0.0) > 5.0
+    d = tmp_path / "bom"
+    shutil.copytree(BOM, d)
+    asm = d / "assembly.yaml"
+    asm.write_text(asm.read_text().replace(
+        "label: knee stop pad, position_mm: [16.399, 298.717, 129.5], rotation_deg: [0, -90, -1]",
+        "label: knee stop pad, position_mm: [16, 299, 129.5], rotation_deg: [0, -90, 0]"))
+    flat = compute(d, progress=False)
+    found, _, _ = I.interference(flat.bom, _posed(flat, stop), flat.bom.fits,
+                                 across_segments_only=True)
+    got = {(x.a, x.b): x.volume_mm3 for x in found}
+    assert got.get(("outer_thigh/knee stop pad", "outer_shank/knee piece"), 0.0) > 40.0

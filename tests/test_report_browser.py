@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from assembly_stand_in import straight_assembly_glb
 from PIL import Image
 
+from pipeline.assembly.scene import assembly_glb
 from pipeline.report.inputs import (AssemblyInputs, NotAvailable, Provenance, ReportInputs,
                                     ReportTable, read_robust)
 from pipeline.report.render import SECTIONS, assembly_page, write_report
@@ -93,7 +93,7 @@ def test_report_renders_in_chromium(built, tmp_path):
         previous=NotAvailable("no previous report"),
         provenance=Provenance((("bom", "0" * 64),), "1" * 64, {"python": "3"}),
         robust=read_robust(built, REPO / "generated", REPO / "bom"),
-        assembly=AssemblyInputs(straight_assembly_glb(built), "straight legs"))
+        assembly=AssemblyInputs(assembly_glb(built), "mid-swing"))
     rep = write_report(inputs, out)
     html = out / "report.html"
     # self-contained: no external resource at all
@@ -136,10 +136,10 @@ def test_assembly_view_draws_the_robot(built, tmp_path):
     """The assembly section's page (the report's templates, head and CSP) with the design's
     GLB: WebGL draws every part (pixels differ from the background, in the page and on a
     screenshot), no console error, no request."""
-    glb = straight_assembly_glb(built)
+    glb = assembly_glb(built)
     table = ReportTable("pairs", "Interference pairs", ("part A", "part B", "overlap [mm3]"),
                         ({"part A": "a", "part B": "b", "overlap [mm3]": 0.5},))
-    data, figs = assembly.section(AssemblyInputs(glb, "straight legs", (table,)))
+    data, figs = assembly.section(AssemblyInputs(glb, "mid-swing", (table,)))
     page = tmp_path / "assembly.html"
     page.write_text(assembly_page(data, figs))
     assert not re.search(r'(src|href)="(?!data:|#)', page.read_text())
