@@ -388,3 +388,26 @@ def test_eps_must_lie_on_the_printed_arc(tmp_path):
                  "    foot: {radius_mm: 120, eps_rad: 0.52}")
     msg = _one(_problems(d), f"assembly.yaml:{line}:", "segments.outer_shank.foot.eps_rad")
     assert "not on the printed arc" in msg
+
+
+@pytest.mark.parametrize("old, new, key, expected", [
+    ("- {axis: y, diameter_mm: 6.2, at_mm: [-20, 0, 0]}",
+     "- {axis: w, diameter_mm: 6.2, at_mm: [-20, 0, 0]}", "bores[0].axis", "'w'"),
+    ("- {axis: y, diameter_mm: 6.2, at_mm: [-20, 0, 0]}",
+     "- {axis: y, diameter_mm: 6.2, at_mm: [-20, 3, 0]}", "bores[0].at_mm",
+     "its y component must be 0"),
+    ("- {axis: y, diameter_mm: 6.2, at_mm: [-20, 0, 0]}",
+     "- {axis: y, diameter_mm: 6.2, at_mm: [-23, 0, 0]}", "bores[0].at_mm",
+     "must lie inside the box"),
+    ("- {axis: y, diameter_mm: 6.2, at_mm: [-20, 0, 0]}",
+     "- {axis: y, diameter_mm: .nan, at_mm: [-20, 0, 0]}", "bores[0].diameter_mm", ""),
+    ("assembly_shape: {kind: belt_loop,", "assembly_shape: {kind: belt_lop,",
+     "assembly_shape.kind", "must be 'belt_loop'"),
+    ("centre_distance_mm: 276,", "centre_distance_mm: 10,",
+     "assembly_shape.centre_distance_mm", "the two pulleys' loops overlap"),
+])
+def test_bad_box_bores_and_assembly_shapes_are_named(tmp_path, old, new, key, expected):
+    d = _copy(tmp_path)
+    line = _edit(d, "bought.yaml", old, new)
+    msg = _one(_problems(d), f"bought.yaml:{line}:", key)
+    assert expected in msg
