@@ -1,6 +1,6 @@
 """``pdw assembly``: the assembled robot's interference and declared fits.
 
-    pdw assembly [--bom DIR] [--json] [--no-clearance]
+    pdw assembly [--bom DIR] [--json] [--no-clearance] [--no-cache]
 
 Every printed part (its generated mesh) and every bought part (its BOM primitive) placed as
 ``bom/assembly.yaml`` says, the robot at its zero pose: each pair of solids that intersects
@@ -10,7 +10,8 @@ at its most bent poses (the swing knee most flexed, the thighs furthest apart), 
 least distance between the
 inner and outer legs' parts and the swing foot's height above the slope, against the
 thresholds of ``bom/targets.yaml``. Exit 1 when an undeclared pair intersects, a fit is
-outside its band or a clearance is below its threshold, naming them.
+outside its band or a clearance is below its threshold, naming them. The results are kept
+in the store (``.cache/pdw/assembly``) under the design's key, so a second run reads them.
 """
 
 from __future__ import annotations
@@ -18,10 +19,11 @@ from __future__ import annotations
 import json
 import sys
 
-from pipeline.assembly.interference import (INTERFERENCE_VOLUME_MM3, gait_interference,
-                                            interference_report, report_document)
-from pipeline.assembly.clearance import clearance_criteria, design_clearances
-from pipeline.cli.args import add_bom, add_json
+from pipeline.assembly.interference import (INTERFERENCE_VOLUME_MM3, interference_report,
+                                            report_document)
+from pipeline.assembly.results import assembly_results
+from pipeline.assembly.clearance import clearance_criteria
+from pipeline.cli.args import add_bom, add_json, add_no_cache
 from pipeline.core.errors import PdwError
 from pipeline.design.build import compute
 
@@ -34,6 +36,7 @@ def register(sub) -> None:
                                    "its band.")
     add_bom(p)
     add_json(p, help="print the JSON document (volumes mm^3, clearances mm)")
+    add_no_cache(p)
     p.add_argument("--no-clearance", action="store_true",
                    help="only the interference at the zero pose (no gait, no clearances)")
     p.set_defaults(func=cmd_assembly)
@@ -41,15 +44,16 @@ def register(sub) -> None:
 
 def cmd_assembly(args) -> int:
     design = compute(args.bom)
-    r = interference_report(design)
     clearance, rows, moving = None, [], ()
-    if not args.no_clearance:
-        try:
-            clearance = design_clearances(design)
-            moving = gait_interference(design)
-        except PdwError as e:
-            raise PdwError(f"{e}: the parts cannot be moved along the gait (--no-clearance "
-                           "checks the interference alone)") from None
+    if args.no_clearance:
+        r = interference_report(design)
+    else:
+        res = assembly_results(design, not args.no_cache)
+        r = res.interference
+        if res.no_gait is not None:
+            raise PdwError(f"{res.no_gait}: the parts cannot be moved along the gait "
+                           "(--no-clearance checks the interference alone)")
+        clearance, moving = res.clearance, res.gait
         rows = clearance_criteria(clearance, design.bom.targets)
     moving_bad = [p for p in moving if not p.passed]
     if args.json:

@@ -28,9 +28,8 @@ import numpy as np
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
                                add_no_cache, add_out, add_steps, assignment, check_choices,
                                check_names, integer, number)
-from pipeline.assembly.clearance import (ClearanceReport, clearance_criteria,
-                                         design_clearances)
-from pipeline.assembly.interference import gait_interference, interference_report
+from pipeline.assembly.clearance import ClearanceReport, clearance_criteria
+from pipeline.assembly.results import assembly_results
 from pipeline.fabrication.printability import design_printability, not_fitting
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
@@ -159,16 +158,12 @@ def stress_criterion(design: Design) -> envelope.Criterion:
 ASSEMBLY_CRITERION = "assembly interference"
 
 
-def assembly_criterion(design: Design) -> envelope.Criterion:
+def assembly_criterion(design: Design, cache: bool = True) -> envelope.Criterion:
     """The gate's interference row: no undeclared intersection and every declared fit in
-    its band, at the zero pose (:func:`pipeline.assembly.interference.interference_report`)
-    and, between the segments, at the most bent poses of the gait on every required
-    incline (:func:`pipeline.assembly.interference.gait_interference`)."""
-    r = interference_report(design)
-    try:
-        moving = gait_interference(design)
-    except PdwError:
-        moving = ()     # no gait: the clearance rows fail and say so
+    its band, at the zero pose and, between the segments, at the most bent poses of the
+    gait on every required incline (:func:`pipeline.assembly.results.assembly_results`)."""
+    res = assembly_results(design, cache)
+    r, moving = res.interference, res.gait or ()
     hits = list(r.intersections) + [x for p in moving for x in p.intersections]
     fits = list(r.failed_fits) + [f for p in moving for f in p.fits if not f.passed]
     value = (f"{len(hits)} undeclared intersection(s), {len(fits)} fit(s) out of band "
@@ -195,13 +190,11 @@ def bed_criterion(design: Design) -> envelope.Criterion:
                               envelope.Gate.ASSEMBLY)
 
 
-def clearance_rows(design: Design) -> list[envelope.Criterion]:
+def clearance_rows(design: Design, cache: bool = True) -> list[envelope.Criterion]:
     """The gate's leg and swing-foot clearance rows along the design's gait
-    (:func:`pipeline.assembly.clearance.clearance_criteria`, thresholds of targets.yaml)."""
-    try:
-        report = design_clearances(design)
-    except PdwError:
-        report = ClearanceReport(rows=())   # no gait to move the parts: the rows fail
+    (:func:`pipeline.assembly.clearance.clearance_criteria`, thresholds of targets.yaml;
+    they fail when the design has no gait to move the parts along)."""
+    report = assembly_results(design, cache).clearance or ClearanceReport(rows=())
     return [envelope.Criterion(c.name, c.value, c.limit, c.passed, c.detail,
                                envelope.Gate.ASSEMBLY)
             for c in clearance_criteria(report, design.bom.targets)]
@@ -305,8 +298,9 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
         except ValueError as e:
             raise PdwError(str(e)) from None
     if not getattr(args, "only", None):
-        report.criteria.append(assembly_criterion(design))
-        report.criteria += clearance_rows(design)
+        cache = not getattr(args, "no_cache", False)
+        report.criteria.append(assembly_criterion(design, cache))
+        report.criteria += clearance_rows(design, cache)
         report.criteria.append(bed_criterion(design))
     return report
 

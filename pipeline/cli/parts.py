@@ -30,7 +30,7 @@ from pipeline.cli.args import (add_bom, add_json, add_no_check, add_out, existin
                                number)
 from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
 from pipeline.cli.report import report_arguments, report_design, stored_form
-from pipeline.assembly.scene import assembly_glb
+from pipeline.assembly.results import assembly_results
 from pipeline.fabrication.printability import design_printability, not_fitting
 from pipeline.fabrication.threemf import THREEMF_DIR, threemf_files
 from pipeline.core.bounds import Quantity
@@ -119,7 +119,7 @@ RELEASE_OWNS = (urdf.URDF_DIR, THREEMF_DIR)
 ASSEMBLY_GLB = "assembly.glb"
 
 
-def release_files(design: Design) -> dict[str, bytes]:
+def release_files(design: Design, cache: bool = True) -> dict[str, bytes]:
     """The files of the release beyond the design's own (:attr:`Design.files`): the robot
     descriptions: the MuJoCo model ``walker.xml`` (``pdw mjcf``'s, on its default slope) and
     ``urdf/`` (the URDF and the visual meshes the two share); the assembled robot at a
@@ -127,8 +127,10 @@ def release_files(design: Design) -> dict[str, bytes]:
     slicer projects ``print/<profile>.3mf`` with the BOM's print settings per object (none
     when a part does not fit the bed: the gate's bed row fails then)."""
     meshes = body_meshes(design)
-    files = {**mjcf.mjcf_files(design, meshes=meshes), **urdf_files(design, meshes),
-             ASSEMBLY_GLB: assembly_glb(design)}
+    files = {**mjcf.mjcf_files(design, meshes=meshes), **urdf_files(design, meshes)}
+    glb = assembly_results(design, cache).glb
+    if glb is not None:             # none without a gait (the gate's clearance rows fail)
+        files[ASSEMBLY_GLB] = glb
     if not not_fitting(design_printability(design)):
         files.update(threemf_files(design))
     return files
@@ -139,7 +141,8 @@ def _release(design: Design, gate: CheckReport | None, args) -> int:
     failed), print the summary; the exit code (1: the gate failed)."""
     passed = gate is None or gate.passed
     result = release(design, args.out, candidate=not passed,
-                     extra_files=release_files(design), extra_owns=RELEASE_OWNS)
+                     extra_files=release_files(design, not args.no_cache),
+                     extra_owns=RELEASE_OWNS)
     w = design.derivation.walker
     where = args.out if passed else Path(args.out) / CANDIDATE_DIR
     print(f"built {len(result.built)} part(s), {len(result.cached)} from cache; "

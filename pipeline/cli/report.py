@@ -17,10 +17,11 @@ import json
 import sys
 from pathlib import Path
 
-from pipeline.assembly.clearance import design_clearances
-from pipeline.assembly.interference import INTERFERENCE_VOLUME_MM3, interference_report
+from pipeline.assembly.clearance import ClearanceReport
+from pipeline.assembly.interference import INTERFERENCE_VOLUME_MM3, InterferenceReport
 from pipeline.assembly.motion import required_inclines_deg
-from pipeline.assembly.scene import MID_SWING_PHASE, SCENE_STANCE, assembly_glb
+from pipeline.assembly.results import assembly_results
+from pipeline.assembly.scene import MID_SWING_PHASE, SCENE_STANCE
 from pipeline.fabrication.printability import design_printability
 from pipeline.cli.args import add_bom, add_no_check, add_out, number
 from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_of, map_cache,
@@ -113,22 +114,44 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,
                         thumbnails=not args.no_thumbnails,
                         release=release_of(design, out_dir), checked=not args.no_check,
                         figures=FigureCache(None if args.no_cache else True),
-                        assembly=assembly_inputs(design))
+                        assembly=assembly_inputs(design, not args.no_cache))
 
 
-def assembly_inputs(design: Design) -> AssemblyInputs:
+def assembly_inputs(design: Design, cache: bool = True) -> AssemblyInputs:
     """The assembly section: the assembled robot at its gait (the release's
-    ``assembly.glb``) and its check tables."""
+    ``assembly.glb``) and its check tables (:func:`assembly_results`)."""
+    res = assembly_results(design, cache)
     incline = required_inclines_deg(design.bom.targets)[0]
-    try:
-        glb = assembly_glb(design)
-        tables = interference_tables(design) + clearance_tables(design)
-    except PdwError as e:           # no gait to pose the robot on
-        glb, tables = NotAvailable(str(e)), interference_tables(design)
-    tables += printability_tables(design)
+    tables = interference_tables(res.interference)
+    if res.glb is None:
+        glb = NotAvailable(res.no_gait or "no gait")
+    else:
+        glb = res.glb
+        tables += clearance_tables(res.clearance)
     return AssemblyInputs(glb=glb, pose=f"{incline:g} deg incline, {SCENE_STANCE} leg in "
                                         f"stance, phase {MID_SWING_PHASE:g} of the step",
-                          tables=tables)
+                          tables=tables + printability_tables(design))
+
+
+def interference_tables(r: InterferenceReport) -> tuple[ReportTable, ...]:
+    """The report's interference and fit tables (zero pose)."""
+    fits = ReportTable(
+        "fits", "Declared fits (diametral clearance, mm; negative: an interference)",
+        ("inner", "outer", "kind", "clearance mm", "band mm", "ok"),
+        tuple({"inner": f.inner, "outer": f.outer, "kind": f.kind.value,
+               "clearance mm": "no contact" if f.clearance_mm is None else f.clearance_mm,
+               "band mm": f"{f.band_mm[0]:+.2f} ... {f.band_mm[1]:+.2f}", "ok": f.passed}
+              for f in r.fits),
+        "bearings in their printed seats, shafts pressed, slipping or in bought bores "
+        "(bom/assembly.yaml fits:)")
+    pairs = ReportTable(
+        "interference", f"Undeclared intersections at the zero pose ({r.solids} solids, "
+                        f"{r.pairs_checked} pairs with overlapping bounds)",
+        ("part A", "part B", "volume mm^3"),
+        tuple({"part A": x.a, "part B": x.b, "volume mm^3": x.volume_mm3}
+              for x in r.intersections),
+        f"more than {INTERFERENCE_VOLUME_MM3:g} mm^3 in common")
+    return fits, pairs
 
 
 def printability_tables(design: Design) -> tuple[ReportTable, ...]:
@@ -155,9 +178,8 @@ def printability_tables(design: Design) -> tuple[ReportTable, ...]:
                          "rough time h"), tuple(rows), note),)
 
 
-def clearance_tables(design: Design) -> tuple[ReportTable, ...]:
-    """The report's gait-clearance table (:func:`design_clearances`)."""
-    r = design_clearances(design)
+def clearance_tables(r: ClearanceReport) -> tuple[ReportTable, ...]:
+    """The report's gait-clearance table."""
     rows = tuple({"incline deg": row.incline_deg,
                   "legs mm": row.leg.distance_mm,
                   "closest parts": f"{row.leg.inner_part} / {row.leg.outer_part}",
@@ -173,28 +195,6 @@ def clearance_tables(design: Design) -> tuple[ReportTable, ...]:
                         f"part, {r.leg_samples} samples per step refined; swing foot: the "
                         f"lowest point of the swing shank's solids above the slope, "
                         f"{r.foot_samples} samples per step refined"),)
-
-
-def interference_tables(design: Design) -> tuple[ReportTable, ...]:
-    """The report's interference and fit tables (:func:`interference_report`, zero pose)."""
-    r = interference_report(design)
-    fits = ReportTable(
-        "fits", "Declared fits (diametral clearance, mm; negative: an interference)",
-        ("inner", "outer", "kind", "clearance mm", "band mm", "ok"),
-        tuple({"inner": f.inner, "outer": f.outer, "kind": f.kind.value,
-               "clearance mm": "no contact" if f.clearance_mm is None else f.clearance_mm,
-               "band mm": f"{f.band_mm[0]:+.2f} ... {f.band_mm[1]:+.2f}", "ok": f.passed}
-              for f in r.fits),
-        "bearings in their printed seats, shafts pressed or in bought bores (bom/assembly.yaml "
-        "fits:)")
-    pairs = ReportTable(
-        "interference", f"Undeclared intersections at the zero pose ({r.solids} solids, "
-                        f"{r.pairs_checked} pairs with overlapping bounds)",
-        ("part A", "part B", "volume mm^3"),
-        tuple({"part A": x.a, "part B": x.b, "volume mm^3": x.volume_mm3}
-              for x in r.intersections),
-        f"more than {INTERFERENCE_VOLUME_MM3:g} mm^3 in common; see the README's findings")
-    return fits, pairs
 
 
 def cmd_report(args) -> int:
