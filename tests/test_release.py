@@ -233,7 +233,9 @@ def test_a_failing_release_killed_never_touches_the_released_set(boms, tmp_path,
     assert r.returncode == -signal.SIGKILL, r.stderr
     assert released(out) == before
     candidate = {k for k in snapshot(out) if k.startswith(CANDIDATE_DIR + "/")}
-    expected = {f"{CANDIDATE_DIR}/{rel}" for rel in compute(edited, progress=False).files}
+    design = compute(edited, progress=False)
+    expected = {f"{CANDIDATE_DIR}/{rel}"
+                for rel in {**design.files, **cli_parts.release_files(design)}}
     assert candidate == (expected if stage == "swapped" else set())
 
 

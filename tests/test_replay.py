@@ -18,7 +18,7 @@ from numba import njit
 
 from pipeline.dynamics import kneed_eom as E
 from pipeline.dynamics.gait import find_gait
-from pipeline.dynamics.kneed import stop_rate
+from pipeline.dynamics.kneed import KneedWalker, stop_rate
 from pipeline.dynamics.numerics import bdf
 from pipeline.dynamics.numerics import dopri5 as dopri
 from pipeline.dynamics.numerics.dopri5 import STATUS_EVENT
@@ -244,9 +244,10 @@ def test_kneed_phase_ends_lie_on_their_events_root(design_gait):
 def test_replayed_multipliers_match_the_strict_engine(built, deg):
     """The maps' multipliers (pipeline.stability.maps.MAP_ENGINE_OPTIONS: BDF at rtol 1e-6, forward
     differences of the replay) equal those of DOPRI5 at rtol 1e-9 with central
-    differences of its replay (which match the reference engine's: 0.157687 at -3.5°,
-    docs/kneed_model.md), also at -3.5° where two multipliers are about to collide and
-    max |λ| is ill-conditioned (forward differences of the DOPRI5 map gave 0.190)."""
+    differences of its replay (which match the reference engine's, next test), also at
+    -3.5°, where on the design before its assembly layout two multipliers were about to
+    collide and max |λ| was ill-conditioned (forward differences of the DOPRI5 map gave
+    0.190, docs/kneed_model.md)."""
     spec = KneedSpec(built.derivation.walker)
     s = math.radians(deg)
     g = find_gait(spec.model(), s, spec.guess(s), central=False)
@@ -255,8 +256,21 @@ def test_replayed_multipliers_match_the_strict_engine(built, deg):
     gs = find_gait(strict, s, g.state, central=True)
     assert abs(gs.max_abs_eigenvalue - g.max_abs_eigenvalue) < 1e-4
     assert np.max(np.abs(gs.state - g.state)) < 1e-5
-    if deg == -3.5:
-        assert abs(gs.max_abs_eigenvalue - 0.157687) < 2e-5
+
+
+@pytest.mark.slow
+def test_replayed_multipliers_match_the_reference_engine(built):
+    """DOPRI5 at rtol 1e-9 with central differences of its replay gives the design's -3.5°
+    max |λ| of the reference engine (scipy's integrator, its own impact maps and
+    differences: `pdw gait --engine reference`) to 2e-5."""
+    spec = KneedSpec(built.derivation.walker)
+    s = math.radians(-3.5)
+    strict = KneedSpec(spec.walker, options={"stiff_bdf": False, "rtol": 1e-9,
+                                            "atol": 1e-11}).model()
+    gs = find_gait(strict, s, spec.guess(s), central=True)
+    ref = find_gait(KneedWalker(spec.walker, engine="reference"), s, gs.state)
+    assert gs.walks and ref.walks
+    assert abs(gs.max_abs_eigenvalue - ref.max_abs_eigenvalue) < 2e-5
 
 
 def test_stop_rate_is_the_damping_over_the_constrained_knee_inertia(design_gait):
