@@ -169,7 +169,10 @@ segments:
       - {part: nut_m3, label: foot hub nuts, quantity: 4, position_mm: [33.82, 295.98, 133.45], mirror_z: true}
       - {part: washer_m3, label: foot hub washers, quantity: 4, position_mm: [33.82, 295.98, 133.45], mirror_z: true}
       # two equal collars moved symmetrically about the CoM change I_B at constant mass;
-      # here both sit high, against the knee hub, to bring l_B down (Table 3-2 range)
+      # here the upper one sits against the knee hub and the lower one 33 mm below it: with
+      # the thigh masses against their hubs, the position (of those screened) with the
+      # smallest max |lambda| on the required inclines whose 3D transients after ramp 3's
+      # slope changes end within 7 steps (section 5.6.3: 3-4 steps in Adams)
       - part: collar_6mm
         label: upper inertia collar
         position_mm: [4.46, 56.91, 133.45]
@@ -178,7 +181,7 @@ segments:
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
       - part: collar_6mm
         label: lower inertia collar
-        position_mm: [5.44, 64.85, 133.45]
+        position_mm: [8.48, 89.63, 133.45]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
@@ -226,12 +229,13 @@ segments:
       - {part: imu_counterweight, label: thigh IMU counterweight, position_mm: [0, 197, -29]}
       - {part: screw_nylon_m2p5x10, label: IMU screws, quantity: 4, position_mm: [0, 197, 27]}
       - {part: nut_nylon_m2p5, label: IMU nuts, quantity: 4, position_mm: [0, 197, -24]}
-      # the overridden "thigh mass" items: lumped steel blocks, slide along the shafts
+      # the overridden "thigh mass" items: lumped steel blocks, slide along the shafts; set
+      # against the upper hubs (74.4: the lowest they go), where the gait is the most stable
       - part: thigh_mass
         label: thigh masses
-        position_mm: [0, 80, 20]
+        position_mm: [0, 74.4, 20]
         mirror_z: true
-        adjustable: {direction: [0, 1, 0], min_mm: 70, max_mm: 170}
+        adjustable: {direction: [0, 1, 0], min_mm: 74.4, max_mm: 170}
       - {part: spacer_id6_l34, label: thigh-mass spacer left, position_mm: [-20, 92, 20], axis: [0, 1, 0], mirror_z: false}
       - {part: spacer_id6_l34, label: thigh-mass spacer right, position_mm: [-20, 92, -20], axis: [0, 1, 0]}
       - {part: spacer_id6_l21, label: IMU-base spacers, position_mm: [20, 155, 20], axis: [0, 1, 0], mirror_z: true}
@@ -279,7 +283,7 @@ segments:
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}
       - part: collar_6mm
         label: lower inertia collars
-        position_mm: [5.44, 64.85, 34]
+        position_mm: [8.48, 89.63, 34]
         axis: [0.12187, 0.99255, 0]
         mirror_z: true
         adjustable: {direction: [0.12187, 0.99255, 0], min_mm: 57, max_mm: 274.8}

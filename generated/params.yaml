@@ -7,24 +7,24 @@
 legs:
   outer:
     m_U:
-      value: 0.64781758
+      value: 0.663269264
       unit: kg
       nominal: 0.42
       range:
       - 0.32
       - 0.52
-      deviation: 0.22781758
-      deviation_pct: 54.242281
+      deviation: 0.243269264
+      deviation_pct: 57.9212533
       in_range: false
     I_U:
-      value: 0.00524922141
+      value: 0.00587541443
       unit: kg*m^2
       nominal: 0.0028
       range:
       - 0.0015
       - 0.0078
-      deviation: 0.00244922141
-      deviation_pct: 87.4721933
+      deviation: 0.00307541443
+      deviation_pct: 109.83623
       in_range: true
     L_U:
       value: 0.276
@@ -37,42 +37,42 @@ legs:
       deviation_pct: 0.0
       in_range: true
     l_U:
-      value: 0.126524616
+      value: 0.122135112
       unit: m
       nominal: 0.12
       range:
       - 0.1
       - 0.14
-      deviation: 0.00652461629
-      deviation_pct: 5.43718024
+      deviation: 0.00213511169
+      deviation_pct: 1.77925974
       in_range: true
     l_UX:
-      value: 0.000312386342
+      value: 0.000500906894
       unit: m
       nominal: 0.0
       range: null
-      deviation: 0.000312386342
+      deviation: 0.000500906894
       deviation_pct: null
       in_range: null
     m_B:
-      value: 0.344408049
+      value: 0.338404131
       unit: kg
       nominal: 0.26
       range:
       - 0.1804
       - 0.3404
-      deviation: 0.0844080489
-      deviation_pct: 32.4646342
-      in_range: false
+      deviation: 0.0784041311
+      deviation_pct: 30.1554351
+      in_range: true
     I_B:
-      value: 0.00542883301
+      value: 0.00521650526
       unit: kg*m^2
       nominal: 0.0032
       range:
       - 0.0012
       - 0.0052
-      deviation: 0.00222883301
-      deviation_pct: 69.6510317
+      deviation: 0.00201650526
+      deviation_pct: 63.0157892
       in_range: false
     L_B:
       value: 0.324
@@ -85,24 +85,24 @@ legs:
       deviation_pct: 0.0
       in_range: true
     l_B:
-      value: 0.160402233
+      value: 0.164054342
       unit: m
       nominal: 0.1411
       range:
       - 0.1211
       - 0.1611
-      deviation: 0.0193022331
-      deviation_pct: 13.679825
-      in_range: true
+      deviation: 0.0229543421
+      deviation_pct: 16.2681376
+      in_range: false
     l_BX:
-      value: 0.0191743347
+      value: 0.0196071853
       unit: m
       nominal: 0.0227
       range:
       - 0.0167
       - 0.0287
-      deviation: -0.00352566529
-      deviation_pct: -15.5315652
+      deviation: -0.00309281467
+      deviation_pct: -13.6247342
       in_range: true
     R:
       value: 0.12
@@ -158,24 +158,24 @@ legs:
       in_range: null
   inner:
     m_U:
-      value: 0.647112926
+      value: 0.650171045
       unit: kg
       nominal: 0.42
       range:
       - 0.32
       - 0.52
-      deviation: 0.227112926
-      deviation_pct: 54.0745061
+      deviation: 0.230171045
+      deviation_pct: 54.8026297
       in_range: false
     I_U:
-      value: 0.00450471301
+      value: 0.00466872242
       unit: kg*m^2
       nominal: 0.0028
       range:
       - 0.0015
       - 0.0078
-      deviation: 0.00170471301
-      deviation_pct: 60.8826074
+      deviation: 0.00186872242
+      deviation_pct: 66.7400864
       in_range: true
     L_U:
       value: 0.276
@@ -188,42 +188,42 @@ legs:
       deviation_pct: 0.0
       in_range: true
     l_U:
-      value: 0.133648223
+      value: 0.133406193
       unit: m
       nominal: 0.12
       range:
       - 0.1
       - 0.14
-      deviation: 0.0136482232
-      deviation_pct: 11.3735193
+      deviation: 0.013406193
+      deviation_pct: 11.1718275
       in_range: true
     l_UX:
-      value: 0.000280959075
+      value: 0.000364233455
       unit: m
       nominal: 0.0
       range: null
-      deviation: 0.000280959075
+      deviation: 0.000364233455
       deviation_pct: null
       in_range: null
     m_B:
-      value: 0.358328591
+      value: 0.3561258
       unit: kg
       nominal: 0.26
       range:
       - 0.1804
       - 0.3404
-      deviation: 0.098328591
-      deviation_pct: 37.8186889
+      deviation: 0.0961258005
+      deviation_pct: 36.9714617
       in_range: false
     I_B:
-      value: 0.00566711752
+      value: 0.00545502236
       unit: kg*m^2
       nominal: 0.0032
       range:
       - 0.0012
       - 0.0052
-      deviation: 0.00246711752
-      deviation_pct: 77.0974224
+      deviation: 0.00225502236
+      deviation_pct: 70.4694488
       in_range: false
     L_B:
       value: 0.324
@@ -236,24 +236,24 @@ legs:
       deviation_pct: 0.0
       in_range: true
     l_B:
-      value: 0.168994507
+      value: 0.171640011
       unit: m
       nominal: 0.1411
       range:
       - 0.1211
       - 0.1611
-      deviation: 0.0278945066
-      deviation_pct: 19.7693172
+      deviation: 0.0305400105
+      deviation_pct: 21.6442314
       in_range: false
     l_BX:
-      value: 0.0190424861
+      value: 0.0192487125
       unit: m
       nominal: 0.0227
       range:
       - 0.0167
       - 0.0287
-      deviation: -0.00365751392
-      deviation_pct: -16.1123961
+      deviation: -0.00345128749
+      deviation_pct: -15.2039097
       in_range: true
     R:
       value: 0.12
@@ -317,13 +317,13 @@ hip:
     deviation_pct: -40.0368122
     in_range: null
   I_H:
-    value: 0.0020224815
+    value: 0.000897914501
     unit: kg*m^2
     nominal: 0.0
     range:
     - 0.0
     - 1.0
-    deviation: 0.0020224815
+    deviation: 0.000897914501
     deviation_pct: null
     in_range: true
 g:
@@ -334,11 +334,11 @@ convention:
   note: 'pair: a planar leg = both physical legs of a pair, M = the whole hip; physical_leg: half robot
     (masses and inertias halved, k and d per stop)'
 total_mass:
-  value: 3.70002205
+  value: 3.71032514
   unit: kg
   note: the whole physical robot
   target: 3.7
-  deviation: 2.20488819e-05
+  deviation: 0.0103251429
 hip_com:
   value:
   - 0.0
@@ -346,4 +346,4 @@ hip_com:
   - 0.0
   unit: m
   note: hip CoM in the hip frame; the planar model puts M on the hip axis
-bom_sha256: b1bf9c0b13e6e24b6f35eb2c2bd8882e317c0fdbbf9906c6743affda6c18e56e
+bom_sha256: 2c13c94cec11c0452a381d0d5248a769471194a74b45c8a9e318af3cec4fe8f0

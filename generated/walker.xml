@@ -30,32 +30,32 @@
       <joint name="hip_x" type="slide" axis="1 0 0"/>
       <joint name="hip_z" type="slide" axis="0 -1 0"/>
       <joint name="hip_pitch" type="hinge" axis="0 0 -1.0"/>
-      <inertial pos="-2.57124061927e-23 6.42810154818e-23 -3.43587366168e-22" mass="1.702354902903" fullinertia="0.007779095826 0.007779095826 0.002022481501 0 1.50393827573e-44 -3.75984568933e-44"/>
+      <inertial pos="-2.57124061927e-23 6.42810154818e-23 -3.43587366168e-22" mass="1.702354902903" fullinertia="0.007343215251 0.007343215251 0.000897914500573 0 1.50393827573e-44 -3.75984568933e-44"/>
       <geom name="hip_vis" type="mesh" mesh="hip_mesh" contype="0" conaffinity="0" group="1"/>
       <body name="outer_thigh" pos="0 0 0">
         <joint name="outer_hip" type="hinge" axis="0 0 -1.0"/>
-        <inertial pos="0.000312386342305 0.126524616288 0" mass="0.647817580228" fullinertia="0.012992463414 0.008074555206 0.005249221413 -3.15182172417e-05 0 0"/>
+        <inertial pos="0.000500906893692 0.122135111686 0" mass="0.663269263814" fullinertia="0.013983616508 0.008449649859 0.005875414427 -5.40041550284e-05 0 0"/>
         <geom name="outer_thigh_vis" type="mesh" mesh="outer_thigh_mesh" contype="0" conaffinity="0" group="1"/>
         <body name="outer_shank_left" pos="0 0.276 0">
           <joint name="outer_knee_left" type="hinge" axis="0 0 -1.0"/>
-          <inertial pos="0.019146538411 0.160169704132 0.12995941398" mass="0.172454024475" fullinertia="0.002642476971 9.48267535403e-05 0.002720930932 -0.000359729487276 -1.73925439652e-06 -9.36506305719e-06"/>
+          <inertial pos="0.019578257992 0.163812305624 0.13309316705" mass="0.169452065565" fullinertia="0.002537802128 9.25086114206e-05 0.002615066876 -0.000347151199425 -2.78906403803e-06 -1.81740405474e-05"/>
           <geom name="outer_shank_left_vis" type="mesh" mesh="outer_shank_left_mesh" contype="0" conaffinity="0" group="1"/>
           <geom name="outer_left_foot" type="sphere" size="0.12" pos="0.042968398286 0.211956630055 0.13" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001" solref="0.002 1.0" solimp="0.95 0.99 0.0005" group="3" rgba="0.9 0.4 0.2 0.3"/>
         </body>
         <body name="outer_shank_right" pos="0 0.276 0">
           <joint name="outer_knee_right" type="hinge" axis="0 0 -1.0"/>
-          <inertial pos="0.019202211834 0.160635438228 -0.129930218426" mass="0.171954024475" fullinertia="0.002629554036 9.45844556763e-05 0.002707883139 -0.000358191680982 1.83565512637e-06 1.01715000249e-05"/>
+          <inertial pos="0.019636198267 0.16429709492 -0.133079977412" mass="0.168952065565" fullinertia="0.002524327307 9.22985124041e-05 0.002601418212 -0.000345542873969 2.83282166576e-06 1.85401629006e-05"/>
           <geom name="outer_shank_right_vis" type="mesh" mesh="outer_shank_right_mesh" contype="0" conaffinity="0" group="1"/>
           <geom name="outer_right_foot" type="sphere" size="0.12" pos="0.042968398286 0.211956630055 -0.13" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001" solref="0.002 1.0" solimp="0.95 0.99 0.0005" group="3" rgba="0.9 0.4 0.2 0.3"/>
         </body>
       </body>
       <body name="inner_thigh" pos="0 0 0">
         <joint name="inner_hip" type="hinge" axis="0 0 -1.0"/>
-        <inertial pos="0.000280959074592 0.133648223187 0.000111683827351" mass="0.647112925768" fullinertia="0.004574813256 0.000429376747284 0.004504713006 -3.58649537033e-05 -1.30944307227e-06 -1.3522454794e-05"/>
+        <inertial pos="0.000364233454602 0.133406192996 0.000134295607984" mass="0.650171044554" fullinertia="0.004732859875 0.000436929291271 0.004668722419 -4.53084895325e-05 -1.60175572705e-06 -1.60209618912e-05"/>
         <geom name="inner_thigh_vis" type="mesh" mesh="inner_thigh_mesh" contype="0" conaffinity="0" group="1"/>
         <body name="inner_shank" pos="0 0.276 0">
           <joint name="inner_knee" type="hinge" axis="0 0 -1.0"/>
-          <inertial pos="0.019042486084 0.168994506635 -5.96452242351e-15" mass="0.358328591033" fullinertia="0.005677785408 0.000356788106737 0.005667117516 -0.000691707101809 -8.39465149536e-17 -2.91102681938e-16"/>
+          <inertial pos="0.019248712507 0.171640010521 1.91610283235e-06" mass="0.356125800491" fullinertia="0.005699561868 0.000587384159303 0.00545502236 -0.000672287891128 1.3114978861e-08 1.14981747641e-07"/>
           <geom name="inner_shank_vis" type="mesh" mesh="inner_shank_mesh" contype="0" conaffinity="0" group="1"/>
           <geom name="inner_foot_0" type="sphere" size="0.12" pos="0.042968398286 0.211956630055 0.02" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001" solref="0.002 1.0" solimp="0.95 0.99 0.0005" group="3" rgba="0.9 0.4 0.2 0.3"/>
           <geom name="inner_foot_1" type="sphere" size="0.12" pos="0.042968398286 0.211956630055 -0.02" contype="1" conaffinity="0" condim="3" friction="1.0 0.005 0.0001" solref="0.002 1.0" solimp="0.95 0.99 0.0005" group="3" rgba="0.9 0.4 0.2 0.3"/>
