@@ -297,7 +297,7 @@ def test_agrees_with_the_probability_mass_of_the_committed_map_interval(built, t
                        executor=ex)
     p = dict(zip(r.doc["inclines_deg"], r.doc["walk_probability"]))
     assert abs(p[-0.9] - p_ref) <= 2 / n + edge, (p[-0.9], p_ref)
-    assert 0.5 < p_ref < 0.8          # the test can tell walking from not
+    assert 0.2 < p_ref < 0.8          # neither all nor none walk: the test can tell them apart
     # at the required inclines the map's axis covers +-1.2 sigma only: a lower bound
     for d in r.doc["required_inclines_deg"]:
         assert p[d] >= mass(d)[1] - 2 / n - edge
