@@ -127,7 +127,7 @@ def test_the_default_fits_pass_and_a_moved_part_is_named(tmp_path, capsys):
     d = tmp_path / "bom"
     shutil.copytree(BOM, d)
     asm = d / "assembly.yaml"
-    old = "label: hip-weight retaining collars, position_mm: [0, 0, 74]"
+    old = "label: hip-weight retaining collars, position_mm: [0, 0, 82.8]"
     assert old in asm.read_text()
     asm.write_text(asm.read_text().replace(old, "label: hip-weight retaining collars, "
                                                 "position_mm: [0, 0, 62]"))

@@ -420,11 +420,13 @@ REPORT_SCRIPT = textwrap.dedent("""
     import sys
     from types import SimpleNamespace
     from pipeline.report import render
+    from pipeline.report.sections import assembly
     out, tag = sys.argv[1], sys.argv[2]
-    # the rendering is not under test here: a report of three known texts
+    # the rendering is not under test here: a report of three known texts and the picture
     render.collect = lambda inputs: inputs
     render.render = lambda rep: rep
-    rep = SimpleNamespace(html=f"<p>{tag}</p>", md=f"# {tag}", data={"values": {"tag": tag}})
+    rep = SimpleNamespace(html=f"<p>{tag}</p>", md=f"# {tag}", data={"values": {"tag": tag}},
+                          figures={assembly.FIGURE: f"png {tag}".encode()})
     render.write_report(rep, out)
 """)
 
@@ -432,9 +434,10 @@ REPORT_SCRIPT = textwrap.dedent("""
 @pytest.mark.slow
 @pytest.mark.parametrize("stage", ["file-1", "file-2", "staged", "swapped"])
 def test_write_report_killed_leaves_all_three_files_old_or_new(tmp_path, stage):
-    """report.html, report.md and report_data.json of `pdw report` are one set."""
+    """report.html, report.md, report_data.json and the assembly picture report.md shows
+    (report_assembly.png) of `pdw report` are one set."""
     out = tmp_path / "gen"
-    names = {"report.html", "report.md", "report_data.json"}
+    names = {"report.html", "report.md", "report_data.json", "report_assembly.png"}
 
     def run(tag, env=None):
         return subprocess.run([sys.executable, "-c", REPORT_SCRIPT, str(out), tag], cwd=REPO,

@@ -329,7 +329,9 @@ def edited_bom(tmp_path_factory):
 
 
 @pytest.mark.slow
-def test_an_edited_real_design_stops_at_the_first_look(tmp_path, edited_bom):
+def test_an_edited_real_design_stops_at_a_decisive_look(tmp_path, edited_bom):
+    """The edited design (P(walk) about 0.98) stops before 512 samples with a decisive pass:
+    at 64 exactly when all 64 walk (63 of 64 is not decisive), later only after a failure."""
     design = compute(edited_bom, progress=False)
     assert default_key(design, bom_dir=edited_bom) != default_key(
         compute(REPO / "bom", progress=False), bom_dir=REPO / "bom")
@@ -337,8 +339,10 @@ def test_an_edited_real_design_stops_at_the_first_look(tmp_path, edited_bom):
         r = robust_for_check(design, bom_dir=edited_bom, out_dir=tmp_path, executor=ex,
                              store=Store("robust", tmp_path / "cache"))
     doc = r.doc
-    assert not r.cached and doc["samples"] == 64 and doc["all_inclines_walks"] == 64
-    assert doc["sequential"]["stopped"] == "decisive pass at 64 of 512"
+    n = doc["samples"]
+    assert not r.cached and n in (64, 128, 256)
+    assert (n == 64) == (doc["all_inclines_walks"] == n)
+    assert doc["sequential"]["stopped"] == f"decisive pass at {n} of 512"
     assert robust_criterion(design, r, design.bom.targets)[2] is True
     # cached under its own key: the second call classifies nothing
     again = robust_for_check(design, bom_dir=edited_bom, out_dir=tmp_path,
@@ -356,8 +360,9 @@ def test_check_json_of_an_edited_design_says_how_many_samples(capsys, edited_bom
     rc = main(["check", "--bom", str(edited_bom), "--json", "--only", "k", "--jobs", "2"])
     doc = json.loads(capsys.readouterr().out)
     row = next(c for c in doc["criteria"] if c["criterion"] == ROBUST_CRITERION)
-    assert "(64 of 512 samples, decisive)" in row["value"]
-    assert row["detail"].startswith("stopped: decisive pass at 64 of 512")
+    n = re.search(r"\((\d+) of 512 samples, decisive\)", row["value"])
+    assert n and int(n[1]) in (64, 128, 256), row["value"]
+    assert row["detail"].startswith(f"stopped: decisive pass at {n[1]} of 512")
     assert row["passed"] is True and rc in (0, 1)
 
 
