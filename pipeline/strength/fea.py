@@ -41,6 +41,7 @@ import numpy as np
 import scipy.sparse.linalg as spl
 import trimesh
 
+from pipeline.core.axes import Axis
 from pipeline.core.errors import GeometryError, PdwError, ValidationError
 from pipeline.core.store import Store
 from pipeline.core.units import MM
@@ -88,16 +89,6 @@ class ElasticMaterial:
         """Lamé parameters (λ, μ), Pa."""
         e, nu = self.youngs_modulus_pa, self.poisson
         return e * nu / ((1 + nu) * (1 - 2 * nu)), e / (2 * (1 + nu))
-
-
-class Axis(Enum):
-    X = "x"
-    Y = "y"
-    Z = "z"
-
-    @property
-    def index(self) -> int:
-        return "xyz".index(self.value)
 
 
 class Side(Enum):

@@ -22,6 +22,7 @@ from typing import Any, ClassVar, Mapping, Union
 import numpy as np
 
 from parts.fits import FitKind
+from pipeline.core.axes import Axis
 from pipeline.core.yamlsrc import YamlSource, format_path
 
 Vec3 = tuple[float, float, float]
@@ -45,18 +46,6 @@ class PrimitiveKind(enum.Enum):
     CYLINDER = "cylinder"
     TUBE = "tube"
     BOX = "box"
-
-
-class Axis(enum.Enum):
-    """A part's local axis."""
-
-    X = "x"
-    Y = "y"
-    Z = "z"
-
-    @property
-    def index(self) -> int:
-        return "xyz".index(self.value)
 
 
 # A rotation taking the local z axis (a cylinder's axis) to each local axis.
