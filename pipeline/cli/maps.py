@@ -280,7 +280,14 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     # searches' tails, the group-sequential looks); with one worker (inline) they run one
     # after the other. Leaving the block shuts the workers down first, so a failed search
     # does not wait for the sampling.
-    with ThreadPoolExecutor(max_workers=1) as alongside, _executor(args) as ex:
+    # The assembly (its zero-pose interference, the gait poses and the clearances, about
+    # 20 s for an edited design) is computed in the main process's own thread alongside
+    # too: it needs none of the executor's workers and fills the main process's waits.
+    only = getattr(args, "only", None)
+    cache = not getattr(args, "no_cache", False)
+    with ThreadPoolExecutor(max_workers=2) as alongside, _executor(args) as ex:
+        assembly = None if only else alongside.submit(
+            _with_errstate(np.geterr(), assembly_results), design, cache)
         robust = None
         if not getattr(args, "set", None) and not getattr(args, "no_robust", False):
             bom_dir, out_dir = Path(args.bom), Path(maps_dir).parent
@@ -293,12 +300,12 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
             report = check_design(walker or design.walker, design.bom.targets, options=opts,
                                   engine=args.engine, cache=_map_sources(args, maps_dir),
                                   executor=ex, check_step_deg=args.incline_step,
-                                  only=getattr(args, "only", None),
-                                  stress=stress_criterion(design), robust=robust)
+                                  only=only, stress=stress_criterion(design), robust=robust)
         except ValueError as e:
             raise PdwError(str(e)) from None
-    if not getattr(args, "only", None):
-        cache = not getattr(args, "no_cache", False)
+        if assembly is not None:
+            assembly.result()       # now in assembly_results' cache for the rows below
+    if not only:
         report.criteria.append(assembly_criterion(design, cache))
         report.criteria += clearance_rows(design, cache)
         report.criteria.append(bed_criterion(design))
