@@ -282,7 +282,8 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     # does not wait for the sampling.
     # The assembly (its zero-pose interference, the gait poses and the clearances, about
     # 20 s for an edited design) is computed in the main process's own thread alongside
-    # too: it needs none of the executor's workers and fills the main process's waits.
+    # too: it needs none of the executor's workers and fills the main process's waits. A
+    # thread cannot be stopped, so a failed search does wait for the assembly to finish.
     only = getattr(args, "only", None)
     cache = not getattr(args, "no_cache", False)
     with ThreadPoolExecutor(max_workers=2) as alongside, _executor(args) as ex:
