@@ -16,11 +16,13 @@ import warnings
 
 import numpy as np
 
-from pipeline.cli import assembly, fabrication, gait, maps, parts, report, robust, sim3d, stress
+from pipeline.cli import (assembly, disturb, fabrication, gait, maps, parts, report, robust,
+                          sim3d, stress)
 from pipeline.core.errors import PdwError, ValidationError
 
 # The modules that define ``register(subparsers)``, in the order of ``pdw --help``.
-COMMAND_MODULES = (parts, assembly, fabrication, gait, stress, maps, robust, report, sim3d)
+COMMAND_MODULES = (parts, assembly, fabrication, gait, disturb, stress, maps, robust, report,
+                   sim3d)
 
 DEBUG_FLAG = "--debug"
 EXIT_USAGE = 2

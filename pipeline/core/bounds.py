@@ -94,6 +94,10 @@ class Quantity(enum.Enum):
     SIGMA_PCT = "sigma_pct"
     PARAMETER = "parameter"
     SWEEP_POINTS = "sweep_points"
+    GRID = "grid"
+    PHASE = "phase"
+    FLOOR_SIGMA = "floor_sigma"
+    BASIN_EXTENT = "basin_extent"
 
 
 CLI_BOUNDS: dict[Quantity, Bound] = {
@@ -122,11 +126,20 @@ CLI_BOUNDS: dict[Quantity, Bound] = {
     Quantity.PARAMETER: Bound(-1.0e6, 1.0e6, "SI", "a planar parameter within ±1e6 SI units"),
     # the inclines of one continuation sweep: ±30° at 0.05° apart
     Quantity.SWEEP_POINTS: Bound(1, 1201, "inclines", "up to 1201 inclines in one sweep"),
+    # a basin slice of N x N walks: 2 to 401 a side (161,601 walks)
+    Quantity.GRID: Bound(2, 401, "points", "2 to 401 grid points a side"),
+    # the time of a push as a fraction of the step
+    Quantity.PHASE: Bound(0.0, 0.999, "", "a fraction of the step in [0, 1)"),
+    # a rough floor's standard deviation in the model's length unit (m, or leg lengths)
+    Quantity.FLOOR_SIGMA: Bound(0.0, 0.5, "m or leg lengths", "a roughness of 0 to 0.5"),
+    # a basin slice's half-width along a section direction (rad, rad/s or m)
+    Quantity.BASIN_EXTENT: Bound(1e-9, 100.0, "state units", "a half-width in (0, 100]"),
 }
 
 INTEGER_QUANTITIES = frozenset({Quantity.STEPS, Quantity.SETTLE_STEPS, Quantity.SAMPLES,
                                 Quantity.JOBS, Quantity.SEED, Quantity.EVALUATIONS,
-                                Quantity.REFINE_LEVELS, Quantity.SWEEP_POINTS})
+                                Quantity.REFINE_LEVELS, Quantity.SWEEP_POINTS,
+                                Quantity.GRID})
 
 
 def unit_bound(key: str) -> Bound | None:

@@ -23,6 +23,14 @@ Poincaré section: just after heel strike, state ``(theta_ns, theta_s, theta_ns_
 theta_s_dot)`` [rad, rad/s]. Every output of the map satisfies θ_ns + θ_s = −2φ, so the
 4×4 Jacobian has one eigenvalue that is identically 0 (left eigenvector (1, 1, 0, 0));
 ``n_trivial_multipliers = 1`` tells the gait layer to set it aside.
+
+Disturbances (:class:`pipeline.dynamics.disturbance.Disturbance`): with a floor
+``floor_ahead`` [m] above the stance foot's (along the slope normal) the heel strike is
+where the swing foot, after the legs have crossed, comes down to it:
+l (cos(θ_s + φ) − cos(θ_ns + φ)) = floor_ahead (the impact is the same momentum balance at
+any configuration). The floor behind does not matter (mid-stance scuffing is ignored). A
+horizontal hip push P [N s] (forward positive) changes the rates by M⁻¹ Jᵀ P, J the hip's
+Jacobian (the stance foot takes the rest).
 """
 
 from __future__ import annotations
@@ -33,6 +41,7 @@ from dataclasses import dataclass, fields, replace
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from pipeline.dynamics.disturbance import Disturbance, active
 from pipeline.dynamics.ivp import sample_dense, two_angle_trajectory
 from pipeline.dynamics.outcomes import Outcome, StepResult, Trajectory
 
@@ -194,6 +203,15 @@ def _post_momenta(p: CompassParams, y: np.ndarray) -> np.ndarray:
     return np.array([h_total, h_swing])
 
 
+def push_response(p: CompassParams, y: np.ndarray, impulse: float) -> np.ndarray:
+    """State ``[θ_ns, θ_s, θ̇_ns, θ̇_s]`` just after a horizontal impulse ``impulse`` [N s]
+    (forward, downhill positive) on the hip: Δq̇ = M⁻¹ Jᵀ P with the hip at
+    l(−sin θ_s, cos θ_s), so Jᵀ P = (0, −l cos θ_s P)."""
+    q = y[:2]
+    gen = np.array([0.0, -p.l * math.cos(q[1]) * impulse])
+    return np.concatenate([q, y[2:] + np.linalg.solve(mass_matrix(p, q), gen)])
+
+
 def ground_force(p: CompassParams, y: np.ndarray, slope: float) -> tuple[float, float]:
     """(tangential downhill, normal) force of the ground on the stance foot [N], slope axes."""
     acc = rhs(p, y)
@@ -237,12 +255,16 @@ class CompassWalker:
     param_names = tuple(f.name for f in fields(CompassParams))
 
     def step(self, x0: np.ndarray, slope: float, *, stance: str = "outer",
-             record: bool = False) -> StepResult:
-        """One step from the section state ``x0`` on slope φ = ``slope`` [rad]."""
+             record: bool = False, disturbance: Disturbance | None = None) -> StepResult:
+        """One step from the section state ``x0`` on slope φ = ``slope`` [rad], meeting
+        ``disturbance`` (module docstring; None: the level floor, no push)."""
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (4,) or not np.all(np.isfinite(x0)):
             raise ValueError(f"compass state must be 4 finite numbers, got {x0!r}")
         p, phi = self.params, float(slope)
+        d = active(disturbance)
+        floor = 0.0 if d is None else d.floor_ahead
+        push_pending = d is not None and d.has_push
         f = lambda t, y: rhs(p, y)  # noqa: E731
 
         def legs_cross(t, y):       # swing leg passes the stance leg (mid-stance scuff)
@@ -250,8 +272,12 @@ class CompassWalker:
         legs_cross.terminal = True
         legs_cross.direction = 1
 
-        def strike(t, y):           # swing foot reaches the slope ahead of the stance foot
-            return y[0] + y[1] + 2.0 * phi
+        if floor == 0.0:
+            def strike(t, y):       # swing foot reaches the slope ahead of the stance foot
+                return y[0] + y[1] + 2.0 * phi
+        else:
+            def strike(t, y):       # swing foot comes down to the floor ahead
+                return p.l * (math.cos(y[1] + phi) - math.cos(y[0] + phi)) - floor
         strike.terminal = True
         strike.direction = -1
 
@@ -264,23 +290,34 @@ class CompassWalker:
         phases = [(strike, fall)]
         if y[0] < y[1]:
             phases.insert(0, (legs_cross, fall))
-        for events in phases:
-            sol = solve_ivp(f, (t0, self.t_max), y, method="DOP853", rtol=self.rtol,
+        pi = 0
+        while pi < len(phases):
+            events = phases[pi]
+            t_end = min(self.t_max, d.push_time) if push_pending else self.t_max
+            if push_pending and t_end <= t0:
+                y, push_pending = push_response(p, y, d.push_impulse), False
+                continue
+            sol = solve_ivp(f, (t0, t_end), y, method="DOP853", rtol=self.rtol,
                             atol=self.atol, events=events, dense_output=record)
             if record:
                 _sample(sol, ts, ys)
             failure = None
             if not np.all(np.isfinite(sol.y)):
                 failure = (Outcome.NONFINITE, "integration produced non-finite values")
-            elif sol.status != 1:
-                failure = (Outcome.TIMEOUT, f"no heel strike before t = {self.t_max} s")
             elif sol.t_events[1].size:
                 failure = (Outcome.FALL, "hip reached the slope")
+            elif sol.status != 1 and not (push_pending and t_end < self.t_max):
+                failure = (Outcome.TIMEOUT, f"no heel strike before t = {self.t_max} s")
             if failure is not None:
                 return StepResult(failure[0], None, float(sol.t[-1]), {"detail": failure[1]},
                                   _traj(ts, ys) if record else None)
+            if sol.status != 1:         # reached the push time within this phase
+                t0 = float(sol.t[-1])
+                y, push_pending = push_response(p, sol.y[:, -1], d.push_impulse), False
+                continue
             t0 = float(sol.t_events[0][0])
             y = sol.y_events[0][0]
+            pi += 1
 
         y_plus = impact(p, y)
         alpha = 0.5 * (y[0] - y[1])           # half inter-leg angle at strike
@@ -289,8 +326,11 @@ class CompassWalker:
             ft, fn = ground_force(p, yy, phi)
             n_min = min(n_min, fn)
             ratio = max(ratio, abs(ft) / fn if fn > 0 else math.inf)
+        pts = _points(p, y)
         metrics = {
-            "step_length": 2.0 * p.l * math.sin(alpha),
+            # the feet's distance along the slope at heel strike
+            "step_length": (2.0 * p.l * math.sin(alpha) if floor == 0.0 else
+                            float(pts["foot"][1] @ np.array([math.cos(phi), -math.sin(phi)]))),
             "friction_ratio": ratio,
             "min_normal_force": n_min,
             "double_stance_time": 0.0,
@@ -325,4 +365,5 @@ def _traj(ts: list, ys: list) -> Trajectory:
 
 __all__ = ["CompassParams", "CompassParameterError", "CompassWalker", "GOSWAMI_GUESS",
            "GOSWAMI_SLOPE", "STATE_NAMES", "angular_momenta", "bias", "energy",
-           "ground_force", "hip_velocity", "impact", "kinetic_energy", "mass_matrix", "rhs"]
+           "ground_force", "hip_velocity", "impact", "kinetic_energy", "mass_matrix",
+           "push_response", "rhs"]

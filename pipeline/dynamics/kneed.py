@@ -112,6 +112,21 @@ Conventions (all SI; every one is ours where the thesis is silent)
   only while the phase logic has it engaged (from the knee strike to the knee leaving
   the stop), so the RHS is smooth within every phase. ``Engine.REFERENCE``: scipy's
   DOP853 at ``ref_rtol``/``ref_atol`` on the same equations in Python.
+* Disturbances (:class:`pipeline.dynamics.disturbance.Disturbance`, ``step(...,
+  disturbance=)``; its edges convention): the swing foot's floor is ``min(floor_behind, 0)``
+  until it passes the stance foot (a trailing foot on a higher floor leaves it from its
+  edge; a lower one is below a step up that rises just behind the stance foot) and
+  ``floor_ahead`` after (a step down drops just ahead of the stance foot); the start's
+  contact checks take the trailing foot on ``floor_behind``. A swing foot that passes the
+  stance foot below the stance floor after a step up, or below a step up ahead, trips on
+  its riser (``scuff``; conservative for the one ahead, whose riser may be further on). A
+  push adds the hip impulse's constrained response (stance foot rolling, stance knee
+  held, a locked swing knee or a trailing foot in double stance kept). The push is an
+  idealised impulse, so its own contact impulses are not held to the unilateral contact
+  and the friction cone (a real push lasts tens of milliseconds, over which the weight
+  keeps the foot loaded; an impulse would lift it for any pull at all); the stance foot's
+  normal impulse is the metric ``push_contact_impulse_n`` [N s], and the motion after the
+  push is checked as every step's is.
 * Metrics: ``step_length`` x_contact(new) − x_contact(old) at heel strike [m] (the
   feet's distance; on round feet it is less than the hip's advance by the stance foot's
   roll); ``hip_advance`` x_H(heel strike) − x_H(start) [m] (for a period-one gait, the
@@ -138,6 +153,7 @@ import numpy as np
 
 from pipeline.model import LEG_NAMES, PlanarWalker
 from pipeline.dynamics import kneed_eom as E
+from pipeline.dynamics.disturbance import Disturbance, active
 from pipeline.dynamics.kneed_guesses import default_guess, table_3_1_state
 from pipeline.dynamics.kneed_model import (LEG_FIELDS, Q_NAMES, STATE_NAMES, Engine, HeelStrike,
                                            KneedOptions, KneeModel, StanceKnee, TrailingKnee,
@@ -180,6 +196,7 @@ class _Run:
     integrator_steps: int = 0
     tape: StepTape | None = None
     hip_x0: float = 0.0     # hip position along the slope at the step's start [m]
+    push_impulse_n: float | None = None   # stance foot's normal impulse of a push [N s]
 
 
 def interleg_angle(q: np.ndarray, p: np.ndarray, g1: np.ndarray, g2: np.ndarray) -> float:
@@ -224,6 +241,11 @@ class KneedWalker:
         self._integ = (integrate_phase_fast if self.engine is Engine.FAST
                        else integrate_phase_reference)
         self._setups: dict = {}     # (slope, stance) -> (p, kp), see setup
+
+    def __reduce__(self):
+        # for worker processes: rebuilt from its parameters (the compiled kernels are
+        # module-level, not part of the walker)
+        return (KneedWalker, (self.params, self.engine, self.options))
 
     @property
     def map_noise(self) -> float:
@@ -306,11 +328,26 @@ class KneedWalker:
         return J, c
 
     def clearance(self, q, p, kp, leg=2) -> float:
+        """Height [m] of the leg's printed arc above the stance foot's floor (y = 0)."""
         g = self._geom(q, p, leg)
         R = p[3 + 12 * (leg - 1) + 10]
         b, f = ((kp[E.KP_ARC1B], kp[E.KP_ARC1F]) if leg == 1
                 else (kp[E.KP_ARC2B], kp[E.KP_ARC2F]))
         return float(E.PY.arc_clearance(g[1], g[2], R, b, f))
+
+    def push(self, y, p, impulse: float, rows) -> tuple[np.ndarray, dict]:
+        """Velocities (6,) just after a horizontal hip impulse ``impulse`` [N s] (world
+        horizontal, forward positive) with the constraints ``rows`` held, and the
+        constraint impulses (:meth:`impact`): M (q̇⁺ − q̇) = Qᵖ + Γᵀ ι, Γ q̇⁺ = 0, where the
+        hip is (q[0], q[1]) in the slope frame, so Qᵖ = P (cos α, −sin α, 0, 0, 0, 0)."""
+        q = y[:6]
+        M = np.empty((6, 6))
+        self.ns.mass_matrix(q, p, M)
+        alpha = p[2]
+        gen = np.zeros(6)
+        gen[0], gen[1] = impulse * math.cos(alpha), -impulse * math.sin(alpha)
+        free = np.concatenate([q, y[6:12] + np.linalg.solve(M, gen), y[12:]])
+        return self.impact(free, p, rows)
 
     def initial_full_state(self, x0: np.ndarray, p: np.ndarray) -> np.ndarray:
         """y (15,) from a section state: stance contact at x = 0, hip velocity from rolling."""
@@ -430,8 +467,9 @@ class KneedWalker:
             E.integrate_fast = orig
         return calls
 
-    def replayer(self, x0, slope: float, *, stance: str = "outer"
-                 ) -> tuple[StepResult, Callable[[np.ndarray], StepResult | None] | None]:
+    def replayer(self, x0, slope: float, *, stance: str = "outer",
+                 disturbance: Disturbance | None = None
+                 ) -> tuple[StepResult, Callable[..., StepResult | None] | None]:
         """The step from ``x0`` and a smooth stand-in for it near ``x0``.
 
         Returns ``(result, replay)``: ``replay(x)`` (8,) → the step's
@@ -448,18 +486,21 @@ class KneedWalker:
         fewer phases) or an event root is not found; within a phase the recorded event
         ends it, so it is meant for states within ~1e-4 of ``x0``
         (:data:`pipeline.dynamics.gait.REPLAY_RADIUS`). ``replay`` is None when the step
-        failed or the fast engine is not in use.
+        failed or the fast engine is not in use. ``disturbance``: the step's, and the
+        default of ``replay(x, disturbance=...)`` (a nearby floor height replays smoothly
+        too: the strike is its phase's event root).
         """
         if not self.can_replay:
-            return self.step(x0, slope, stance=stance), None
+            return self.step(x0, slope, stance=stance, disturbance=disturbance), None
         tape = StepTape()
-        res = self.step(x0, slope, stance=stance, tape=tape)
+        res = self.step(x0, slope, stance=stance, tape=tape, disturbance=disturbance)
         if res.outcome is not Outcome.STEP or not tape.complete:
             return res, None
 
-        def replay(x: np.ndarray) -> StepResult | None:
+        def replay(x: np.ndarray, disturbance: Disturbance | None = disturbance
+                   ) -> StepResult | None:
             tape.replaying, tape.cursor = True, 0
-            r = self.step(x, slope, stance=stance, tape=tape)
+            r = self.step(x, slope, stance=stance, tape=tape, disturbance=disturbance)
             if r.outcome is not Outcome.STEP or tape.cursor != len(tape.phases):
                 return None
             return r
@@ -467,7 +508,8 @@ class KneedWalker:
         return res, replay
 
     def step(self, x0, slope: float, *, stance: str = "outer", record: bool = False,
-             tape: StepTape | None = None) -> StepResult:
+             tape: StepTape | None = None, disturbance: Disturbance | None = None
+             ) -> StepResult:
         x0 = np.asarray(x0, dtype=float)
         if x0.shape != (8,):
             raise ValueError(f"x0 must have shape (8,) ({', '.join(STATE_NAMES)}), got {x0.shape}")
@@ -480,7 +522,7 @@ class KneedWalker:
         p, kp = self.setup(slope, stance)
         o = self.options
         run = _Run(tape=tape)
-        res = self._run_step(x0, p, kp, run, record)
+        res = self._run_step(x0, p, kp, run, record, active(disturbance))
         outcome, x_next, metrics = res
         metrics.setdefault("double_stance_time", run.double_stance_time)
         metrics["friction_ratio"] = float(max(run.acc[E.A_RATIO1], run.acc[E.A_RATIO2], 0.0))
@@ -492,6 +534,8 @@ class KneedWalker:
         metrics["knee_strike_time"] = run.knee_strike_time
         metrics["integrator_steps"] = run.integrator_steps
         metrics["detail"] = run.detail
+        if run.push_impulse_n is not None:
+            metrics["push_contact_impulse_n"] = run.push_impulse_n
         traj = None
         if record and run.ts:
             t = np.concatenate(run.ts)
@@ -503,8 +547,17 @@ class KneedWalker:
             outcome = Outcome.TIMEOUT
         return StepResult(outcome, x_next, float(run.t), metrics, traj)
 
-    def _run_step(self, x0, p, kp, run: _Run, record):
+    def _run_step(self, x0, p, kp, run: _Run, record, dist: Disturbance | None = None):
         o = self.options
+        # the swing foot's floor before and after it passes the stance foot
+        behind = ahead = 0.0
+        kp_pre = kp_post = kp
+        if dist is not None and (dist.floor_ahead != 0.0 or dist.floor_behind != 0.0):
+            behind, ahead = dist.floor_behind, dist.floor_ahead
+            kp_pre, kp_post = kp.copy(), kp.copy()
+            kp_pre[E.KP_FLOOR2] = min(behind, 0.0)
+            kp_post[E.KP_FLOOR2] = ahead
+        push_at = dist.push_time if dist is not None and dist.has_push else None
         locked = o.knee is KneeModel.LOCKED
         plastic = o.knee is KneeModel.PLASTIC
         latched = o.stance_knee is StanceKnee.LOCKED   # no hold-torque sign check
@@ -515,7 +568,7 @@ class KneedWalker:
         y = self.initial_full_state(x0, p)
         run.hip_x0 = float(y[0])
         q = y[:6]
-        c2 = self.clearance(q, p, kp)
+        c2 = self.clearance(q, p, kp) - behind    # above the trailing foot's own floor
         if c2 < -o.contact_tol:
             run.detail = "swing foot starts below the ground"
             return Outcome.SCUFF, None, {}
@@ -557,6 +610,17 @@ class KneedWalker:
         ground_armed = not ds and not o.ignore_early_scuff
         t = 0.0
         for _phase in range(o.max_phases):
+            kp = kp_post if passed else kp_pre
+            if push_at is not None and push_at <= t:
+                rows = ["f1", "k1"] + (["f2"] if ds else []) + (["k2"] if k2_locked else [])
+                try:
+                    qd_p, imp = self.push(y, p, dist.push_impulse, rows)
+                except np.linalg.LinAlgError:
+                    run.detail = "singular push response"
+                    return Outcome.NONFINITE, None, {}
+                y = np.concatenate([y[:6], qd_p, y[12:]])
+                run.push_impulse_n = float(imp["f1n"])
+                push_at = None
             mode = np.array([1, int(ds), 1, int(k2_locked), int(engaged)], dtype=np.int64)
             ml = [0] * E.N_EV
             for k in (E.E_FLIGHT1, E.E_SLIP1, E.E_HIP):
@@ -600,7 +664,8 @@ class KneedWalker:
                 if ml[k] and gl[k] < 0:
                     run.t = t
                     return self._fail(k, run, at_start=True)
-            st, ev, t1, y1, acc, tt, ty, n_rk = self._integ(y.copy(), t, o.t_max, p, mode, kp,
+            t_end = o.t_max if push_at is None else min(o.t_max, push_at)
+            st, ev, t1, y1, acc, tt, ty, n_rk = self._integ(y.copy(), t, t_end, p, mode, kp,
                                                             mask, o, record, stiff=engaged,
                                                             tape=run.tape)
             run.integrator_steps += n_rk
@@ -614,6 +679,8 @@ class KneedWalker:
             y = np.asarray(y1, dtype=float).copy()
             run.y_end = y
             run.n_phases += 1
+            if st == STATUS_TEND and t_end < o.t_max:
+                continue                   # the push's time: it is applied above
             if st == STATUS_TEND:
                 run.detail = f"no heel strike within t_max = {o.t_max} s"
                 return Outcome.TIMEOUT, None, {}
@@ -631,8 +698,13 @@ class KneedWalker:
                 run.clearance_at_pass = self.clearance(y[:6], p, kp)
                 J2, _ = self._contact(y[:6], y[6:12], p, 2)
                 vy = (J2 @ y[6:12])[1]
-                cp = run.clearance_at_pass
+                cp = run.clearance_at_pass - ahead
                 ground_up = o.ignore_early_scuff and (cp < -1e-9 or (abs(cp) <= 1e-9 and vy < 0))
+                if not o.ignore_early_scuff and ((behind < 0.0 and run.clearance_at_pass < 0.0)
+                                                 or (ahead > 0.0 and cp < 0.0)):
+                    run.detail = ("swing foot below a step up when it passed the stance foot "
+                                  "(it trips on its riser)")
+                    return Outcome.SCUFF, None, {}
             elif ev == E.E_KNEE2HIT:
                 if run.knee_strike_time is None:
                     run.knee_strike_time = t

@@ -52,8 +52,8 @@ from pipeline.dynamics.numerics.stack import (py_carray, py_stack_f8, py_stack_i
 M_C1, M_C2, M_K1, M_K2, M_SPRING = range(5)
 # kp indices
 (KP_K, KP_D, KP_STOP2, KP_MU, KP_HIPMIN, KP_ARC1B, KP_ARC1F, KP_ARC2B, KP_ARC2F, KP_WIN,
- KP_TOLF, KP_TOLK, KP_NMIN) = range(13)
-KP_N = 13
+ KP_TOLF, KP_TOLK, KP_NMIN, KP_FLOOR2) = range(14)
+KP_N = 14
 # extra integrated states: contact-violation impulses
 Y_QD2K = 11    # θ̇2K, the swing knee's rate (y = [q (6), q̇ (6), impulses (3)])
 Y_IFLIGHT, Y_ISLIP, Y_IKNEE = 12, 13, 14
@@ -254,7 +254,9 @@ def monitor(y, p, mode, kp, g, a):
     g[E_HIP] = q[1] - kp[KP_HIPMIN]
     g[E_ARC1B] = -g1[2] - kp[KP_ARC1B]
     g[E_ARC1F] = kp[KP_ARC1F] + g1[2]
-    c2 = arc_clearance(g2[1], g2[2], R2, kp[KP_ARC2B], kp[KP_ARC2F])
+    # the swing foot's height above its floor (KP_FLOOR2: that floor's height above the
+    # stance foot's, pipeline.dynamics.disturbance)
+    c2 = arc_clearance(g2[1], g2[2], R2, kp[KP_ARC2B], kp[KP_ARC2F]) - kp[KP_FLOOR2]
     g[E_GROUND2] = c2
     g[E_KNEE2HIT] = kp[KP_STOP2] - q[5]
     g[E_KNEE2REL] = -lam[L_T2]

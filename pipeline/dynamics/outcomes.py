@@ -21,7 +21,9 @@ class Outcome(str, enum.Enum):
     (:func:`pipeline.dynamics.gait.find_gait`) ends with ``CONVERGED``, ``PERIOD_TWO``,
     ``NO_FIXED_POINT`` or the failure of the step that ended it. A stability-map cell
     (:mod:`pipeline.stability.maps`) is ``WALKS``, ``UNSTABLE``, ``NO_GAIT`` or the failure
-    that ended its walk. The values are what the JSON outputs hold.
+    that ended its walk. A disturbed walk (:mod:`pipeline.dynamics.gait_disturb`) is
+    ``WALKS`` (survived), ``NO_RETURN`` or the failure that ended it. The values are what
+    the JSON outputs hold.
     """
 
     # how a step ends
@@ -41,6 +43,8 @@ class Outcome(str, enum.Enum):
     WALKS = "walks"            # stable period-one gait, confirmed by a forward walk
     UNSTABLE = "unstable"      # period-one gait with max |λ| ≥ 1, the walk from it survived
     NO_GAIT = "no_gait"        # the walk survived but no period-one gait was found
+    # how a disturbed walk ends (else WALKS, or the failure that ended it)
+    NO_RETURN = "no_return"    # no failure in the steps walked, but not back at its gait
 
     @property
     def failed(self) -> bool:
