@@ -25,12 +25,12 @@ import numpy as np
 from scipy.interpolate import CubicHermiteSpline
 
 from pipeline.core.errors import PdwError
+from pipeline.design.bom.targets import REQUIRED_STEP_DEG, required_inclines_deg
 from pipeline.dynamics.gait import newton_fixed_point, walks
 from pipeline.dynamics.kneed import KneedWalker
 from pipeline.dynamics.outcomes import Outcome
 from pipeline.model import PlanarWalker
 
-REQUIRED_STEP_DEG = 0.5
 STRIDE_STANCES = ("outer", "inner")
 
 
@@ -63,15 +63,6 @@ class StepMotion:
         ph = np.clip(np.asarray(phase, dtype=float), 0.0, 1.0)
         spline = CubicHermiteSpline(self.t_s, self.q, self.qd, axis=0)
         return spline(ph * self.t_s[-1])
-
-
-def required_inclines_deg(targets) -> tuple[float, ...]:
-    """The required inclines [deg], gentlest first: ``walk_incline_deg`` on a grid of at
-    most :data:`REQUIRED_STEP_DEG` with both ends."""
-    lo, hi = sorted(targets.walk_incline_deg, reverse=True)   # gentlest, steepest
-    n = max(1, math.ceil(round(abs(hi - lo) / REQUIRED_STEP_DEG, 9)))
-    return tuple(float(round(lo + (hi - lo) * i / n, 9)) for i in range(n + 1)) \
-        if hi != lo else (float(lo),)
 
 
 def _motion(tr, slope: float, stance: str, period: float) -> StepMotion:

@@ -30,6 +30,7 @@ from pipeline.core.atomic import dumps_json, write_bytes
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
 from pipeline.core.executors import make_executor
+from pipeline.design.build import compute
 from pipeline.dynamics.disturbance import DisturbanceError
 from pipeline.dynamics.simplest import SimplestWalker
 from pipeline.stability import disturbance as D
@@ -182,6 +183,9 @@ def _entry_lines(e: dict, units: dict) -> list[str]:
 def cmd_disturb(args) -> int:
     if args.design:
         return _cmd_design(args)
+    if args.model is None or (args.slope is None and args.slope_deg is None):
+        raise PdwError("pdw disturb needs --model and one of --slope/--slope-deg (or --design "
+                       "for the design on its required inclines)")
     name, model, source, slope = _setup(args)
     kinds = set(args.kind or ("step", "push"))
     try:
@@ -229,9 +233,6 @@ def cmd_disturb(args) -> int:
 
 
 def _cmd_design(args) -> int:
-    from pipeline.assembly.motion import required_inclines_deg
-    from pipeline.design.build import compute
-    from pipeline.dynamics.kneed import ENGINE_VERSION, KneedWalker
     for flag, v in (("--model", args.model), ("--slope", args.slope),
                     ("--slope-deg", args.slope_deg), ("--set", args.set),
                     ("--params", args.params), ("--plot", args.plot), ("--kind", args.kind),
@@ -243,14 +244,11 @@ def _cmd_design(args) -> int:
     if not bom.is_dir():
         raise PdwError(f"BOM directory {bom} does not exist")
     design = compute(bom, progress=False)
-    model = KneedWalker(design.walker)
-    incl = required_inclines_deg(design.bom.targets)
     opts = _options(args, push_phase=args.push_phase, trials=args.trials,
                     rough_steps=args.rough_steps, seed=args.seed)
-    key = D.design_key(design.walker, model.options, ENGINE_VERSION, opts, incl)
     with _executor(args) as ex:
-        doc = D.design_document(model, incl, opts, key=key, source=f"the design of {bom}",
-                                executor=ex, progress=sys.stderr.isatty())
+        doc = D.compute_design_document(design, opts, source=f"the design of {bom}",
+                                        executor=ex, progress=sys.stderr.isatty())
     D.write_design_document(args.out, doc)
     if args.json:
         print(dumps_json(doc), end="")

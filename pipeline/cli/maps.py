@@ -51,6 +51,8 @@ from pipeline.stability.maps import (MAP_PARAMETERS, Centre, KneedSpec, MapCache
 from pipeline.stability.plots import map_figure_bytes
 from pipeline.stability.tune import (Objective, Positions, swept_targets, tune_margin,
                                      tune_nominal, write_positions)
+from pipeline.stability.disturbance import DISTURB_FILE
+from pipeline.stability.disturbance import gate_rows as disturbance_gate_rows
 from pipeline.stability.robust import (ROBUST_FILE, robust_criterion, robust_for_check,
                                       tune_robust)
 from pipeline.strength import stress
@@ -226,7 +228,8 @@ def gate_key(args, maps_dir: Path) -> str:
     ``parts/``, the numerical libraries' versions and every option that changes a row
     (``--jobs``, the executor and the scheduler do not)."""
     bom_dir, maps_dir = Path(args.bom), Path(maps_dir)
-    stored = {"maps.json": maps_dir / "maps.json", ROBUST_FILE: maps_dir.parent / ROBUST_FILE}
+    stored = {"maps.json": maps_dir / "maps.json", ROBUST_FILE: maps_dir.parent / ROBUST_FILE,
+              DISTURB_FILE: maps_dir.parent / DISTURB_FILE}
     return digest({
         "version": GATE_VERSION,
         "bom": {p.name: _bytes_sha256(p) for p in sorted(bom_dir.glob("*.yaml"))},
@@ -304,6 +307,8 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
                                   only=only, stress=stress_criterion(design), robust=robust)
         except ValueError as e:
             raise PdwError(str(e)) from None
+        if not only and not getattr(args, "set", None):
+            report.criteria += disturbance_gate_rows(design, Path(maps_dir).parent, ex)
         if assembly is not None:
             assembly.result()       # now in assembly_results' cache for the rows below
     if not only:

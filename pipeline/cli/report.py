@@ -33,8 +33,8 @@ from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.figures import FigureCache
 from pipeline.report.inputs import (AssemblyInputs, NotAvailable, ReportInputs, ReportTable,
-                                    provenance, read_previous, read_robust, read_stress,
-                                    release_of, stale_generated)
+                                    provenance, read_disturbance, read_previous, read_robust,
+                                    read_stress, release_of, stale_generated)
 from pipeline.report.render import Report, write_report
 from pipeline.sim3d import compare3d
 from pipeline.stability.envelope import GATE_NOT_RUN, CheckReport, stored_maps
@@ -108,6 +108,7 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,
     return ReportInputs(design=design, check=check, maps=maps, sweep=sweep,
                         comparison=comparison, stress=read_stress(out_dir),
                         robust=read_robust(design, out_dir, Path(args.bom)),
+                        disturbance=read_disturbance(design, out_dir),
                         previous=read_previous(out_dir),
                         provenance=provenance(design, out_dir, maps_dir, settings),
                         stale_generated=stale_generated(design, out_dir),

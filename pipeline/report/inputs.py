@@ -20,10 +20,14 @@ from importlib import metadata
 from pathlib import Path
 from typing import Mapping
 
+from pipeline.assembly.motion import required_inclines_deg
 from pipeline.core.cache import sources_sha256
 from pipeline.design.build import CANDIDATE_DIR, MASSPROPS_FILE, PARAMS_FILE, Design
+from pipeline.dynamics.kneed import ENGINE_VERSION, KneedWalker
 from pipeline.report.figures import NO_FIGURE_CACHE, FigureCache
 from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
+from pipeline.stability.disturbance import (BASIN_PNG, DISTURB_FILE, LIMITS_PNG, ROUGH_PNG,
+                                            DisturbOptions, design_key, read_document)
 from pipeline.stability.envelope import CheckReport, StoredMap
 from pipeline.stability.robust import ROBUST_FILE, RobustResult, stored_result
 from pipeline.stability.sweep import GaitSweep
@@ -50,6 +54,17 @@ class StoredRobust:
 
     result: RobustResult
     fresh: bool
+
+
+@dataclass(frozen=True)
+class StoredDisturbance:
+    """``robustness/disturbance.json`` as ``pdw disturb --design`` wrote it (``doc``), whether
+    its ``cache_key`` is the current design's (``fresh``), and its figures (path relative to
+    the output folder, PNG bytes or None when missing)."""
+
+    doc: Mapping
+    fresh: bool
+    images: tuple[tuple[str, bytes | None], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -149,6 +164,8 @@ class ReportInputs:
     previous: PreviousValues | NotAvailable
     provenance: Provenance
     robust: StoredRobust | NotAvailable = NotAvailable("no robustness result given")
+    disturbance: StoredDisturbance | NotAvailable = NotAvailable(
+        "no disturbance result given")
     stale_generated: tuple[str, ...] = ()
     thumbnails: bool = True
     release: Release = Release.RELEASED
@@ -187,6 +204,26 @@ def read_robust(design: Design, out_dir: Path, bom_dir: Path) -> StoredRobust | 
     if result is None:
         return NotAvailable(f"{ROBUST_FILE} missing or unreadable (run `pdw robust`)")
     return StoredRobust(result, fresh)
+
+
+def disturbance_key(design: Design) -> str:
+    """The ``cache_key`` ``pdw disturb --design`` gives ``design``'s document (its default
+    options, on the required inclines)."""
+    return design_key(design.walker, KneedWalker(design.walker).options, ENGINE_VERSION,
+                      DisturbOptions(), required_inclines_deg(design.bom.targets))
+
+
+def read_disturbance(design: Design, out_dir: Path) -> StoredDisturbance | NotAvailable:
+    """``out_dir/robustness/disturbance.json`` with its figures and its freshness for
+    ``design`` (never computed)."""
+    doc = read_document(out_dir)
+    if doc is None:
+        return NotAvailable(f"{DISTURB_FILE} missing or unreadable (run `pdw disturb --design`)")
+    images = []
+    for rel in (LIMITS_PNG, ROUGH_PNG, BASIN_PNG):
+        p = Path(out_dir) / rel
+        images.append((rel, p.read_bytes() if p.is_file() else None))
+    return StoredDisturbance(doc, doc.get("cache_key") == disturbance_key(design), tuple(images))
 
 
 def read_previous(out_dir: Path) -> PreviousValues | NotAvailable:
@@ -230,7 +267,8 @@ def versions() -> dict[str, str]:
 def provenance(design: Design, out_dir: Path, maps_dir: Path,
                settings: Mapping[str, str] | None = None) -> Provenance:
     """Digests of the BOM files, of the design's generated files and of the stored results
-    the report reads (stress, maps, 3D comparison), labelled without their folder."""
+    the report reads (stress, maps, 3D comparison, robustness, disturbance), labelled
+    without their folder."""
     bom = design.bom
     inputs = [(Path(p).name, _sha(Path(p).read_bytes())) for p in bom.source_files]
     inputs.append(("BOM (combined)", bom.hash))
@@ -239,13 +277,15 @@ def provenance(design: Design, out_dir: Path, maps_dir: Path,
     for label, p in ((STRESS_JSON, Path(out_dir) / STRESS_JSON),
                      ("maps/maps.json", Path(maps_dir) / "maps.json"),
                      (COMPARE_FILE, Path(out_dir) / COMPARE_FILE),
-                     (ROBUST_FILE, Path(out_dir) / ROBUST_FILE)):
+                     (ROBUST_FILE, Path(out_dir) / ROBUST_FILE),
+                     (DISTURB_FILE, Path(out_dir) / DISTURB_FILE)):
         if p.is_file():
             inputs.append((label, _sha(p.read_bytes())))
     return Provenance(tuple(inputs), pipeline_sha256(), versions(), dict(settings or {}))
 
 
 __all__ = ["AssemblyInputs", "DATA_FILE", "DATA_VERSION", "NotAvailable", "ReportTable", "PreviousValues", "Provenance", "Release",
-           "ReportInputs", "StoredRobust", "StoredStress", "pipeline_sha256", "provenance",
+           "ReportInputs", "StoredDisturbance", "StoredRobust", "StoredStress",
+           "disturbance_key", "pipeline_sha256", "provenance", "read_disturbance",
            "read_previous", "read_robust", "read_stress", "release_of", "stale_generated",
            "versions"]

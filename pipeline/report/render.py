@@ -25,22 +25,23 @@ from pipeline.core.outputs import OutputSet
 from pipeline.report.fmt import fmt, md_text, passed_word
 from pipeline.report.inputs import DATA_FILE, DATA_VERSION, ReportInputs
 from pipeline.report.assembly_view import CSP, bundle_js
-from pipeline.report.sections import (assembly, bom, changes, gait, maps, params, parts,
-                                      provenance, robust, stress, threed, verdict)
+from pipeline.report.sections import (assembly, bom, changes, disturbance, gait, maps, params,
+                                      parts, provenance, robust, stress, threed, verdict)
 
 TEMPLATES = Path(__file__).with_name("templates")
 HTML_FILE, MD_FILE = "report.html", "report.md"
 ASSEMBLY_PNG = "report_assembly.png"   # the assembly picture report.md shows
 TITLE = "pdw design report"
-SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "robust", "threed", "stress",
-            "parts", "provenance")
+SECTIONS = ("verdict", "changes", "bom", "segments", "stability", "robust", "disturbance",
+            "threed", "stress", "parts", "provenance")
 SECTION_TITLES = {"verdict": "1. Verdict", "changes": "2. What changed since the previous build",
                   "bom": "3. Bill of materials", "segments": "4. Segments and model parameters",
                   "stability": "5. Stability",
                   "robust": "6. Will the printed robot walk? (tolerances of the BOM)",
-                  "threed": "7. 3D check (MuJoCo) against the planar model",
-                  "stress": "8. Stress", "parts": "9. Parts", "assembly": "10. Assembly",
-                  "provenance": "11. Provenance"}
+                  "disturbance": "7. Disturbance robustness (steps, pushes, rough floor)",
+                  "threed": "8. 3D check (MuJoCo) against the planar model",
+                  "stress": "9. Stress", "parts": "10. Parts", "assembly": "11. Assembly",
+                  "provenance": "12. Provenance"}
 
 
 @dataclass
@@ -73,6 +74,7 @@ def collect(inputs: ReportInputs) -> Report:
     data["maps"] = add(maps.section(inputs.maps, check, required))
     data["gait"] = add(gait.section(inputs.sweep))
     data["robust"] = add(robust.section(inputs.robust))
+    data["disturbance"] = add(disturbance.section(inputs.disturbance))
     data["threed"] = add(threed.section(inputs.comparison))
     data["stress"] = add(stress.section(inputs.stress))
     data["parts"] = add(parts.section(design, inputs.thumbnails, inputs.figures))
@@ -80,7 +82,8 @@ def collect(inputs: ReportInputs) -> Report:
     data["verdict"] = verdict.section(check, design.bom.targets, data["params"], data["gait"],
                                       data["maps"], data["threed"], inputs.release,
                                       inputs.checked)
-    data["values"] = changes.values(design, check, inputs.stress)
+    data["values"] = {**changes.values(design, check, inputs.stress),
+                      **disturbance.values(inputs.disturbance)}
     data["changes"] = changes.section(data["values"], inputs.previous)
     data["provenance"] = provenance.section(inputs.provenance)
     return Report(data, figs)

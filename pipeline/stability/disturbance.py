@@ -25,6 +25,7 @@ degrees too.
 from __future__ import annotations
 
 import io
+import json
 import math
 import sys
 from dataclasses import asdict, dataclass
@@ -42,16 +43,20 @@ from pipeline.core.cache import digest, jsonable  # noqa: E402
 from pipeline.core.executors import Executor, InlineExecutor  # noqa: E402
 from pipeline.core.numbers import round_floats  # noqa: E402
 from pipeline.core.outputs import OutputSet  # noqa: E402
+from pipeline.design.bom.targets import required_inclines_deg  # noqa: E402
 from pipeline.dynamics.gait import find_gait  # noqa: E402
 from pipeline.dynamics.gait_basin import (BasinSlice, component_directions,  # noqa: E402
                                           dominant_directions, grid_plane, start_states,
-                                          walk_row)
+                                          walk_point, walk_row)
 from pipeline.dynamics.gait_disturb import (RETURN_TOL, SURVIVAL_STEPS,  # noqa: E402
                                             DisturbanceKind, Reference, disturbance_limit,
                                             rough_floor_walk)
 from pipeline.dynamics.gait_map import stances  # noqa: E402
 from pipeline.dynamics.gait_sensitivity import gait_sensitivity  # noqa: E402
+from pipeline.dynamics.kneed import ENGINE_VERSION, KneedWalker  # noqa: E402
 from pipeline.dynamics.outcomes import Outcome  # noqa: E402
+from pipeline.stability.envelope import Criterion, Gate  # noqa: E402
+from pipeline.stability.maps import dumps_maps_json  # noqa: E402
 
 DOC_VERSION = 1
 DISTURB_DIR = "robustness"
@@ -297,7 +302,6 @@ def basin_plane(model, ig: InclineGait, opts: DisturbOptions, entry: Mapping | N
 def _reach(model, ref: Reference, w: np.ndarray, opts: DisturbOptions) -> float:
     """3 × the largest offset s (±) along ``w`` from which the walk returns (bisection to
     2 %), at least 1e-3."""
-    from pipeline.dynamics.gait_basin import walk_point
     x = np.asarray(ref.fixed_points["outer"], dtype=float)
     best = 0.0
     for sign in (1.0, -1.0):
@@ -353,10 +357,10 @@ def design_key(walker, options, engine_version: int, opts: DisturbOptions, incli
 
 def design_document(model, inclines_deg: Sequence[float], opts: DisturbOptions, *,
                     key: str, source: str, executor: Executor | None = None,
-                    progress: bool = False, basin: bool = True) -> dict:
+                    progress: bool = False, extras: bool = True) -> dict:
     """The design's figures on ``inclines_deg`` (the kneed model's convention: negative
     downhill): limits and the norm on each, the rough-floor curve and the basin slice on
-    the middle one."""
+    the middle one (``extras``; else only the limits and the norm)."""
     slopes = [math.radians(d) for d in inclines_deg]
     gaits = incline_gaits(model, slopes, model.default_guess)
     entries = limits_and_sensitivity(model, gaits, opts, executor, progress=progress)
@@ -368,13 +372,64 @@ def design_document(model, inclines_deg: Sequence[float], opts: DisturbOptions, 
            "resolution": {"step": sc.step_resolution, "push": sc.push_resolution},
            "inclines": entries, "rough_floor": None, "basin": None}
     mid = len(gaits) // 2
-    if gaits[mid].ref is not None:
+    if extras and gaits[mid].ref is not None:
         sig = list(opts.sigmas) if opts.sigmas else auto_sigmas(entries[mid])
         doc["rough_floor"] = rough_floor_curve(model, gaits[mid], sig, opts, executor, progress)
-        if basin:
-            b = basin_slice(model, gaits[mid], opts, executor, progress)
-            doc["basin"] = basin_document(b, gaits[mid])
+        b = basin_slice(model, gaits[mid], opts, executor, progress)
+        doc["basin"] = basin_document(b, gaits[mid])
     return doc
+
+
+def design_inclines_deg(targets) -> tuple[float, ...]:
+    """The required inclines [deg] of the targets
+    (:func:`pipeline.design.bom.targets.required_inclines_deg`)."""
+    return required_inclines_deg(targets)
+
+
+def design_model(design):
+    """The design's planar walker with the default options (as ``pdw gait --bom``)."""
+    return KneedWalker(design.walker)
+
+
+def design_key_of(design, opts: DisturbOptions | None = None) -> str:
+    """The ``cache_key`` of ``pdw disturb --design``'s document for ``design``."""
+    model = design_model(design)
+    return design_key(design.walker, model.options, ENGINE_VERSION, opts or DisturbOptions(),
+                      design_inclines_deg(design.bom.targets))
+
+
+def compute_design_document(design, opts: DisturbOptions | None = None, *, source: str,
+                            executor: Executor | None = None, progress: bool = False,
+                            extras: bool = True) -> dict:
+    """:func:`design_document` of ``design`` on its required inclines (``extras``: with
+    the rough floor and the basin slice)."""
+    opts = opts or DisturbOptions()
+    return design_document(design_model(design), design_inclines_deg(design.bom.targets),
+                           opts, key=design_key_of(design, opts), source=source,
+                           executor=executor, progress=progress, extras=extras)
+
+
+def stored_document(design, out_dir: Path | str) -> tuple[dict | None, bool]:
+    """``(<out_dir>/robustness/disturbance.json or None, fresh)``: fresh when it is the
+    document of ``design`` (never computed here)."""
+    doc = read_document(out_dir)
+    return doc, doc is not None and doc.get("cache_key") == design_key_of(design)
+
+
+def gate_rows(design, out_dir: Path | str, executor: Executor | None = None):
+    """The gate's disturbance rows (:func:`disturbance_criteria`): from the stored
+    document when it is the design's; else, when a target asks for them, from the limits
+    computed now (the rough floor and the basin left out); else reported as not
+    available."""
+    targets = design.bom.targets
+    doc, fresh = stored_document(design, out_dir)
+    wanted = (getattr(targets, "min_step_down_mm", None) is not None
+              or getattr(targets, "min_push_ns", None) is not None)
+    if not fresh and wanted:
+        doc = compute_design_document(design, source="the gate", executor=executor,
+                                      extras=False)
+        fresh = True
+    return disturbance_criteria(doc, targets, fresh)
 
 
 def smallest(doc: Mapping, key: str) -> float | None:
@@ -388,7 +443,6 @@ def smallest(doc: Mapping, key: str) -> float | None:
 def disturbance_criteria(doc: Mapping | None, targets, fresh: bool):
     """The gate's rows of the step and push limits: criteria when ``min_step_down_mm`` /
     ``min_push_ns`` are set in the targets, reported only otherwise (``passed`` None)."""
-    from pipeline.stability.envelope import Criterion, Gate
     rows = []
     specs = (("largest step down survived", "max_step_down", "min_step_down_mm", 1e3, "mm"),
              ("largest push survived", None, "min_push_ns", 1.0, "N s"))
@@ -500,7 +554,6 @@ def _png(fig) -> bytes:
 
 def write_design_document(out_dir: Path | str, doc: Mapping) -> list[Path]:
     """Write the document and its figures into ``<out_dir>/robustness/`` together."""
-    from pipeline.stability.maps import dumps_maps_json
     outputs = OutputSet(out_dir)
     outputs.put_text(DISTURB_FILE, dumps_maps_json(round_floats(doc)))
     outputs.put_bytes(LIMITS_PNG, limits_figure(doc))
@@ -514,7 +567,6 @@ def write_design_document(out_dir: Path | str, doc: Mapping) -> list[Path]:
 def read_document(out_dir: Path | str) -> dict | None:
     """``<out_dir>/robustness/disturbance.json`` (None when missing, unreadable or of
     another layout)."""
-    import json
     try:
         doc = json.loads((Path(out_dir) / DISTURB_FILE).read_text())
     except (OSError, ValueError):
@@ -527,7 +579,8 @@ def read_document(out_dir: Path | str) -> dict | None:
 
 __all__ = ["BASIN_PNG", "DISTURB_DIR", "DISTURB_FILE", "DisturbOptions", "InclineGait",
            "LIMITS_PNG", "ROUGH_PNG", "Scales", "auto_sigmas", "basin_document",
-           "basin_figure", "basin_plane", "basin_slice", "design_document", "design_key",
-           "disturbance_criteria", "incline_gaits", "limits_and_sensitivity",
+           "basin_figure", "basin_plane", "basin_slice", "compute_design_document",
+           "design_document", "design_inclines_deg", "design_key", "design_key_of",
+           "design_model", "disturbance_criteria", "gate_rows", "stored_document", "incline_gaits", "limits_and_sensitivity",
            "limits_figure", "no_gait_entry", "read_document", "rough_figure", "rough_floor_curve",
            "scales_of", "smallest", "write_design_document"]

@@ -7,7 +7,9 @@ robot must walk, the maps' incline axis, the fall-load factor, the stress safety
 the total-mass target, optionally the least 3D clearances along the gait
 (``min_leg_clearance_mm`` between the inner and the outer legs,
 ``min_foot_ground_clearance_mm`` of the swing foot at mid-swing; :mod:`pipeline.assembly
-.clearance`) and, optionally, ``in_range_required``: the parameters whose design
+.clearance`), optionally the least disturbances survived on every required incline
+(``min_step_down_mm``, ``min_push_ns``; :mod:`pipeline.stability.disturbance`) and,
+optionally, ``in_range_required``: the parameters whose design
 value must lie inside their Table 3-2 range (none by default: the ranges are the thesis's
 sweep ranges around its nominal, not requirements; :mod:`pipeline.design.ranges` checks
 them).
@@ -15,6 +17,7 @@ them).
 
 from __future__ import annotations
 
+import math
 from types import MappingProxyType
 
 from pipeline.core.validate import YamlMap, top_mapping, unknown_name
@@ -23,9 +26,12 @@ from pipeline.design.bom.types import InclineAxis, ParameterTarget, Targets
 from pipeline.model import SPECS, TABLE_3_2, TABLE_3_2_KEYS, read_table_row
 
 PARAMETER_KEYS = TABLE_3_2_KEYS + ("margin",)
+# the largest spacing of the required inclines [deg]
+REQUIRED_STEP_DEG = 0.5
 TARGET_KEYS = ("parameters", "margin_fraction_of_range", "walk_incline_deg", "map_incline_deg",
                "fall_load_factor", "stress_safety_factor", "total_mass_kg", "in_range_required",
-               "min_walk_probability", "min_leg_clearance_mm", "min_foot_ground_clearance_mm")
+               "min_walk_probability", "min_leg_clearance_mm", "min_foot_ground_clearance_mm",
+               "min_step_down_mm", "min_push_ns")
 
 
 def _parameters(src: YamlSource, top: YamlMap, frac: float | None
@@ -135,13 +141,32 @@ def load_targets(src: YamlSource) -> Targets | None:
         clear[key] = top.number(key, required=False, lo=0.0, hi=1000.0, nullable=True)
         if clear[key] is None and top.d.get(key) is not None:
             return None
+    # the disturbance criteria (optional; pipeline.stability.disturbance)
+    disturb = {}
+    for key, hi in (("min_step_down_mm", 1000.0), ("min_push_ns", 1000.0)):
+        disturb[key] = top.number(key, required=False, lo=0.0, hi=hi, nullable=True)
+        if disturb[key] is None and top.d.get(key) is not None:
+            return None
     if not ok or None in (frac, walk, axis, fall, sf, total, required):
         return None
     return Targets(parameters=MappingProxyType(params), walk_incline_deg=walk, map_incline=axis,
                    fall_load_factor=fall, stress_safety_factor=sf, total_mass_kg=total,
                    in_range_required=required, min_walk_probability=p_walk,
                    min_leg_clearance_mm=clear["min_leg_clearance_mm"],
-                   min_foot_ground_clearance_mm=clear["min_foot_ground_clearance_mm"])
+                   min_foot_ground_clearance_mm=clear["min_foot_ground_clearance_mm"],
+                   min_step_down_mm=disturb["min_step_down_mm"],
+                   min_push_ns=disturb["min_push_ns"])
 
 
-__all__ = ["PARAMETER_KEYS", "TARGET_KEYS", "load_targets"]
+def required_inclines_deg(targets: Targets) -> tuple[float, ...]:
+    """The required inclines [deg], gentlest first: ``walk_incline_deg`` on a grid of at
+    most :data:`REQUIRED_STEP_DEG` with both ends (where the assembly's gait poses and
+    clearances and the disturbance figures are computed)."""
+    lo, hi = sorted(targets.walk_incline_deg, reverse=True)   # gentlest, steepest
+    n = max(1, math.ceil(round(abs(hi - lo) / REQUIRED_STEP_DEG, 9)))
+    return tuple(float(round(lo + (hi - lo) * i / n, 9)) for i in range(n + 1)) \
+        if hi != lo else (float(lo),)
+
+
+__all__ = ["PARAMETER_KEYS", "REQUIRED_STEP_DEG", "TARGET_KEYS", "load_targets",
+           "required_inclines_deg"]

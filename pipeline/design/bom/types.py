@@ -456,6 +456,11 @@ class Targets:
     # above the slope at mid-swing
     min_leg_clearance_mm: float | None = None
     min_foot_ground_clearance_mm: float | None = None
+    # the least step down [mm] and hip push (the smaller of forward and backward) [N s] the
+    # planar gait survives on every required incline (pipeline.stability.disturbance;
+    # None: reported only)
+    min_step_down_mm: float | None = None
+    min_push_ns: float | None = None
 
     @property
     def walk_incline_rad(self) -> tuple[float, float]:

@@ -44,7 +44,7 @@ def section(check: CheckReport, targets, params: Mapping, gait: Mapping, maps: M
                      + f" ({threed['steps']} steps)",
                      "reference": f"thesis Adams {threed['thesis_range_deg'][0]:g} … "
                                   f"{threed['thesis_range_deg'][1]:g} deg",
-                     "detail": "see section 7"})
+                     "detail": "see section 8"})
     info.append({"what": "parameters inside the Table 3-2 ranges",
                  "value": f"{len(params['out_of_range'])} outside", "reference": "0",
                  "detail": ", ".join(params["out_of_range"])})
