@@ -140,3 +140,37 @@ def test_design_document_rows_and_freshness(tmp_path):
     assert e["survival_steps"] == 30 and e["max_step_down"] == min(
         lim["survived"] for lim in e["limits"] if lim["kind"] == "step_down")
     assert math.isfinite(e["gait_sensitivity_norm"])
+
+
+def _bom_with(tmp_path, text):
+    import shutil
+    d = tmp_path / "bom"
+    shutil.copytree(Path("bom"), d)
+    with open(d / "targets.yaml", "a") as f:
+        f.write(text)
+    return d
+
+
+def test_gate_rows_are_criteria_when_the_targets_ask(tmp_path):
+    """With the targets set, the rows become envelope criteria: the stored document (still
+    the design's: the targets do not change the walker) passes 3 mm and fails 8 mm."""
+    from pipeline.design.build import compute
+    from pipeline.stability.envelope import Gate
+    for limit, ok in ((3, True), (8, False)):
+        design = compute(_bom_with(tmp_path / str(limit), f"min_step_down_mm: {limit}\n"),
+                         progress=False)
+        rows = D.gate_rows(design, Path("generated"))
+        assert rows[0].gate is Gate.ENVELOPE and rows[0].passed is ok
+        assert rows[0].limit == f">= {limit:g} mm" and rows[1].passed is None
+
+
+@pytest.mark.slow
+def test_gate_computes_the_limits_when_the_document_is_not_the_designs(tmp_path):
+    """No stored document and a target: the gate computes the limits (no rough floor, no
+    basin) and the row carries them."""
+    from pipeline.design.build import compute
+    design = compute(_bom_with(tmp_path, "min_push_ns: 0.1\n"), progress=False)
+    rows = D.gate_rows(design, tmp_path / "empty")
+    stored = D.read_document(Path("generated"))
+    want = min(D.smallest(stored, "max_push_forward"), D.smallest(stored, "max_push_backward"))
+    assert rows[1].passed is True and rows[1].value == f"{want:.3g} N s"

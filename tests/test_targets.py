@@ -123,3 +123,33 @@ def test_a_listed_parameter_outside_its_range_is_reported(targets):
     both = heavy.with_values({"inner.m_U": 0.3, "I_H": 1.5})
     assert [m.split(" =")[0] for m in range_violations(both, required)] == [
         "outer.m_U", "inner.m_U", "I_H"]
+
+
+# --------------------------------------------------------------------------- disturbances
+def test_disturbance_targets_are_unset_by_default(targets):
+    assert targets.min_step_down_mm is None and targets.min_push_ns is None
+
+
+def test_disturbance_targets_are_read(tmp_path):
+    d = _copy(tmp_path)
+    with open(d / "targets.yaml", "a") as f:
+        f.write("min_step_down_mm: 3\nmin_push_ns: 0.1\n")
+    t = load_bom(d).targets
+    assert (t.min_step_down_mm, t.min_push_ns) == (3.0, 0.1)
+
+
+@pytest.mark.parametrize("line_text, key", [
+    ("min_step_down_mm: -1", "min_step_down_mm"),
+    ("min_push_ns: .nan", "min_push_ns"),
+    ("min_step_down_mm: 3 mm", "min_step_down_mm"),
+])
+def test_bad_disturbance_targets_name_the_file_line_and_key(tmp_path, line_text, key):
+    d = _copy(tmp_path)
+    text = (d / "targets.yaml").read_text()
+    (d / "targets.yaml").write_text(text + line_text + "\n")
+    line = text.count("\n") + 1
+    with pytest.raises(ValidationError) as e:
+        load_bom(d)
+    probs = e.value.problems
+    assert len(probs) == 1, probs
+    assert probs[0].startswith(f"{d / 'targets.yaml'}:{line}: {key}: "), probs[0]
