@@ -66,6 +66,33 @@ def test_bisection_finds_a_known_boundary():
     assert d == pytest.approx(0.2) and not found
 
 
+@pytest.mark.parametrize("boundary", [0.013, 0.25, 0.3372, 0.79, 5.0])
+@pytest.mark.parametrize("guess", [None, 0.3, 0.34, 0.337, 0.6, math.inf, 0.001])
+@pytest.mark.parametrize("direction", [1, -1])
+def test_a_guess_changes_the_probes_not_the_margin(boundary, guess, direction):
+    """With a guess of where the boundary is (the released design's), the margin is the
+    one without it to within the tolerance, found or not found alike, and the required
+    margin (``start``) is still probed first; a close guess takes fewer probes."""
+    tol, start, reach = 1e-3, 0.05, 0.8
+
+    def counted():
+        calls = []
+
+        def probe(v):
+            calls.append(v)
+            return ProbeResult(direction * (v - 0.2) < boundary, "falls")
+        return probe, calls
+    p0, c0 = counted()
+    d0, f0, _ = bisect_margin(p0, 0.2, direction, start, reach, tol)
+    p1, c1 = counted()
+    d1, f1, _ = bisect_margin(p1, 0.2, direction, start, reach, tol, guess)
+    assert f1 == f0 == (boundary <= reach)
+    assert abs(d1 - d0) <= tol and (not f1 or boundary <= d1 <= boundary + tol)
+    assert c1[0] == pytest.approx(0.2 + direction * start)
+    if guess is not None and f0 and abs(guess - boundary) < 4 * tol:
+        assert len(c1) < len(c0)
+
+
 @pytest.mark.slow
 def test_bisection_margin_of_the_simplest_walker():
     """Walks iff 0 < γ + c < 0.0151 at both γ = 0.004 and 0.008: c in (-0.004, 0.0071)."""
@@ -140,3 +167,29 @@ def test_stored_maps_match_by_key_only(tmp_path):
     both = FirstHit(cache, stored)
     assert both.get("k2") == {"cache_key": "k2"} and both.get("k1") == entry
     assert both.get("k3") is None
+
+
+def test_released_guesses_are_the_stored_maps_boundaries():
+    """The guesses of an edited design's margin search are the committed map's boundaries
+    seen from the new design value: at the map's own design value they are its margins,
+    and a design value moved by delta moves them by -delta / +delta."""
+    from pathlib import Path
+
+    from pipeline.stability.envelope import margin_from_map, released_guesses
+    from pipeline.stability.maps import MapResult
+    maps = Path(__file__).resolve().parents[1] / "generated" / "maps" / "maps.json"
+    cache = FirstHit(StoredMaps(maps))
+    opts = MapOptions()
+    interval = (math.radians(-3.5), math.radians(-2.5))
+    m = margin_from_map(MapResult.from_dict(cache.named("m_U"), opts), interval, 0.02)
+    assert m.below_found or m.above_found
+    below, above = released_guesses(cache, "m_U", m.design, interval, 0.02, opts)
+    for got, dist, found in ((below, m.below, m.below_found), (above, m.above, m.above_found)):
+        assert got == (pytest.approx(dist) if found else math.inf)
+    delta = 0.004
+    b2, a2 = released_guesses(cache, "m_U", m.design + delta, interval, 0.02, opts)
+    if m.below_found:
+        assert b2 == pytest.approx(m.below + delta)
+    if m.above_found:
+        assert a2 == pytest.approx(m.above - delta)
+    assert released_guesses(cache, "no_such_parameter", 0.0, interval, 0.02, opts) == (None, None)

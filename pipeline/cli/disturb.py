@@ -23,9 +23,8 @@ import math
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import (add_executor, add_jobs, add_json, add_out, assignment,
-                               existing_dir, existing_file, integer, number)
-from pipeline.cli.gait import MODELS, build_model
+from pipeline.cli.args import add_executor, add_jobs, add_json, add_out, integer, number
+from pipeline.cli.gait import add_model_arguments, build_model
 from pipeline.core.atomic import dumps_json, write_bytes
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
@@ -39,21 +38,8 @@ KINDS = ("step", "push", "rough")
 
 
 def _model_arguments(p: argparse.ArgumentParser, *, design: bool) -> None:
-    p.add_argument("--model", choices=MODELS, required=not design, help="walker model")
-    g = p.add_mutually_exclusive_group(required=not design)
-    g.add_argument("--slope", type=number(Quantity.SLOPE_RAD), metavar="RAD",
-                   help="incline [rad], in the model's sign convention")
-    g.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG), metavar="DEG",
-                   help="incline [deg]")
-    p.add_argument("--set", action="append", type=assignment(), metavar="NAME=VALUE",
-                   help="override a parameter (repeatable; as pdw gait)")
-    src = p.add_mutually_exclusive_group()
-    src.add_argument("--params", type=existing_file("params file"), metavar="FILE",
-                     help="kneed: planar parameters YAML (as pdw gait)")
-    src.add_argument("--bom", type=existing_dir("BOM directory"), metavar="DIR",
-                     help="kneed: the planar walker of this BOM's design"
-                          + ("; with --design the design to compute (default bom/)"
-                             if design else ""))
+    add_model_arguments(p, required=not design, bom_help=(
+        "; with --design the design to compute (default bom/)" if design else ""))
     p.add_argument("--survival-steps", type=integer(Quantity.STEPS), default=D.SURVIVAL_STEPS,
                    metavar="N", help="steps a disturbed walk must take after the "
                                      f"disturbance (default {D.SURVIVAL_STEPS})")

@@ -171,22 +171,29 @@ def _initial_state(args, setup: ModelSetup, slope: float) -> np.ndarray | None:
     return None
 
 
-def _common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--model", choices=MODELS, required=True, help="walker model")
-    g = p.add_mutually_exclusive_group(required=True)
+def add_model_arguments(p: argparse.ArgumentParser, required: bool = True,
+                        bom_help: str = "") -> None:
+    """``--model``, ``--slope``/``--slope-deg``, ``--set``, ``--params``/``--bom``: the
+    walker a command works on (``required``: the model and the slope must be given)."""
+    p.add_argument("--model", choices=MODELS, required=required, help="walker model")
+    g = p.add_mutually_exclusive_group(required=required)
     g.add_argument("--slope", type=number(Quantity.SLOPE_RAD), metavar="RAD",
                    help="incline [rad], in the model's sign convention")
     g.add_argument("--slope-deg", type=number(Quantity.SLOPE_DEG), metavar="DEG",
                    help="incline [deg]")
     p.add_argument("--set", action="append", type=assignment(), metavar="NAME=VALUE",
-                   help="override a parameter (repeatable); names below")
+                   help="override a parameter (repeatable); names in pdw gait --help")
     src = p.add_mutually_exclusive_group()
     src.add_argument("--params", type=existing_file("params file"), metavar="FILE",
                      help="kneed: planar parameters YAML (default generated/params.yaml if "
                           "present, else the thesis nominal)")
     src.add_argument("--bom", type=existing_dir("BOM directory"), metavar="DIR",
                      help="kneed: the planar walker of this BOM's design (built from DIR, "
-                          "as pdw parts does) instead of a params file")
+                          "as pdw parts does) instead of a params file" + bom_help)
+
+
+def _common(p: argparse.ArgumentParser) -> None:
+    add_model_arguments(p)
     add_engine(p, default=None)
     p.add_argument("--heel-strike", metavar="|".join(e.value for e in HeelStrike),
                    help="kneed: physical unilateral impact (default) or the thesis's "

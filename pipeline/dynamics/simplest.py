@@ -107,6 +107,23 @@ def hip_velocity(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     return np.column_stack([-np.cos(th) * thd, -np.sin(th) * thd])
 
 
+# the events every step watches (scipy solve_ivp events: terminal, with a direction)
+def _fall_back(t, y):        # the hip reaches the ground behind the stance foot
+    return y[0] - 0.5 * math.pi
+
+
+def _fall_forward(t, y):     # ... or ahead of it
+    return y[0] + 0.5 * math.pi
+
+
+def _mid_stance(t, y):       # the stance leg passes the slope normal
+    return y[0]
+
+
+_fall_back.terminal = _fall_forward.terminal = _mid_stance.terminal = True
+_mid_stance.direction = -1
+
+
 @dataclass(frozen=True)
 class SimplestWalker:
     """Garcia's simplest walker as a ``StepModel``.
@@ -167,19 +184,7 @@ class SimplestWalker:
         if d is not None:
             return self._step_disturbed(y0, gamma, d, record)
         rhs = lambda t, y: swing_rhs(y, gamma)  # noqa: E731
-
-        def fall_back(t, y):  # hip reaches the ground behind the stance foot
-            return y[0] - 0.5 * math.pi
-        fall_back.terminal = True
-
-        def fall_forward(t, y):
-            return y[0] + 0.5 * math.pi
-        fall_forward.terminal = True
-
-        def mid_stance(t, y):
-            return y[0]
-        mid_stance.terminal = True
-        mid_stance.direction = -1
+        fall_back, fall_forward, mid_stance = _fall_back, _fall_forward, _mid_stance
 
         def strike(t, y):
             return y[1] - 2.0 * y[0]
@@ -227,19 +232,7 @@ class SimplestWalker:
         """:meth:`step` from the full state ``y0`` with a floor offset and/or a push."""
         rhs = lambda t, y: swing_rhs(y, gamma)  # noqa: E731
         floor = d.floor_ahead
-
-        def fall_back(t, y):
-            return y[0] - 0.5 * math.pi
-        fall_back.terminal = True
-
-        def fall_forward(t, y):
-            return y[0] + 0.5 * math.pi
-        fall_forward.terminal = True
-
-        def mid_stance(t, y):
-            return y[0]
-        mid_stance.terminal = True
-        mid_stance.direction = -1
+        fall_back, fall_forward, mid_stance = _fall_back, _fall_forward, _mid_stance
 
         def legs_pass(t, y):        # the swing leg passes the stance leg
             return y[1]

@@ -172,18 +172,27 @@ class ProbeResult:
 
 
 def bisect_margin(probe: Callable[[float], ProbeResult], design: float, direction: int,
-                  start: float, max_distance: float, tol: float) -> tuple[float, bool, str]:
+                  start: float, max_distance: float, tol: float,
+                  guess: float | None = None) -> tuple[float, bool, str]:
     """Distance from ``design`` along ``direction`` (±1) to the first failing value.
 
     Probes at ``start``, 2·``start``, 4·``start``, … (the last one at ``max_distance``);
     the first failing probe brackets the boundary with the last passing one, which is then
     bisected to ``tol``. Returns (distance to the nearest failing value found, found,
     reason); with no failure: (``max_distance``, False, "").
+
+    ``guess``: where the boundary probably is (``math.inf``: beyond ``max_distance``), e.g.
+    the last released design's boundary. After the probe at ``start`` (which decides a
+    margin ``start`` = the required one, as without a guess), the bracket is looked for at
+    the guess and then ``tol``, 2·``tol``, 4·``tol``, … outwards or inwards from it before
+    the bisection: the same accuracy in a few probes when the guess is close.
     """
     if direction not in (1, -1) or not (start > 0 and max_distance > 0 and tol > 0):
         raise ValueError("direction must be +-1 and start, max_distance, tol > 0")
     lo, hi, reason = 0.0, None, ""
     d = min(start, max_distance)
+    if guess is not None and not (guess > 0):
+        guess = None
     while True:
         r = probe(design + direction * d)
         if not r.ok:
@@ -192,6 +201,14 @@ def bisect_margin(probe: Callable[[float], ProbeResult], design: float, directio
         lo = d
         if d >= max_distance:
             return max_distance, False, ""
+        if guess is not None:
+            hi, reason, found = _bracket_from_guess(probe, design, direction, lo,
+                                                    max_distance, tol, guess)
+            if not found:
+                return max_distance, False, ""
+            lo = hi[0]
+            hi = hi[1]
+            break
         d = min(2 * d, max_distance)
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
@@ -201,6 +218,37 @@ def bisect_margin(probe: Callable[[float], ProbeResult], design: float, directio
         else:
             hi, reason = mid, r.reason
     return hi, True, reason
+
+
+def _bracket_from_guess(probe, design: float, direction: int, lo: float, max_distance: float,
+                        tol: float, guess: float):
+    """((lo, hi), reason, found): a passing distance lo and a failing one hi found from
+    ``guess`` (:func:`bisect_margin`); found False when ``max_distance`` passes."""
+    g = max_distance if not math.isfinite(guess) else min(max(guess, lo + tol), max_distance)
+    r = probe(design + direction * g)
+    step = tol
+    if r.ok:
+        lo = g
+        while True:
+            if lo >= max_distance:
+                return (lo, lo), "", False
+            d = min(lo + step, max_distance)
+            r = probe(design + direction * d)
+            if not r.ok:
+                return (lo, d), r.reason, True
+            lo, step = d, 2 * step
+    hi, reason = g, r.reason
+    if not math.isfinite(guess):
+        return (lo, hi), reason, True      # no boundary was expected: bisect [lo, max]
+    while hi - lo > tol:
+        d = max(hi - step, lo)
+        if d <= lo:
+            break
+        r = probe(design + direction * d)
+        if r.ok:
+            return (d, hi), reason, True
+        hi, reason, step = d, r.reason, 2 * step
+    return (lo, hi), reason, True
 
 
 class Prober:
@@ -298,6 +346,9 @@ class MarginJob:
     options: MapOptions
     lower_bound: float | None
     tol: float
+    # where each side's boundary probably is (distance below, above; inf: beyond the
+    # search; None: unknown): from the last released design's map (check_design)
+    guesses: tuple[float | None, float | None] = (None, None)
 
 
 @dataclass(frozen=True)
@@ -326,8 +377,9 @@ def run_margin_side(job: MarginJob, direction: int) -> MarginSide:
         reach = min(reach, bound)
     if reach <= 0:
         return MarginSide(direction, 0.0, False, "at the physical lower bound", at_bound)
+    guess = job.guesses[0 if direction < 0 else 1]
     d, found, reason = bisect_margin(probe, job.design, direction, min(start, reach), reach,
-                                     job.tol)
+                                     job.tol, guess)
     return MarginSide(direction, d, found, reason, at_bound)
 
 
@@ -388,6 +440,14 @@ class FirstHit:
     def get(self, key: str) -> dict | None:
         for s in self.sources:
             hit = s.get(key)
+            if hit is not None:
+                return hit
+        return None
+
+    def named(self, name: str) -> dict | None:
+        """The first source's stored map of parameter ``name`` whatever its key."""
+        for s in self.sources:
+            hit = s.named(name) if hasattr(s, "named") else None
             if hit is not None:
                 return hit
         return None
@@ -657,6 +717,25 @@ def required_slopes(targets, step_deg: float | None = None) -> tuple[float, ...]
     return tuple(sorted(s))
 
 
+def released_guesses(cache, name: str, design: float, interval, limit: float,
+                     options: MapOptions) -> tuple[float | None, float | None]:
+    """Where the boundaries of ``name``'s margin probably are for a design whose map is
+    not stored: the boundaries (absolute values) of the stored map of another design (the
+    last released one, ``maps.json``) as distances from ``design``; inf where that map
+    found none; (None, None) without one or for another axis."""
+    named = getattr(cache, "named", None)
+    doc = named(name) if named is not None else None
+    if doc is None:
+        return None, None
+    try:
+        m = margin_from_map(MapResult.from_dict(doc, options), interval, limit)
+    except (KeyError, TypeError, ValueError):
+        return None, None
+    below = design - (m.design - m.below) if m.below_found else math.inf
+    above = (m.design + m.above) - design if m.above_found else math.inf
+    return (below if below > 0 else None), (above if above > 0 else None)
+
+
 def _fmt(x: float, unit: str) -> str:
     return f"{x:.4g} {unit}"
 
@@ -715,7 +794,9 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                                   t.margin, "design", "the design does not walk"))
         else:
             job = MarginJob(spec, a.name, a.unit, a.design, a.width, t.margin, thin,
-                            thin_seeds, options, LOWER_BOUND.get(a.name), a.step / 4)
+                            thin_seeds, options, LOWER_BOUND.get(a.name), a.step / 4,
+                            released_guesses(cache, a.name, a.design, interval, t.margin,
+                                             options))
             # the two directions are independent jobs (twice the parallelism)
             for direction in (-1, 1):
                 jobs[executor.submit(_margin_side_task, (job, direction))] = job
@@ -764,5 +845,6 @@ __all__ = ["COMMITTED_MAPS", "LAMBDA_CRITERION", "RANGE_CRITERION", "ROBUST_CRIT
            "Margin", "MarginJob", "MarginSide", "ProbeResult", "Prober", "StoredMap",
            "StoredMaps", "Verdict", "bisect_margin", "check_design", "combine_sides",
            "efficiency_criterion", "locked_leg_alignment", "margin_criterion",
-           "margin_from_map", "margin_from_mask", "required_columns_ok", "required_slopes",
+           "margin_from_map", "margin_from_mask", "released_guesses", "required_columns_ok",
+           "required_slopes",
            "run_margin_job", "run_margin_side", "stored_maps", "stress_row"]
