@@ -158,3 +158,20 @@ def test_report_places_the_section_after_robust(built, tmp_path):
     assert 'id="disturbance"' in rep.html
     v = rep.data["values"]["disturbance: -3 deg largest step down"]
     assert v == {"group": "disturbance", "value": 8.3, "unit": "mm"}
+
+
+def test_the_map_column_summary_follows_its_cells():
+    """The map column's sentence: the walking inclines' range and the smallest and largest
+    step down with where they are; a column where nothing walks says so by n_walk 0."""
+    from pipeline.report.sections.disturbance import column_summary
+    col = [{"slope_deg": -0.5, "max_step_down": None},
+           {"slope_deg": -1.0, "max_step_down": 0.004},
+           {"slope_deg": -2.0, "max_step_down": 0.009},
+           {"slope_deg": -3.0, "max_step_down": 0.006},
+           {"slope_deg": -6.0, "max_step_down": None}]
+    c = column_summary(col, "mm", 1e3)
+    assert (c["n"], c["n_walk"], c["gentlest"], c["steepest"]) == (5, 3, -1.0, -3.0)
+    assert (c["smallest"], c["smallest_at"], c["largest"], c["largest_at"]) == (4.0, -1.0, 9.0, -2.0)
+    none = column_summary([{"slope_deg": -1.0, "max_step_down": None}], "mm", 1e3)
+    assert none["n_walk"] == 0 and "smallest" not in none
+    assert column_summary(None, "mm", 1e3) is None

@@ -289,9 +289,12 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     # thread cannot be stopped, so a failed search does wait for the assembly to finish.
     only = getattr(args, "only", None)
     cache = not getattr(args, "no_cache", False)
-    with ThreadPoolExecutor(max_workers=2) as alongside, _executor(args) as ex:
+    with ThreadPoolExecutor(max_workers=3) as alongside, _executor(args) as ex:
         assembly = None if only else alongside.submit(
             _with_errstate(np.geterr(), assembly_results), design, cache)
+        # the stress verdict (the cached unit-load solutions scaled, a few seconds) needs no
+        # worker either: alongside, instead of before the design's walks and the searches
+        stress = alongside.submit(_with_errstate(np.geterr(), stress_criterion), design)
         robust = None
         if not getattr(args, "set", None) and not getattr(args, "no_robust", False):
             bom_dir, out_dir = Path(args.bom), Path(maps_dir).parent
@@ -304,7 +307,7 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
             report = check_design(walker or design.walker, design.bom.targets, options=opts,
                                   engine=args.engine, cache=_map_sources(args, maps_dir),
                                   executor=ex, check_step_deg=args.incline_step,
-                                  only=only, stress=stress_criterion(design), robust=robust)
+                                  only=only, stress=stress, robust=robust)
         except ValueError as e:
             raise PdwError(str(e)) from None
         if not only and not getattr(args, "set", None):

@@ -20,14 +20,12 @@ from importlib import metadata
 from pathlib import Path
 from typing import Mapping
 
-from pipeline.assembly.motion import required_inclines_deg
 from pipeline.core.cache import sources_sha256
 from pipeline.design.build import CANDIDATE_DIR, MASSPROPS_FILE, PARAMS_FILE, Design
-from pipeline.dynamics.kneed import ENGINE_VERSION, KneedWalker
 from pipeline.report.figures import NO_FIGURE_CACHE, FigureCache
 from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
 from pipeline.stability.disturbance import (BASIN_PNG, DISTURB_FILE, LIMITS_PNG, ROUGH_PNG,
-                                            DisturbOptions, design_key, read_document)
+                                            design_key_of, read_document)
 from pipeline.stability.envelope import CheckReport, StoredMap
 from pipeline.stability.robust import ROBUST_FILE, RobustResult, stored_result
 from pipeline.stability.sweep import GaitSweep
@@ -209,8 +207,7 @@ def read_robust(design: Design, out_dir: Path, bom_dir: Path) -> StoredRobust | 
 def disturbance_key(design: Design) -> str:
     """The ``cache_key`` ``pdw disturb --design`` gives ``design``'s document (its default
     options, on the required inclines)."""
-    return design_key(design.walker, KneedWalker(design.walker).options, ENGINE_VERSION,
-                      DisturbOptions(), required_inclines_deg(design.bom.targets))
+    return design_key_of(design)
 
 
 def read_disturbance(design: Design, out_dir: Path) -> StoredDisturbance | NotAvailable:

@@ -44,7 +44,7 @@ from pipeline.core.executors import Executor, InlineExecutor  # noqa: E402
 from pipeline.core.numbers import round_floats  # noqa: E402
 from pipeline.core.outputs import OutputSet  # noqa: E402
 from pipeline.design.bom.targets import required_inclines_deg  # noqa: E402
-from pipeline.dynamics.gait import find_gait  # noqa: E402
+from pipeline.dynamics.gait import find_gait, find_slope_range  # noqa: E402
 from pipeline.dynamics.gait_basin import (BasinSlice, component_directions,  # noqa: E402
                                           dominant_directions, grid_plane, start_states,
                                           walk_point, walk_row)
@@ -58,7 +58,7 @@ from pipeline.dynamics.outcomes import Outcome  # noqa: E402
 from pipeline.stability.envelope import Criterion, Gate  # noqa: E402
 from pipeline.stability.maps import dumps_maps_json  # noqa: E402
 
-DOC_VERSION = 1
+DOC_VERSION = 2
 DISTURB_DIR = "robustness"
 DISTURB_FILE = f"{DISTURB_DIR}/disturbance.json"
 LIMITS_PNG = f"{DISTURB_DIR}/limits.png"
@@ -154,6 +154,54 @@ def _gsn_job(args) -> dict | None:
     return d
 
 
+def map_column(model, inclines_deg: Sequence[float], opts: DisturbOptions,
+               executor: Executor | None = None, progress: bool = False,
+               seed_deg: float | None = None) -> list[dict]:
+    """The largest step down on every incline of the maps' axis [deg]: a per-cell metric
+    of the design's column of every map (the design's walker whatever the map's
+    parameter). The gaits are continued in slope from ``seed_deg`` (default: the middle
+    incline; :func:`pipeline.dynamics.gait.find_slope_range`, as the maps follow their
+    column; where that branch is unstable or does not reach, a direct search from the
+    walker's guess), then one job per incline and leg for the limits. An incline without
+    a stable gait has ``max_step_down`` None and the search's outcome (``not_reached``:
+    neither the continuation nor the direct search got a gait there)."""
+    slopes = sorted(math.radians(d) for d in inclines_deg)
+    order = None
+    if seed_deg is not None:
+        k = int(np.argmin(np.abs(np.degrees(slopes) - seed_deg)))
+        order = sorted(range(len(slopes)), key=lambda i: (abs(i - k), i))
+    guess = model.default_guess(slopes[order[0]] if order else slopes[len(slopes) // 2])
+    sr = find_slope_range(model, slopes, guess, seed_order=order)
+    gaits, source = [], []
+
+    def usable(g):
+        return g is not None and g.walks and g.stable and g.state is not None and g.steps
+    for s, g in zip(slopes, sr.gaits):
+        how = "continuation"
+        if not usable(g):
+            # another stable gait where the branch is unstable or ends (the maps' cells
+            # also search from the walker's guess)
+            direct = find_gait(model, s, model.default_guess(s))
+            if usable(direct):
+                g, how = direct, "direct search"
+        gaits.append(InclineGait(float(s), math.degrees(s), g,
+                                 Reference.of_gait(model, g) if usable(g) else None))
+        source.append(how)
+    entries = limits_and_sensitivity(model, gaits, opts, executor,
+                                     kinds=(DisturbanceKind.STEP_DOWN,), sensitivity=False,
+                                     progress=progress)
+    out = []
+    for ig, e, how in zip(gaits, entries, source):
+        if ig.gait is None:
+            outcome, lam = "not_reached", None   # the continuation stopped before it
+        else:
+            outcome, lam = e["outcome"], ig.gait.max_abs_eigenvalue
+        out.append({"slope_deg": round(ig.slope_deg, 9), "outcome": outcome,
+                    "max_abs_eigenvalue": lam, "max_step_down": e.get("max_step_down"),
+                    "gait": how})
+    return sorted(out, key=lambda c: -c["slope_deg"])
+
+
 def _rough_job(args) -> list[int]:
     model, ref, sigma, seeds, max_steps = args
     return [rough_floor_walk(model, ref, sigma, s, max_steps=max_steps).steps for s in seeds]
@@ -201,7 +249,14 @@ def incline_gaits(model, slopes: Sequence[float], guess) -> list[InclineGait]:
 
 
 def no_gait_entry(ig: InclineGait, opts: DisturbOptions) -> dict:
+    """The entry of an incline without a stable gait (its search's outcome)."""
     g = ig.gait
+    if g is None:
+        return {"slope_rad": ig.slope, "slope_deg": ig.slope_deg, "outcome": "not_reached",
+                "reason": "the continuation in slope stopped before this incline",
+                "max_abs_eigenvalue": None, "survival_steps": opts.survival_steps,
+                "max_step_down": None, "max_step_up": None, "max_push_forward": None,
+                "max_push_backward": None, "gait_sensitivity_norm": None}
     return {"slope_rad": ig.slope, "slope_deg": ig.slope_deg,
             "outcome": (Outcome.UNSTABLE.value if g.walks else g.outcome.value),
             "reason": g.reason or ("max |lambda| >= 1: no stable gait to disturb" if g.walks
@@ -348,19 +403,24 @@ def basin_document(b: BasinSlice, ig: InclineGait) -> dict:
 
 
 # --------------------------------------------------------------------------- the design
-def design_key(walker, options, engine_version: int, opts: DisturbOptions, inclines) -> str:
-    """What a design document's figures depend on."""
+def design_key(walker, options, engine_version: int, opts: DisturbOptions, inclines,
+               column=()) -> str:
+    """What a design document's figures depend on (``column``: the map column's
+    inclines [deg])."""
     return digest({"version": DOC_VERSION, "walker": jsonable(asdict(walker)),
                    "options": jsonable(asdict(options)), "engine": engine_version,
-                   "settings": jsonable(asdict(opts)), "inclines_deg": list(inclines)})
+                   "settings": jsonable(asdict(opts)), "inclines_deg": list(inclines),
+                   "column_deg": [float(round(d, 9)) for d in column]})
 
 
 def design_document(model, inclines_deg: Sequence[float], opts: DisturbOptions, *,
                     key: str, source: str, executor: Executor | None = None,
-                    progress: bool = False, extras: bool = True) -> dict:
+                    progress: bool = False, extras: bool = True,
+                    column_deg: Sequence[float] = ()) -> dict:
     """The design's figures on ``inclines_deg`` (the kneed model's convention: negative
     downhill): limits and the norm on each, the rough-floor curve and the basin slice on
-    the middle one (``extras``; else only the limits and the norm)."""
+    the middle one (``extras``; else only the limits and the norm), and the largest step
+    down on each incline of ``column_deg`` (the maps' axis: :func:`map_column`)."""
     slopes = [math.radians(d) for d in inclines_deg]
     gaits = incline_gaits(model, slopes, model.default_guess)
     entries = limits_and_sensitivity(model, gaits, opts, executor, progress=progress)
@@ -370,7 +430,10 @@ def design_document(model, inclines_deg: Sequence[float], opts: DisturbOptions, 
            "push_phase": opts.push_phase,
            "units": {"step": sc.length_unit, "push": sc.impulse_unit},
            "resolution": {"step": sc.step_resolution, "push": sc.push_resolution},
-           "inclines": entries, "rough_floor": None, "basin": None}
+           "inclines": entries, "rough_floor": None, "basin": None,
+           "map_column": (map_column(model, column_deg, opts, executor, progress,
+                                     seed_deg=inclines_deg[len(inclines_deg) // 2])
+                          if column_deg else None)}
     mid = len(gaits) // 2
     if extras and gaits[mid].ref is not None:
         sig = list(opts.sigmas) if opts.sigmas else auto_sigmas(entries[mid])
@@ -394,8 +457,9 @@ def design_model(design):
 def design_key_of(design, opts: DisturbOptions | None = None) -> str:
     """The ``cache_key`` of ``pdw disturb --design``'s document for ``design``."""
     model = design_model(design)
+    targets = design.bom.targets
     return design_key(design.walker, model.options, ENGINE_VERSION, opts or DisturbOptions(),
-                      design_inclines_deg(design.bom.targets))
+                      design_inclines_deg(targets), targets.map_incline.values_deg())
 
 
 def compute_design_document(design, opts: DisturbOptions | None = None, *, source: str,
@@ -404,9 +468,12 @@ def compute_design_document(design, opts: DisturbOptions | None = None, *, sourc
     """:func:`design_document` of ``design`` on its required inclines (``extras``: with
     the rough floor and the basin slice)."""
     opts = opts or DisturbOptions()
-    return design_document(design_model(design), design_inclines_deg(design.bom.targets),
+    targets = design.bom.targets
+    column = [float(round(d, 9)) for d in targets.map_incline.values_deg()] if extras else ()
+    return design_document(design_model(design), design_inclines_deg(targets),
                            opts, key=design_key_of(design, opts), source=source,
-                           executor=executor, progress=progress, extras=extras)
+                           executor=executor, progress=progress, extras=extras,
+                           column_deg=column)
 
 
 def stored_document(design, out_dir: Path | str) -> tuple[dict | None, bool]:
@@ -491,6 +558,11 @@ def limits_figure(doc: Mapping) -> bytes:
              label="GSN")
     ax2.set_ylabel("gait sensitivity norm", color="C3")
     ax.set_title("local stability")
+    col = doc.get("map_column") or []
+    if col:
+        axes[1].plot([c["slope_deg"] for c in col],
+                     [(c["max_step_down"] or np.nan) * step_scale for c in col], "-",
+                     color="0.6", lw=1, label="step down, maps' incline axis")
     for k, lab in (("max_step_down", "step down"), ("max_step_up", "step up")):
         axes[1].plot(x, [(e.get(k) or np.nan) * step_scale for e in inc], "o-", label=lab)
     axes[1].set_ylabel(f"largest survived [{step_unit}]")
@@ -582,5 +654,5 @@ __all__ = ["BASIN_PNG", "DISTURB_DIR", "DISTURB_FILE", "DisturbOptions", "Inclin
            "basin_figure", "basin_plane", "basin_slice", "compute_design_document",
            "design_document", "design_inclines_deg", "design_key", "design_key_of",
            "design_model", "disturbance_criteria", "gate_rows", "stored_document", "incline_gaits", "limits_and_sensitivity",
-           "limits_figure", "no_gait_entry", "read_document", "rough_figure", "rough_floor_curve",
+           "limits_figure", "map_column", "no_gait_entry", "read_document", "rough_figure", "rough_floor_curve",
            "scales_of", "smallest", "write_design_document"]

@@ -743,16 +743,18 @@ def _fmt(x: float, unit: str) -> str:
 def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOptions(),
                  engine: str = "fast", cache: MapCache | None = None, executor=None,
                  check_step_deg: float = 0.5, only: Sequence[str] | None = None,
-                 stress: Criterion | None = None, robust: Criterion | Future | None = None,
+                 stress: Criterion | Future | None = None,
+                 robust: Criterion | Future | None = None,
                  progress: bool = False) -> CheckReport:
     """Run the gate (see ``pdw check``): walking on the required inclines, every swept
     parameter's margin, the stress verdict and the probability of walking (when given),
     and the efficiency report.
 
     ``robust`` is the probability-of-walking row, or a future of it computed alongside on
-    the same ``executor`` (its jobs then fill the workers this gate's phases leave idle); a
-    future is waited for only where its row is appended, so the rows and their order are
-    the same either way."""
+    the same ``executor`` (its jobs then fill the workers this gate's phases leave idle);
+    ``stress`` the stress row or a future of it (computed in a thread alongside). A future
+    is waited for only where its row is appended, so the rows and their order are the same
+    either way."""
     t0 = time.perf_counter()
     spec = KneedSpec(walker, engine=engine)
     cache = cache or MapCache(None)
@@ -828,6 +830,8 @@ def check_design(walker: PlanarWalker, targets, *, options: MapOptions = MapOpti
                                   "in range: " + ", ".join(targets.in_range_required),
                                   not outside, "; ".join(outside)))
     # 3. stress
+    if isinstance(stress, Future):
+        stress = stress.result()
     criteria.append(stress if stress is not None else STRESS_NOT_CHECKED)
     if robust is not None:
         criteria.append(robust.result() if isinstance(robust, Future) else robust)

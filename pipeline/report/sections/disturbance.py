@@ -103,6 +103,25 @@ def rough_summary(rough: Mapping | None, step_unit: str, step_scale: float) -> d
             "unit": step_unit}
 
 
+def column_summary(column, step_unit: str, step_scale: float) -> dict | None:
+    """The largest step down along the maps' incline axis (the design's map column): the
+    inclines where the design walks, and the smallest and largest limit there."""
+    if not column:
+        return None
+    walking = [c for c in column if _num(c.get("max_step_down")) is not None]
+    out = {"n": len(column), "n_walk": len(walking), "unit": step_unit}
+    if walking:
+        lo = min(walking, key=lambda c: c["max_step_down"])
+        hi = max(walking, key=lambda c: c["max_step_down"])
+        degs = [c["slope_deg"] for c in walking]
+        out.update(gentlest=max(degs), steepest=min(degs),
+                   smallest=round_sig(lo["max_step_down"] * step_scale, 9),
+                   smallest_at=lo["slope_deg"],
+                   largest=round_sig(hi["max_step_down"] * step_scale, 9),
+                   largest_at=hi["slope_deg"])
+    return out
+
+
 def basin_summary(basin: Mapping | None) -> dict | None:
     """The basin slice: incline, grid, returning fraction, the plane's directions."""
     if not basin:
@@ -135,7 +154,9 @@ def section(stored: StoredDisturbance | NotAvailable) -> tuple[dict, dict[str, b
             "return_tol": doc.get("return_tol"), "push_phase": doc.get("push_phase"),
             "comparison": comparison(rows),
             "rough": rough_summary(doc.get("rough_floor"), units["step"], units["step_scale"]),
-            "basin": basin_summary(doc.get("basin")), "images": images}, figs
+            "basin": basin_summary(doc.get("basin")),
+            "column": column_summary(doc.get("map_column"), units["step"], units["step_scale"]),
+            "images": images}, figs
 
 
 def values(stored: StoredDisturbance | NotAvailable) -> dict[str, dict]:
