@@ -200,7 +200,8 @@ def cmd_disturb(args) -> int:
         out["rough_floor"] = rough
     if args.plot:
         doc = {"inclines": [entry], "units": units, "push_phase": opts.push_phase}
-        data = D.rough_figure(rough, units) if rough is not None and not ks else D.limits_figure(doc)
+        only_rough = rough is not None and kinds == {"rough"}
+        data = D.rough_figure(rough, units) if only_rough else D.limits_figure(doc)
         out["plot"] = _write_plot(args.plot, data)
     if args.json:
         print(dumps_json(out), end="")

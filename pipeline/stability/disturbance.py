@@ -174,8 +174,7 @@ def map_column(model, inclines_deg: Sequence[float], opts: DisturbOptions,
     sr = find_slope_range(model, slopes, guess, seed_order=order)
     gaits, source = [], []
 
-    def usable(g):
-        return g is not None and g.walks and g.stable and g.state is not None and g.steps
+    usable = _period_one
     for s, g in zip(slopes, sr.gaits):
         how = "continuation"
         if not usable(g):
@@ -237,13 +236,19 @@ class InclineGait:
     ref: Reference | None
 
 
+def _period_one(g) -> bool:
+    """A stable period-one gait with its cycle's steps: what the figures disturb (a
+    period-two gait has no single fixed point per stance leg)."""
+    return (g is not None and g.outcome is Outcome.CONVERGED and g.stable
+            and g.state is not None and bool(g.steps))
+
+
 def incline_gaits(model, slopes: Sequence[float], guess) -> list[InclineGait]:
     """The period-one gait at each slope [rad], from ``guess(slope)``."""
     out = []
     for s in slopes:
         g = find_gait(model, s, guess(s))
-        ref = Reference.of_gait(model, g) if (g.walks and g.state is not None and g.stable
-                                               and g.steps) else None
+        ref = Reference.of_gait(model, g) if _period_one(g) else None
         out.append(InclineGait(float(s), math.degrees(s), g, ref))
     return out
 
@@ -257,10 +262,11 @@ def no_gait_entry(ig: InclineGait, opts: DisturbOptions) -> dict:
                 "max_abs_eigenvalue": None, "survival_steps": opts.survival_steps,
                 "max_step_down": None, "max_step_up": None, "max_push_forward": None,
                 "max_push_backward": None, "gait_sensitivity_norm": None}
+    unstable = g.outcome is Outcome.CONVERGED and not g.stable
     return {"slope_rad": ig.slope, "slope_deg": ig.slope_deg,
-            "outcome": (Outcome.UNSTABLE.value if g.walks else g.outcome.value),
-            "reason": g.reason or ("max |lambda| >= 1: no stable gait to disturb" if g.walks
-                                   else "no period-one gait"),
+            "outcome": (Outcome.UNSTABLE.value if unstable else g.outcome.value),
+            "reason": g.reason or ("max |lambda| >= 1: no stable gait to disturb" if unstable
+                                   else "no stable period-one gait"),
             "max_abs_eigenvalue": g.max_abs_eigenvalue, "survival_steps": opts.survival_steps,
             "max_step_down": None, "max_step_up": None, "max_push_forward": None,
             "max_push_backward": None, "gait_sensitivity_norm": None}
