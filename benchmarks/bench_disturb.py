@@ -41,7 +41,7 @@ def main() -> None:
         entries = D.limits_and_sensitivity(model, gaits, opts, ex)
         t1 = time.perf_counter()
         mid = gaits[len(gaits) // 2]
-        plane = D.basin_plane(model, mid, opts, None)
+        plane = D.basin_plane(model, mid, opts)
         t2 = time.perf_counter()
         b = D.basin_slice(model, mid, opts, ex, plane=plane)
         t3 = time.perf_counter()

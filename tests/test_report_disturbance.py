@@ -11,12 +11,12 @@ import json
 import matplotlib.pyplot as plt
 
 from pipeline.report.inputs import (NotAvailable, Provenance, ReportInputs, StoredDisturbance,
-                                    disturbance_key, provenance, read_disturbance)
+                                    provenance, read_disturbance)
 from pipeline.report.plots import png_bytes
 from pipeline.report.render import SECTION_TITLES, _env, collect, render
 from pipeline.report.sections import disturbance
 from pipeline.stability.disturbance import (BASIN_PNG, DISTURB_FILE, DOC_VERSION, LIMITS_PNG,
-                                            ROUGH_PNG)
+                                            ROUGH_PNG, design_key_of)
 from pipeline.stability.envelope import GATE_NOT_RUN, CheckReport
 
 
@@ -135,7 +135,7 @@ def test_reader_freshness_and_missing(built, tmp_path):
     stale = read_disturbance(built, tmp_path)
     assert isinstance(stale, StoredDisturbance) and not stale.fresh
     assert dict(stale.images) == {LIMITS_PNG: b"png", ROUGH_PNG: None, BASIN_PNG: None}
-    (tmp_path / DISTURB_FILE).write_text(json.dumps(fake_doc(disturbance_key(built))))
+    (tmp_path / DISTURB_FILE).write_text(json.dumps(fake_doc(design_key_of(built))))
     assert read_disturbance(built, tmp_path).fresh
     labels = [lbl for lbl, _ in provenance(built, tmp_path, tmp_path / "maps").inputs]
     assert DISTURB_FILE in labels

@@ -24,6 +24,7 @@ from typing import Callable, Iterable, Sequence
 
 from pipeline.core.bounds import CLI_BOUNDS, INTEGER_QUANTITIES, Quantity, check_quantity
 from pipeline.core.errors import PdwError
+from pipeline.core.executors import Executor, make_executor
 from pipeline.core.outputs import check_output_dir
 from pipeline.core.validate import unknown_name
 
@@ -212,6 +213,16 @@ def add_executor(p: argparse.ArgumentParser) -> None:
                    help="Dask scheduler address (default: a LocalCluster)")
 
 
+def executor_of(args) -> Executor:
+    """The executor of ``--executor``, ``--jobs`` and ``--scheduler`` (a :class:`PdwError`
+    when it cannot start)."""
+    try:
+        return make_executor(getattr(args, "executor", "local"), getattr(args, "jobs", None),
+                             getattr(args, "scheduler", None))
+    except (RuntimeError, ValueError, OSError) as e:
+        raise PdwError(f"cannot start the executor: {e}") from None
+
+
 def add_engine(p: argparse.ArgumentParser, default: str | None = "fast",
                help: str | None = None) -> None:
     """``--engine fast|reference``: the kneed walker's integration engine."""
@@ -228,5 +239,6 @@ def add_steps(p: argparse.ArgumentParser, default: int | None = None, required: 
 
 __all__ = ["ENGINES", "EXECUTORS", "SweepAction", "add_bom", "add_engine", "add_executor",
            "add_jobs", "add_json", "add_no_cache", "add_no_check", "add_out", "add_steps",
+           "executor_of",
            "assignment", "check_choices", "check_names", "existing_dir", "existing_file",
            "integer", "number", "output_dir"]

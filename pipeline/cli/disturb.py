@@ -23,12 +23,12 @@ import math
 import sys
 from pathlib import Path
 
-from pipeline.cli.args import add_executor, add_jobs, add_json, add_out, integer, number
+from pipeline.cli.args import (add_executor, add_jobs, add_json, add_out, executor_of, integer,
+                               number)
 from pipeline.cli.gait import add_model_arguments, build_model
 from pipeline.core.atomic import dumps_json, write_bytes
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
-from pipeline.core.executors import make_executor
 from pipeline.design.build import compute
 from pipeline.dynamics.disturbance import DisturbanceError
 from pipeline.dynamics.simplest import SimplestWalker
@@ -107,13 +107,6 @@ def register(sub) -> None:
     b.set_defaults(func=cmd_basin)
 
 
-def _executor(args):
-    try:
-        return make_executor(args.executor, args.jobs, getattr(args, "scheduler", None))
-    except (RuntimeError, ValueError, OSError) as e:
-        raise PdwError(f"cannot start the executor: {e}") from None
-
-
 def _setup(args):
     """(name, model, source, slope [rad])."""
     setup = build_model(args)
@@ -180,7 +173,7 @@ def cmd_disturb(args) -> int:
                         sigmas=tuple(args.sigma) if args.sigma else None)
         gaits = D.incline_gaits(model, [slope], model.default_guess)
         ks = (D.STEP_KINDS if "step" in kinds else ()) + (D.PUSH_KINDS if "push" in kinds else ())
-        with _executor(args) as ex:
+        with executor_of(args) as ex:
             if "rough" in kinds and not args.sigma and "step" not in kinds:
                 ks = ks + D.STEP_KINDS     # the automatic sigmas come from the step limits
             entry = D.limits_and_sensitivity(model, gaits, opts, ex, kinds=ks,
@@ -233,7 +226,7 @@ def _cmd_design(args) -> int:
     design = compute(bom, progress=False)
     opts = _options(args, push_phase=args.push_phase, trials=args.trials,
                     rough_steps=args.rough_steps, seed=args.seed)
-    with _executor(args) as ex:
+    with executor_of(args) as ex:
         doc = D.compute_design_document(design, opts, source=f"the design of {bom}",
                                         executor=ex, progress=sys.stderr.isatty())
     D.write_design_document(args.out, doc)
@@ -269,8 +262,8 @@ def cmd_basin(args) -> int:
             else:
                 print(f"incline {e['slope_deg']:.4g} deg: {e['outcome']} ({e['reason']})")
             return 1
-        plane = D.basin_plane(model, ig, opts, None)
-        with _executor(args) as ex:
+        plane = D.basin_plane(model, ig, opts)
+        with executor_of(args) as ex:
             b = D.basin_slice(model, ig, opts, ex, progress=sys.stderr.isatty(), plane=plane)
     except (DisturbanceError, ValueError) as e:
         raise PdwError(str(e)) from None

@@ -17,7 +17,6 @@ import argparse
 import hashlib
 import json
 import math
-import os
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from importlib import metadata
@@ -27,7 +26,7 @@ import numpy as np
 
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
                                add_no_cache, add_out, add_steps, assignment, check_choices,
-                               check_names, integer, number)
+                               check_names, executor_of, integer, number)
 from pipeline.assembly.clearance import ClearanceReport, clearance_criteria
 from pipeline.assembly.results import assembly_results
 from pipeline.fabrication.printability import design_printability, not_fitting
@@ -36,7 +35,7 @@ from pipeline.core.bounds import Quantity
 from pipeline.core.cache import digest, library_versions, sources_sha256
 from pipeline.core.errors import PdwError
 from pipeline.core.outputs import FolderLock, OutputSet, check_output_dir, output_folder
-from pipeline.core.executors import InlineExecutor, make_executor
+from pipeline.core.executors import InlineExecutor
 from pipeline.core.store import Store
 from pipeline.design.bom import load_bom
 from pipeline.design.build import Design, compute
@@ -139,15 +138,6 @@ def map_options(args) -> MapOptions:
                                                  else args.confirm_tol))
     except ValueError as e:
         raise PdwError(str(e)) from None
-
-
-def _executor(args):
-    jobs = args.jobs or os.cpu_count() or 1   # --jobs: checked by its argparse type
-    try:
-        return make_executor(getattr(args, "executor", "local"), jobs,
-                             getattr(args, "scheduler", None))
-    except (RuntimeError, ValueError, OSError) as e:
-        raise PdwError(f"cannot start the executor: {e}") from None
 
 
 def stress_criterion(design: Design) -> envelope.Criterion:
@@ -289,7 +279,7 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     # thread cannot be stopped, so a failed search does wait for the assembly to finish.
     only = getattr(args, "only", None)
     cache = not getattr(args, "no_cache", False)
-    with ThreadPoolExecutor(max_workers=3) as alongside, _executor(args) as ex:
+    with ThreadPoolExecutor(max_workers=3) as alongside, executor_of(args) as ex:
         assembly = None if only else alongside.submit(
             _with_errstate(np.geterr(), assembly_results), design, cache)
         # the stress verdict (the cached unit-load solutions scaled, a few seconds) needs no
@@ -490,7 +480,7 @@ def cmd_maps(args) -> int:
         reqs = requests_from_targets(spec, targets, opts, args.only, seed_slopes=seeds)
     except ValueError as e:
         raise PdwError(str(e)) from None
-    with _executor(args) as ex:
+    with executor_of(args) as ex:
         res = compute_maps(spec, reqs, opts, executor=ex, cache=map_cache(args),
                            progress=sys.stderr.isatty())
     outputs = OutputSet(out)
@@ -570,7 +560,7 @@ def cmd_tune(args) -> int:
         res = tune_nominal(design)
     elif objective is Objective.ROBUST:
         tolerances = load_tolerances(default_tolerances_path(args.bom), design.bom)
-        with _executor(args) as ex:
+        with executor_of(args) as ex:
             res = tune_robust(design, tolerances, samples=args.samples,
                               max_evals=args.max_evals, executor=ex)
     else:

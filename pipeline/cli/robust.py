@@ -9,13 +9,12 @@ pipeline (:mod:`pipeline.design.tolerances`, :mod:`pipeline.stability.robust`).
 
 from __future__ import annotations
 
-import os
 import sys
 from pathlib import Path
 
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
-                               add_no_cache, add_out, add_steps, assignment, existing_file,
-                               integer, number)
+                               add_no_cache, add_out, add_steps, assignment, executor_of,
+                               existing_file, integer, number)
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
@@ -24,7 +23,6 @@ from pipeline.design.bom import load_bom
 from pipeline.design.build import compute
 from pipeline.design.tolerances import (default_tolerances_path, load_tolerances, parse_sigma,
                                         tolerance_model)
-from pipeline.core.executors import make_executor
 from pipeline.stability.maps import MapOptions
 from pipeline.stability.robust import (DEFAULT_SAMPLES, DEFAULT_SEED, ROBUST_FILE, ROBUST_PNG,
                                        RobustOptions, run_robust, summary_lines, write_robust)
@@ -86,7 +84,6 @@ def _options(args) -> RobustOptions:
 
 def cmd_robust(args) -> int:
     opts = _options(args)
-    jobs = args.jobs if args.jobs is not None else (os.cpu_count() or 1)
     try:
         sigma = parse_sigma(args.sigma or [])
     except ValueError as e:
@@ -99,11 +96,7 @@ def cmd_robust(args) -> int:
     model = tolerance_model(design, tolerances, sigma)
     out = Path(args.out)
     store = Store("robust", root=None if args.no_cache else True)
-    try:
-        executor = make_executor(args.executor, jobs, args.scheduler)
-    except (RuntimeError, ValueError, OSError) as e:
-        raise PdwError(f"cannot start the executor: {e}") from None
-    with executor as ex:
+    with executor_of(args) as ex:
         result = run_robust(model, design.bom.targets, opts, executor=ex, store=store,
                             committed=None if args.no_cache else out / ROBUST_FILE,
                             progress=sys.stderr.isatty())

@@ -25,7 +25,7 @@ from pipeline.design.build import CANDIDATE_DIR, MASSPROPS_FILE, PARAMS_FILE, De
 from pipeline.report.figures import NO_FIGURE_CACHE, FigureCache
 from pipeline.sim3d.compare3d import COMPARE_FILE, StoredComparison
 from pipeline.stability.disturbance import (BASIN_PNG, DISTURB_FILE, LIMITS_PNG, ROUGH_PNG,
-                                            design_key_of, read_document)
+                                            stored_document)
 from pipeline.stability.envelope import CheckReport, StoredMap
 from pipeline.stability.robust import ROBUST_FILE, RobustResult, stored_result
 from pipeline.stability.sweep import GaitSweep
@@ -204,23 +204,17 @@ def read_robust(design: Design, out_dir: Path, bom_dir: Path) -> StoredRobust | 
     return StoredRobust(result, fresh)
 
 
-def disturbance_key(design: Design) -> str:
-    """The ``cache_key`` ``pdw disturb --design`` gives ``design``'s document (its default
-    options, on the required inclines)."""
-    return design_key_of(design)
-
-
 def read_disturbance(design: Design, out_dir: Path) -> StoredDisturbance | NotAvailable:
     """``out_dir/robustness/disturbance.json`` with its figures and its freshness for
     ``design`` (never computed)."""
-    doc = read_document(out_dir)
+    doc, fresh = stored_document(design, out_dir)
     if doc is None:
         return NotAvailable(f"{DISTURB_FILE} missing or unreadable (run `pdw disturb --design`)")
     images = []
     for rel in (LIMITS_PNG, ROUGH_PNG, BASIN_PNG):
         p = Path(out_dir) / rel
         images.append((rel, p.read_bytes() if p.is_file() else None))
-    return StoredDisturbance(doc, doc.get("cache_key") == disturbance_key(design), tuple(images))
+    return StoredDisturbance(doc, fresh, tuple(images))
 
 
 def read_previous(out_dir: Path) -> PreviousValues | NotAvailable:
@@ -283,6 +277,6 @@ def provenance(design: Design, out_dir: Path, maps_dir: Path,
 
 __all__ = ["AssemblyInputs", "DATA_FILE", "DATA_VERSION", "NotAvailable", "ReportTable", "PreviousValues", "Provenance", "Release",
            "ReportInputs", "StoredDisturbance", "StoredRobust", "StoredStress",
-           "disturbance_key", "pipeline_sha256", "provenance", "read_disturbance",
+           "pipeline_sha256", "provenance", "read_disturbance",
            "read_previous", "read_robust", "read_stress", "release_of", "stale_generated",
            "versions"]

@@ -343,7 +343,7 @@ def auto_sigmas(entry: Mapping) -> list[float]:
     return [round(f * lim, 12) for f in ROUGH_FRACTIONS]
 
 
-def basin_plane(model, ig: InclineGait, opts: DisturbOptions, entry: Mapping | None):
+def basin_plane(model, ig: InclineGait, opts: DisturbOptions):
     """The slice's plane: ``opts.components`` (two named state components) or the dominant
     eigen-directions; the extent ``opts.extent`` or automatic: 3× the largest start offset
     along each direction that a 1-D bisection finds walking back (at least 1e-3)."""
@@ -386,7 +386,7 @@ def basin_slice(model, ig: InclineGait, opts: DisturbOptions, executor: Executor
                 progress: bool = False, plane=None) -> BasinSlice:
     """The basin slice of the gait ``ig`` (one job per grid row)."""
     executor = executor or InlineExecutor()
-    plane = plane or basin_plane(model, ig, opts, None)
+    plane = plane or basin_plane(model, ig, opts)
     X = start_states(ig.ref, plane)
     jobs = [(walk_row, (model, ig.ref, X[j], opts.survival_steps, opts.return_tol))
             for j in range(X.shape[0])]

@@ -202,12 +202,10 @@ def bisect_margin(probe: Callable[[float], ProbeResult], design: float, directio
         if d >= max_distance:
             return max_distance, False, ""
         if guess is not None:
-            hi, reason, found = _bracket_from_guess(probe, design, direction, lo,
-                                                    max_distance, tol, guess)
+            (lo, hi), reason, found = _bracket_from_guess(probe, design, direction, lo,
+                                                          max_distance, tol, guess)
             if not found:
                 return max_distance, False, ""
-            lo = hi[0]
-            hi = hi[1]
             break
         d = min(2 * d, max_distance)
     while hi - lo > tol:
