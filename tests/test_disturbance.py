@@ -275,6 +275,23 @@ def test_simplest_limit_is_bracketed_by_walks(simplest_ref, kind, first):
     _check_limit(SIMPLEST, simplest_ref, kind, 1e-4, first, 0.5)
 
 
+@pytest.mark.parametrize("kind", [DisturbanceKind.STEP_DOWN, DisturbanceKind.STEP_UP])
+def test_survival_is_monotone_where_the_bisection_assumes_it(simplest_ref, kind):
+    """The bisection assumes that every size below the limit is survived and every size
+    from the first failure to twice the limit is not: checked on a grid of 20 sizes each
+    side (for the simplest walker's floor steps at Garcia's slope)."""
+    lim = disturbance_limit(SIMPLEST, simplest_ref, kind, resolution=1e-4, first=1e-3,
+                            cap=0.5)
+
+    def survives(size):
+        return disturbed_walk(SIMPLEST, simplest_ref,
+                              kind_disturbances(kind, size, simplest_ref, "outer", 0.5)).survived
+    below = np.linspace(0.0, lim.survived, 20)
+    above = np.linspace(lim.failed, 2 * lim.failed, 20)
+    assert all(survives(h) for h in below)
+    assert not any(survives(h) for h in above)
+
+
 @pytest.mark.parametrize("slope", [0.004, 0.009, 0.013])
 def test_simplest_survives_a_step_down_wherever_its_gait_is_stable(slope):
     """A stable gait (max |λ| < 1) has a neighbourhood it returns from, so some step
