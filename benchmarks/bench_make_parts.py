@@ -4,9 +4,9 @@ mass-only edit of the BOM.
     .venv/bin/python benchmarks/bench_make_parts.py [--edit mass|none]
 
 bom/ and generated/ are copied to a temporary folder and a temporary cache root
-($PDW_CACHE_DIR) is seeded with the parts, unit-load stress solutions and report figures of
-the current cache (as in bench_regate.py: the cache knows the design before the edit and
-nothing of the edit).
+($PDW_CACHE_DIR) is seeded as in bench_regate.py (the parts, unit-load stress solutions and
+assembly entries of the current cache, those of bom/ computed first when missing), with
+the report figures: the cache knows the design before the edit and nothing of the edit.
 The edit is bench_regate's mass-only one (the hip weight × 1.1): no part is rebuilt, every FEA
 case is the cached unit-load solution × the new fall load, the margins are searched and the
 probability of walking is sampled for the edited design. Then the command `make parts` runs
@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_regate import MASS_EDIT, copy_cache  # noqa: E402
+from bench_regate import MASS_EDIT, seed  # noqa: E402
 
 from pipeline.core.store import CACHE_ENV, default_root  # noqa: E402
 from pipeline.design.build import CANDIDATE_DIR  # noqa: E402
@@ -62,11 +62,11 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory(prefix="pdw-bench-make-parts-") as tmp:
         tmp = Path(tmp)
-        bom, gen, cache = tmp / "bom", tmp / "generated", tmp / "cache"
+        bom, gen = tmp / "bom", tmp / "generated"
         shutil.copytree(REPO / "bom", bom)
         shutil.copytree(REPO / "generated", gen, ignore=shutil.ignore_patterns(CANDIDATE_DIR))
-        copy_cache(default_root(), cache)
         figures = default_root() / FIGURE_KIND
+        cache = seed(tmp, os.cpu_count() or 1)
         if figures.is_dir():
             shutil.copytree(figures, cache / FIGURE_KIND)
         if args.edit == "mass":

@@ -40,15 +40,19 @@ from contextlib import redirect_stderr, redirect_stdout
 from dataclasses import dataclass
 from pathlib import Path
 
+from pipeline.assembly.results import ASSEMBLY_KIND, stored_interference
 from pipeline.cli import main as pdw
-from pipeline.core.store import CACHE_ENV, default_root
+from pipeline.core.store import CACHE_ENV, Store, default_root
 from pipeline.design.build import compute
 from pipeline.stability.envelope import ROBUST_CRITERION
 from pipeline.strength import stress, stresscache
 
 REPO = Path(__file__).resolve().parents[1]
 BOM = REPO / "bom"
-SEEDED_KINDS = ("parts", stresscache.KIND)
+# the kinds whose entries may serve an edited design: the parts and unit-load solutions
+# (by geometry) and the assembly's (its zero-pose interference is keyed by geometry; the
+# rest by the whole BOM, so an edit never finds them)
+SEEDED_KINDS = ("parts", stresscache.KIND, ASSEMBLY_KIND)
 
 
 @dataclass(frozen=True)
@@ -102,11 +106,13 @@ def seed(tmp: Path, jobs: int) -> Path:
     os.environ[CACHE_ENV] = str(root)
     before = stress_entries(root)
     t0 = time.perf_counter()
-    stress.run(compute(BOM, progress=False), jobs=jobs)
+    design = compute(BOM, progress=False)
+    stress.run(design, jobs=jobs)
     added = stress_entries(root) - before
     if added:
         print(f"warm-up (untimed): {added} unit-load solutions of bom/ computed in "
               f"{time.perf_counter() - t0:.1f} s")
+    stored_interference(design, Store(ASSEMBLY_KIND))   # bom/'s zero pose, if not there
     return root
 
 

@@ -1,16 +1,23 @@
 """The assembly results' stored form: a record read back equals what was stored, and the
-key changes with the walker (a design rebuilt with other masses is not served stale)."""
+key changes with the walker (a design rebuilt with other masses is not served stale); the
+zero-pose interference is keyed by the geometry alone (a mass edit reads it back)."""
 
 from __future__ import annotations
 
 import json
+import re
+import shutil
 from dataclasses import replace
+from pathlib import Path
 
 from parts.fits import FitKind
 from pipeline.assembly import results as R
 from pipeline.assembly.clearance import ClearanceReport, ClearanceRow, FootGap, LegGap
 from pipeline.assembly.interference import (FitResult, InterferenceReport, Intersection,
-                                            PoseInterference)
+                                            PoseInterference, interference_report,
+                                            zero_pose_solids)
+from pipeline.core.store import Store
+from pipeline.design.build import compute
 
 
 def _results(glb=b"glTF..."):
@@ -52,3 +59,52 @@ def test_the_key_follows_the_walker_and_the_bom():
     assert R.results_key(_Design(w)) == base
     assert R.results_key(_Design(replace(w, M=w.M * 1.01))) != base
     assert R.results_key(_Design(w, "1" * 64)) != base
+
+
+# ------------------------------------------------------- the zero pose, keyed by geometry
+BOM = Path(__file__).resolve().parents[1] / "bom"
+
+
+def _mass_edited(tmp_path: Path):
+    """The design of bom/ with the hip weight 10 % heavier (no geometry changes)."""
+    bom = tmp_path / "bom"
+    shutil.copytree(BOM, bom)
+    p = bom / "bought.yaml"
+    text, n = re.subn(r"^(  hip_weight:(?:\n    .*)*?\n    mass_g: )([0-9.]+)$",
+                      lambda m: f"{m.group(1)}{float(m.group(2)) * 1.1:.1f}",
+                      p.read_text(), count=1, flags=re.M)
+    assert n == 1
+    p.write_text(text)
+    return compute(bom, progress=False)
+
+
+def test_the_zero_pose_key_is_the_geometry_not_the_masses(built, tmp_path):
+    edited = _mass_edited(tmp_path)
+    assert edited.bom.hash != built.bom.hash and edited.walker.M != built.walker.M
+    solids = zero_pose_solids(built)
+    key = R.interference_key(built.bom, solids)
+    assert R.interference_key(edited.bom, zero_pose_solids(edited)) == key
+    # any solid moved, dropped or renamed is another key
+    moved = list(solids)
+    moved[3] = replace(moved[3], solid_mm=moved[3].solid_mm.translate((0.0, 0.0, 0.01)))
+    assert R.interference_key(built.bom, moved) != key
+    assert R.interference_key(built.bom, solids[:-1]) != key
+    renamed = list(solids)
+    renamed[0] = replace(renamed[0], placed=replace(renamed[0].placed, label="other"))
+    assert R.interference_key(built.bom, renamed) != key
+
+
+def test_a_mass_edit_reads_the_zero_pose_interference_back(built, tmp_path, monkeypatch):
+    store = Store(R.ASSEMBLY_KIND, tmp_path / "cache")
+    first = R.stored_interference(built, store)
+    assert first == interference_report(built)          # computed, and stored
+    edited = _mass_edited(tmp_path)
+
+    def recomputed(*args):
+        raise AssertionError("the zero-pose interference was computed again")
+    monkeypatch.setattr(R, "interference_of", recomputed)
+    assert R.stored_interference(edited, store) == first
+    # without a store it is computed (here: the patched computation is not reached,
+    # interference_report of the edited design is)
+    assert R.stored_interference(edited, Store(R.ASSEMBLY_KIND, None)) == \
+        interference_report(edited)

@@ -12,13 +12,15 @@ import numpy as np
 import pytest
 
 from pipeline.assembly.clearance import (FOOT_CLEARANCE_CRITERION, LEG_CLEARANCE_CRITERION,
-                                         ClearanceReport, ClearanceRow, Clearances, FootGap,
-                                         LegGap, SolidSet, clearance_criteria,
-                                         clearance_report, set_gap)
-from pipeline.assembly.motion import required_inclines_deg
+                                         SEARCH_MM, SEARCH_STAGES_MM, ClearanceReport,
+                                         ClearanceRow, Clearances, FootGap, LegGap, SolidSet,
+                                         clearance_criteria, clearance_report,
+                                         hinted_search_mm, search_stages_mm, set_gap)
+from pipeline.assembly.motion import gait_motions, required_inclines_deg
 from pipeline.assembly.pose import robot_pose
 from pipeline.core.errors import ValidationError
 from pipeline.design.bom import SegmentName, load_bom
+from pipeline.design.geometry import design_solids
 
 BOM = Path(__file__).resolve().parents[1] / "bom"
 L_MM, W_MM = 300.0, 10.0
@@ -128,3 +130,27 @@ def test_the_default_design_has_finite_rows_on_every_required_incline(built):
         assert row.foot.window[0] < row.foot.phase < row.foot.window[1]
     assert all(c.passed for c in clearance_criteria(r, built.bom.targets))
     assert r.to_dict() == clearance_report(built).to_dict()
+
+
+def test_search_stages_start_near_the_hint_and_keep_the_larger_stages():
+    assert search_stages_mm(None) == SEARCH_STAGES_MM
+    assert search_stages_mm(math.nan) == SEARCH_STAGES_MM
+    first = hinted_search_mm(6.0)
+    assert first > 6.0 and search_stages_mm(6.0) == (first,) + tuple(
+        s for s in SEARCH_STAGES_MM if s > first)
+    assert search_stages_mm(SEARCH_MM) == (SEARCH_MM,)
+
+
+def test_a_hinted_search_finds_the_same_nearest_pair_as_the_stages(built):
+    """The hint changes where the search starts, never what it finds: at gait
+    configurations of the default design, any hint (too small, right, too large) gives the
+    stages' distance and parts exactly."""
+    c = Clearances(built.walker, design_solids(built))
+    m = gait_motions(built.walker, math.radians(-3.0))[0]
+    for phase in (0.0, 0.37, 0.81):
+        q = m.q_at(phase)
+        ref = c.leg_gap(m.slope_rad, m.stance, q, phase)
+        assert not ref.capped
+        for near in (0.0, 0.5 * ref.distance_mm, ref.distance_mm, 1.5 * ref.distance_mm,
+                     2.0 * SEARCH_MM):
+            assert c.leg_gap(m.slope_rad, m.stance, q, phase, near) == ref

@@ -7,9 +7,11 @@ from __future__ import annotations
 
 import json
 import math
+import pickle
 import re
 import shutil
 from pathlib import Path
+from types import MappingProxyType
 
 import matplotlib.pyplot as plt
 import pytest
@@ -333,3 +335,26 @@ def test_check_and_report_give_the_same_verdict(tmp_path, capsys, monkeypatch):
     criteria = [c["criterion"] for c in doc["criteria"]]
     table = [r for r in criteria if f"| {r.replace('|', chr(92) + '|')} |" in md]
     assert table == criteria
+
+
+def test_the_gait_section_rendered_in_another_process_is_the_same(built):
+    """`pdw parts --report` renders the gait section in a process of its own while the gate
+    runs: the design crosses to it whole (its read-only mappings included) and the data and
+    PNG bytes that come back are the section rendered here."""
+    from concurrent.futures import ProcessPoolExecutor
+    from pipeline.cli.report import design_gait, rendered_gait
+    from pipeline.report.inputs import RenderedGait
+    from pipeline.report.sections import gait as gait_section
+
+    bom = pickle.loads(pickle.dumps(built.bom))
+    assert bom.hash == built.bom.hash and bom.targets == built.bom.targets
+    assert isinstance(bom.segments, MappingProxyType)               # read-only still
+    args = (built.walker, built.bom.targets, 2.0)
+    with ProcessPoolExecutor(max_workers=1) as pool:
+        there = pool.submit(rendered_gait, *args).result()
+    here = gait_section.section(design_gait(*args))
+    assert isinstance(there, RenderedGait) and there.figures
+    assert (there.data, there.figures) == here
+    assert gait_section.section(there) == here                  # handed on unchanged
+    off = rendered_gait(*args, no_gait=True)
+    assert off.data["rows"] == [] and "--no-gait" in off.data["status"]

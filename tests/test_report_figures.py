@@ -4,6 +4,7 @@ byte for byte the report drawn from scratch."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import matplotlib
@@ -12,6 +13,7 @@ import pytest
 from pipeline.report import figures, plots
 from pipeline.report.figures import FigureCache, figure_key
 
+REPO = Path(__file__).resolve().parents[1]
 CONTRIBUTIONS = [{"mass_kg": 0.1, "com_m": [0.01, 0.02, 0.0]},
                  {"mass_kg": 0.3, "com_m": [0.0, 0.15, 0.01]}]
 
@@ -56,3 +58,25 @@ def test_no_cache_draws_every_time(tmp_path):
     cache.figure(lambda: drawn.append(1) or b"png")
     cache.figure(lambda: drawn.append(1) or b"png")
     assert drawn == [1, 1]
+
+
+def test_the_robust_figure_is_read_back_while_robust_json_is_unchanged(tmp_path):
+    """The report's P(walk) figure is drawn from robust.json alone: through the figure cache
+    it is the figure drawn anew, stored once, and another document is another figure."""
+    from pipeline.report.inputs import StoredRobust
+    from pipeline.report.sections import robust as robust_section
+    from pipeline.stability.robust import RobustResult, report_section
+
+    doc = json.loads((REPO / "generated" / "robust.json").read_text())
+    stored = StoredRobust(RobustResult(doc, cached=True), True)
+    cache = FigureCache(tmp_path)
+    data, figs = robust_section.section(stored, cache)
+    again = robust_section.section(stored, cache)[1]
+    drawn = report_section(doc)
+    assert figs["robust"] == again["robust"] == drawn[1]
+    assert {k: data[k] for k in drawn[0]} == drawn[0]
+    assert len(list((tmp_path / figures.FIGURE_KIND).glob("*.png"))) == 1
+    other = dict(doc, walk_probability=[0.5 * p for p in doc["walk_probability"]])
+    moved = robust_section.section(StoredRobust(RobustResult(other, cached=True), True), cache)
+    assert moved[1]["robust"] != figs["robust"]
+    assert len(list((tmp_path / figures.FIGURE_KIND).glob("*.png"))) == 2

@@ -118,6 +118,29 @@ class PairGap:
     capped: bool
 
 
+# A hinted search (Clearances.leg_gap) looks this much beyond the hint, relative and
+# absolute: between two leg samples the hip's relative angle moves ~0.02 rad, a few
+# tenths of a mm at the parts nearest to the hip axis; a miss only costs the next stage.
+HINT_SLACK = 0.05
+HINT_SLACK_MM = 0.5
+
+
+def hinted_search_mm(near_mm: float) -> float:
+    """The first search length [mm] for a distance probably ``near_mm``."""
+    return (1.0 + HINT_SLACK) * near_mm + HINT_SLACK_MM
+
+
+def search_stages_mm(near_mm: float | None = None) -> tuple[float, ...]:
+    """The search lengths [mm] tried in turn: :data:`SEARCH_STAGES_MM`, or with a hint
+    :func:`hinted_search_mm` and the stages beyond it."""
+    if near_mm is None or not (math.isfinite(near_mm) and near_mm >= 0.0):
+        return SEARCH_STAGES_MM
+    first = hinted_search_mm(near_mm)
+    if first >= SEARCH_MM:
+        return SEARCH_STAGES_MM[-1:]
+    return (first,) + tuple(s for s in SEARCH_STAGES_MM if s > first)
+
+
 def _corners(lo, hi):
     c = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(8, 3)
     return np.where(c[None] == 0, lo[:, None, :], hi[:, None, :])     # (k, 8, 3)
@@ -239,15 +262,21 @@ class Clearances:
         self._verts = {leg: self.sets[LEG_SEGMENTS[leg][1]].vertices() for leg in LEG_SEGMENTS}
         self.evaluations = 0
 
-    def leg_gap(self, slope: float, stance: str, q, phase: float = 0.0) -> LegGap:
+    def leg_gap(self, slope: float, stance: str, q, phase: float = 0.0,
+                near_mm: float | None = None) -> LegGap:
         """The nearest inner/outer pair of parts at configuration ``q``: searched within
         each of :data:`SEARCH_STAGES_MM` in turn until a pair is found (``min_gap``'s cost
-        grows steeply with its search length), capped at the last."""
+        grows steeply with its search length), capped at the last.
+
+        ``near_mm``: the distance probably found (a neighbouring configuration's [mm]):
+        searched first within :func:`hinted_search_mm` of it, then within the larger
+        stages. A search within any length finds the exact minimum when it is shorter, so
+        the hint changes the cost only, never the result."""
         pose = robot_pose(self.walker, slope, stance, q)
         self.evaluations += 1
         rel = [(si, so, np.linalg.inv(pose.T(si)) @ pose.T(so))
                for si in INNER_SEGMENTS for so in OUTER_SEGMENTS]
-        for search in SEARCH_STAGES_MM:
+        for search in search_stages_mm(near_mm):
             best = None
             for si, so, T in rel:
                 g = set_gap(self.sets[si], self.sets[so], T,
@@ -277,7 +306,10 @@ class Clearances:
         """The minimum of :meth:`leg_gap` over the step (module docstring)."""
         phases = np.linspace(0.0, 1.0, samples + 1)
         qs = m.q_at(phases)
-        gaps = [self.leg_gap(m.slope_rad, m.stance, q, ph) for q, ph in zip(qs, phases)]
+        gaps: list[LegGap] = []
+        for q, ph in zip(qs, phases):   # each sample's search starts near the previous one's
+            near = gaps[-1].distance_mm if gaps and not gaps[-1].capped else None
+            gaps.append(self.leg_gap(m.slope_rad, m.stance, q, ph, near))
         d = np.array([g.distance_mm for g in gaps])
         interior = [i for i in range(len(d))
                     if (i == 0 or d[i] <= d[i - 1]) and (i == len(d) - 1 or d[i] <= d[i + 1])]
@@ -287,7 +319,8 @@ class Clearances:
             if gaps[i].capped:
                 continue
             a, b = phases[max(i - 1, 0)], phases[min(i + 1, samples)]
-            g = golden_min(lambda ph: self.leg_gap(m.slope_rad, m.stance, m.q_at(ph), ph),
+            near = gaps[i].distance_mm
+            g = golden_min(lambda ph: self.leg_gap(m.slope_rad, m.stance, m.q_at(ph), ph, near),
                            a, b, REFINE_ITERATIONS, key=lambda g: g.distance_mm)[1]
             if g.distance_mm < best.distance_mm:
                 best = g
@@ -413,5 +446,5 @@ __all__ = ["ClearanceCriterion", "clearance_criteria", "design_clearances", "Cle
            "FOOT_SAMPLES", "FootGap", "INNER_SEGMENTS",
            "LEG_CLEARANCE_CRITERION", "LEG_SAMPLES", "LegGap", "OUTER_SEGMENTS", "PairGap",
            "REFINE_ITERATIONS", "REFINE_MINIMA", "SEARCH_MM", "SEARCH_STAGES_MM",
-           "golden_min", "SolidSet", "clearance_report",
+           "golden_min", "hinted_search_mm", "search_stages_mm", "SolidSet", "clearance_report",
            "set_gap"]

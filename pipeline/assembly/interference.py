@@ -20,6 +20,7 @@ are listed, not checked.
 from __future__ import annotations
 
 import functools
+import hashlib
 import math
 from dataclasses import dataclass
 from typing import Iterable, Mapping, Sequence
@@ -30,6 +31,7 @@ import numpy as np
 from parts.fits import FIT_CLEARANCE_MM, FitKind
 from pipeline.assembly.motion import gait_motions, required_inclines_deg
 from pipeline.assembly.pose import robot_pose
+from pipeline.core.cache import digest
 from pipeline.design.bom import Bom, PrimitiveKind, SegmentName
 from pipeline.design.geometry import PlacedSolid, design_solids, point_masses
 
@@ -68,7 +70,7 @@ class AssembledSolid:
     def name(self) -> str:
         return self.placed.name
 
-    @property
+    @functools.cached_property
     def line(self) -> str:
         """``"<segment>/<label>"`` of its placement line (the mirrored pose's too)."""
         label = self.placed.label.removesuffix(" (mirrored)")
@@ -256,18 +258,50 @@ def interference(bom: Bom, solids: Sequence[AssembledSolid], fits: Iterable = ()
     return tuple(found), tuple(results), pairs
 
 
+def zero_pose_solids(design) -> tuple[AssembledSolid, ...]:
+    """Every placed solid of a :class:`pipeline.design.build.Design` at the zero pose."""
+    return assembled(design_solids(design), zero_pose_transforms(design.bom))
+
+
+def zero_pose_point_masses(bom: Bom) -> tuple[tuple[str, str, int], ...]:
+    """(``"<segment>/<label>"``, part, copies) of every placement line without a solid."""
+    return tuple((f"{seg.value}/{label}", part, n) for seg in bom.segments
+                 for label, part, n in point_masses(bom, seg))
+
+
+def interference_inputs_sha256(bom: Bom, solids: Sequence[AssembledSolid]) -> str:
+    """sha256 of everything :func:`interference_report` reads: each solid's names, its
+    placement and zero-pose transforms and its mesh (the exact vertices and triangles),
+    the fits, every bought part's shape (a fit's probe is its inner part's primitive) and
+    the point masses. No mass is in it: a mass-only edit of the BOM has the same digest."""
+    h = hashlib.sha256()
+    for s in solids:
+        mesh = s.solid_mm.to_mesh()
+        for text in (s.name, s.line, s.placed.part, s.placed.segment.value):
+            h.update(text.encode() + b"\0")
+        for a in (s.T_hip_segment_mm, s.placed.T_segment_part_mm, mesh.vert_properties,
+                  mesh.tri_verts):
+            a = np.ascontiguousarray(a)
+            h.update(f"{a.dtype.str}{a.shape}".encode())
+            h.update(a.tobytes())
+    shapes = {n: (b.geometry, b.assembly_shape) for n, b in sorted(bom.bought.items())}
+    h.update(digest({"fits": bom.fits, "shapes": shapes,
+                     "points": zero_pose_point_masses(bom)}).encode())
+    return h.hexdigest()
+
+
 @functools.lru_cache(maxsize=4)
 def interference_report(design) -> InterferenceReport:
     """The interference check of a :class:`pipeline.design.build.Design` at its zero pose
     (kept for the last few designs: the gate and the report of one run share it; a Design
     is immutable and hashed by identity)."""
-    bom = design.bom
-    placed = design_solids(design)
-    solids = assembled(placed, zero_pose_transforms(bom))
+    return interference_of(design.bom, zero_pose_solids(design))
+
+
+def interference_of(bom: Bom, solids: Sequence[AssembledSolid]) -> InterferenceReport:
+    """:func:`interference_report` of the zero-pose ``solids`` of ``bom``."""
     found, fits, pairs = interference(bom, solids, bom.fits)
-    points = tuple((f"{seg.value}/{label}", part, n) for seg in bom.segments
-                   for label, part, n in point_masses(bom, seg))
-    return InterferenceReport(found, fits, len(solids), pairs, points)
+    return InterferenceReport(found, fits, len(solids), pairs, zero_pose_point_masses(bom))
 
 
 @dataclass(frozen=True)
@@ -357,6 +391,7 @@ __all__ = [
     "AssembledSolid", "FIT_RESOLUTION_MM", "PoseInterference", "at_the_stop", "gait_interference",
     "gait_poses", "FIT_SEARCH_MM", "FitResult",
     "INTERFERENCE_VOLUME_MM3", "InterferenceReport", "Intersection", "assembled",
-    "check_fit", "fit_clearance_mm", "interference", "interference_report",
+    "check_fit", "fit_clearance_mm", "interference", "interference_inputs_sha256",
+    "interference_of", "interference_report", "zero_pose_point_masses", "zero_pose_solids",
     "intersection_volume_mm3", "report_document", "translation_mm", "zero_pose_transforms",
 ]

@@ -5,7 +5,9 @@ release ask of the assembled robot: the interference at the zero pose, the inter
 the gait's most bent poses, the clearances along the gait, and the glTF model. They are
 stored (the ``assembly`` kind of :class:`pipeline.core.store.Store`) under a key of the BOM's
 bytes, the planar walker, the code and the libraries, so a second run with nothing changed
-reads them back instead of finding the gait and moving the parts again.
+reads them back instead of finding the gait and moving the parts again. The zero-pose
+interference is stored under a key of the geometry alone (:func:`interference_key`), so a
+mass-only edit reads it back too.
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from pipeline.assembly.clearance import (ClearanceReport, ClearanceRow, FootGap,
                                          clearance_report)
 from pipeline.assembly.interference import (FitResult, InterferenceReport, Intersection,
                                             PoseInterference, gait_interference,
-                                            interference_report)
+                                            interference_inputs_sha256, interference_of,
+                                            interference_report, zero_pose_solids)
 from pipeline.assembly.scene import assembly_glb
 from pipeline.core.cache import digest, jsonable, library_versions, sources_sha256
 from pipeline.core.errors import PdwError
@@ -80,12 +83,14 @@ def _clearance_of(d: dict) -> ClearanceReport:
                            d["seconds"])
 
 
+def _plain(obj) -> dict:
+    return json.loads(json.dumps(dataclasses.asdict(obj), default=lambda e: e.value))
+
+
 def _record(r: AssemblyResults) -> dict:
-    def plain(obj):
-        return json.loads(json.dumps(dataclasses.asdict(obj), default=lambda e: e.value))
-    return {"interference": plain(r.interference),
-            "gait": None if r.gait is None else [plain(p) for p in r.gait],
-            "clearance": None if r.clearance is None else plain(r.clearance),
+    return {"interference": _plain(r.interference),
+            "gait": None if r.gait is None else [_plain(p) for p in r.gait],
+            "clearance": None if r.clearance is None else _plain(r.clearance),
             "no_gait": r.no_gait}
 
 
@@ -96,9 +101,41 @@ def _from_record(d: dict, glb: bytes | None) -> AssemblyResults:
                            glb, d["no_gait"])
 
 
-def compute_results(design) -> AssemblyResults:
-    """Every assembly result of ``design``, computed (no store)."""
-    inter = interference_report(design)
+def interference_key(bom, solids) -> str:
+    """The store key of the zero-pose interference of ``solids`` (the zero-pose solids of
+    ``bom``): a digest of what it is computed from
+    (:func:`~pipeline.assembly.interference.interference_inputs_sha256`: geometry, not
+    masses), the code and the libraries."""
+    return digest({"version": RESULTS_VERSION, "result": "zero-pose interference",
+                   "inputs": interference_inputs_sha256(bom, solids),
+                   "code": sources_sha256(REPO_ROOT, CODE_PATTERNS),
+                   "libraries": library_versions()})
+
+
+def stored_interference(design, store: Store | None = None) -> InterferenceReport:
+    """The zero-pose interference of ``design``: read from ``store`` under
+    :func:`interference_key` when it holds it (a design of the same geometry: after a
+    mass-only edit), else computed and put there; computed when ``store`` is None or
+    disabled."""
+    if store is None or not store.enabled:
+        return interference_report(design)
+    solids = zero_pose_solids(design)
+    key = interference_key(design.bom, solids)
+    record = store.get_json(key)
+    if isinstance(record, dict):
+        try:
+            return _interference_of(record)
+        except (KeyError, TypeError, ValueError):
+            pass        # an entry of another layout: computed again
+    r = interference_of(design.bom, solids)
+    store.put_json(key, _plain(r))
+    return r
+
+
+def compute_results(design, store: Store | None = None) -> AssemblyResults:
+    """Every assembly result of ``design``, computed (``store``: where the zero-pose
+    interference may be read from, :func:`stored_interference`)."""
+    inter = stored_interference(design, store)
     try:
         return AssemblyResults(inter, gait_interference(design), clearance_report(design),
                                assembly_glb(design))
@@ -121,7 +158,7 @@ def assembly_results(design, cache: bool = True) -> AssemblyResults:
                 return _from_record(record, glb)
             except (KeyError, TypeError, ValueError):
                 pass        # an entry of another layout: computed again
-    r = compute_results(design)
+    r = compute_results(design, store)
     if key is not None:
         with store.writing():
             if r.glb is not None:
@@ -131,4 +168,4 @@ def assembly_results(design, cache: bool = True) -> AssemblyResults:
 
 
 __all__ = ["ASSEMBLY_KIND", "AssemblyResults", "assembly_results", "compute_results",
-           "results_key"]
+           "interference_key", "results_key", "stored_interference"]

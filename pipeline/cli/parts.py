@@ -21,6 +21,8 @@ import json
 import os
 import sys
 import warnings
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
@@ -29,7 +31,7 @@ from parts.mesh import read_stl
 from pipeline.cli.args import (add_bom, add_json, add_no_check, add_out, existing_file,
                                number)
 from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
-from pipeline.cli.report import report_arguments, report_design, stored_form
+from pipeline.cli.report import gait_ahead, report_arguments, report_design, stored_form
 from pipeline.assembly.results import assembly_results
 from pipeline.fabrication.printability import design_printability, not_fitting
 from pipeline.fabrication.threemf import THREEMF_DIR, threemf_files
@@ -105,11 +107,19 @@ def cmd_parts(args) -> int:
         print(f"{args.out} is up to date with {args.bom}")
         return 0
     design = compute(args.bom, cache, jobs)
-    gate = None if args.no_check else run_gate(design, args, Path(args.out) / "maps")
-    rc = _release(design, gate, args)
-    if args.report:
-        # the stored form of the gate: the bytes `pdw report` writes from the stored result
-        report_design(design, report_arguments(args), None if gate is None else stored_form(gate))
+    rargs = report_arguments(args) if args.report else None
+    # the report's gait section needs nothing of the gate: rendered meanwhile, in a process
+    # of its own when there is more than one core to run it on
+    ahead = args.report and jobs > 1 and getattr(args, "executor", "local") == "local"
+    with ProcessPoolExecutor(max_workers=1) if ahead else nullcontext() as pool:
+        gait = gait_ahead(design, rargs, pool) if args.report else None
+        gate = None if args.no_check else run_gate(design, args, Path(args.out) / "maps")
+        rc = _release(design, gate, args)
+        if args.report:
+            # the stored form of the gate: the bytes `pdw report` writes from the stored
+            # result
+            report_design(design, rargs, None if gate is None else stored_form(gate),
+                          gait.result())
     return rc
 
 

@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from concurrent.futures import Executor, Future
 from pathlib import Path
 
 from pipeline.assembly.clearance import ClearanceReport
@@ -32,13 +33,14 @@ from pipeline.core.errors import PdwError
 from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.figures import FigureCache
-from pipeline.report.inputs import (AssemblyInputs, NotAvailable, ReportInputs, ReportTable,
-                                    provenance, read_disturbance, read_previous, read_robust,
+from pipeline.report.inputs import (AssemblyInputs, NotAvailable, RenderedGait, ReportInputs,
+                                    ReportTable, provenance, read_disturbance, read_previous, read_robust,
                                     read_stress, release_of, stale_generated)
 from pipeline.report.render import Report, write_report
+from pipeline.report.sections import gait as gait_section
 from pipeline.sim3d import compare3d
 from pipeline.stability.envelope import GATE_NOT_RUN, CheckReport, stored_maps
-from pipeline.stability.sweep import SWEEP_CONFIRM_STEPS, gait_sweep
+from pipeline.stability.sweep import SWEEP_CONFIRM_STEPS, GaitSweep, gait_sweep
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 WALK_STEPS = 8   # steps of each recorded walk of the gait section
@@ -75,11 +77,42 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_report)
 
 
+def design_gait(walker, targets, gait_step: float, no_gait: bool = False
+                ) -> GaitSweep | NotAvailable:
+    """The report's gait sweep of ``walker`` (``--gait-step``; NotAvailable with
+    ``--no-gait`` or when it fails)."""
+    if no_gait:
+        return NotAvailable("gait section disabled (--no-gait)")
+    try:
+        return gait_sweep(walker, targets, gait_step, walk_steps=WALK_STEPS)
+    except (ArithmeticError, ValueError) as e:
+        return NotAvailable(f"gait computation failed: {e}")
+
+
+def rendered_gait(walker, targets, gait_step: float, no_gait: bool = False) -> RenderedGait:
+    """The gait section of :func:`design_gait` rendered (plain data and PNG bytes: what a
+    process of its own hands back, :func:`gait_ahead`)."""
+    return gait_section.rendered(design_gait(walker, targets, gait_step, no_gait))
+
+
+def gait_ahead(design: Design, args, pool: Executor | None) -> Future:
+    """The report's gait section of ``design`` with the options of ``args``, rendered in
+    ``pool`` (a process of its own: it needs nothing of the gate, and the gate leaves a core
+    idle while it finds its own first gaits), or here when ``pool`` is None."""
+    job = (rendered_gait, design.walker, design.bom.targets, args.gait_step, args.no_gait)
+    if pool is not None:
+        return pool.submit(*job)
+    done: Future = Future()
+    done.set_result(job[0](*job[1:]))
+    return done
+
+
 def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,
-              check: CheckReport | None = None) -> ReportInputs:
+              check: CheckReport | None = None,
+              gait: RenderedGait | None = None) -> ReportInputs:
     """The report's inputs: the gate (``check``, else :func:`run_gate`), the gait sweep
-    (unless ``--no-gait``), the stored maps, 3D comparison and stress results of
-    ``out_dir``, the previous report."""
+    (``gait`` when it was rendered ahead, else computed unless ``--no-gait``), the stored
+    maps, 3D comparison and stress results of ``out_dir``, the previous report."""
     if args.no_check:
         check = CheckReport([GATE_NOT_RUN])
     elif check is None:
@@ -90,13 +123,8 @@ def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,
                            maps_dir, args.engine)
     except ValueError as e:
         raise PdwError(str(e)) from None
-    if args.no_gait:
-        sweep = NotAvailable("gait section disabled (--no-gait)")
-    else:
-        try:
-            sweep = gait_sweep(design.walker, targets, args.gait_step, walk_steps=WALK_STEPS)
-        except (ArithmeticError, ValueError) as e:
-            sweep = NotAvailable(f"gait computation failed: {e}")
+    sweep = gait if gait is not None else \
+        design_gait(design.walker, targets, args.gait_step, args.no_gait)
     comparison = compare3d.load(out_dir, design)
     if isinstance(comparison, str):
         comparison = NotAvailable(comparison)
@@ -207,15 +235,17 @@ def cmd_report(args) -> int:
     return report_design(design, args)
 
 
-def report_design(design: Design, args, check: CheckReport | None = None) -> int:
+def report_design(design: Design, args, check: CheckReport | None = None,
+                  gait: RenderedGait | None = None) -> int:
     """Write the report of ``design`` into ``args.out`` and print its summary (what
     ``pdw report`` does once it has the design); ``check``: the gate result already
     computed for ``design`` with ``args``'s options (:func:`stored_form` of it gives the
-    bytes ``pdw report`` writes from the stored result), else :func:`run_gate`."""
+    bytes ``pdw report`` writes from the stored result), else :func:`run_gate`; ``gait``:
+    the gait section already rendered with ``args``'s options (:func:`gait_ahead`)."""
     out_dir = Path(args.out)
     maps_dir = Path(args.maps) if args.maps else out_dir / "maps"
     with reading(out_dir, maps_dir):  # no commit lands between the reads of stored results
-        inputs = inputs_of(design, args, out_dir, maps_dir, check)
+        inputs = inputs_of(design, args, out_dir, maps_dir, check, gait)
     rep: Report = write_report(inputs, out_dir)
     check = rep.data["verdict"]
     print(f"walking envelope {check['envelope']}, stress {check['stress']}, "
@@ -252,5 +282,6 @@ def stored_form(check: CheckReport) -> CheckReport:
         return check
 
 
-__all__ = ["SHARED_OPTIONS", "WALK_STEPS", "cmd_report", "inputs_of", "register",
-           "report_arguments", "report_design", "stored_form"]
+__all__ = ["SHARED_OPTIONS", "WALK_STEPS", "cmd_report", "design_gait", "gait_ahead",
+           "inputs_of", "register", "rendered_gait", "report_arguments", "report_design",
+           "stored_form"]

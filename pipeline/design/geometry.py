@@ -15,8 +15,10 @@ z = x × y).
 
 from __future__ import annotations
 
+import functools
 import struct
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Mapping
 
 import manifold3d as m3d
@@ -217,12 +219,16 @@ def point_masses(bom, segment: SegmentName) -> tuple[tuple[str, str, int], ...]:
                  and bom.bought[pl.part].geometry.kind is PrimitiveKind.POINT)
 
 
-def design_solids(design) -> dict[SegmentName, tuple[PlacedSolid, ...]]:
-    """Every segment's placed solids of a :class:`pipeline.design.build.Design` [mm]."""
+@functools.lru_cache(maxsize=4)
+def design_solids(design) -> Mapping[SegmentName, tuple[PlacedSolid, ...]]:
+    """Every segment's placed solids of a :class:`pipeline.design.build.Design` [mm], read
+    only (kept for the last few designs: the assembly checks, the scene and the robot
+    descriptions of one run share them; a Design is immutable and hashed by identity)."""
     bom = design.bom
     solids = part_solids_mm(bom, {n: b.stl for n, b in design.parts.items()})
     mass = {n: p.mass_kg for n, p in design.unit_props.items()}
-    return {name: segment_solids(bom, solids, mass, name) for name in bom.segments}
+    return MappingProxyType({name: segment_solids(bom, solids, mass, name)
+                             for name in bom.segments})
 
 
 __all__ = [

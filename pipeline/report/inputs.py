@@ -143,6 +143,17 @@ class AssemblyInputs:
     tables: tuple[ReportTable, ...] = ()
 
 
+@dataclass(frozen=True)
+class RenderedGait:
+    """The gait section as :func:`pipeline.report.sections.gait.section` gives it (its data
+    and figures), rendered ahead of the report (in a process of its own while the gate
+    runs, :func:`pipeline.report.sections.gait.rendered`): plain data and PNG bytes, so it
+    crosses processes; the section hands it on unchanged."""
+
+    data: dict
+    figures: dict[str, bytes]
+
+
 @dataclass(frozen=True, eq=False)
 class ReportInputs:
     """Everything one report shows (module docstring). ``stale_generated``: the generated
@@ -156,7 +167,7 @@ class ReportInputs:
     design: Design
     check: CheckReport
     maps: tuple[StoredMap, ...]
-    sweep: GaitSweep | NotAvailable
+    sweep: GaitSweep | RenderedGait | NotAvailable
     comparison: StoredComparison | NotAvailable
     stress: StoredStress | NotAvailable
     previous: PreviousValues | NotAvailable
@@ -276,7 +287,7 @@ def provenance(design: Design, out_dir: Path, maps_dir: Path,
 
 
 __all__ = ["AssemblyInputs", "DATA_FILE", "DATA_VERSION", "NotAvailable", "ReportTable", "PreviousValues", "Provenance", "Release",
-           "ReportInputs", "StoredDisturbance", "StoredRobust", "StoredStress",
+           "RenderedGait", "ReportInputs", "StoredDisturbance", "StoredRobust", "StoredStress",
            "pipeline_sha256", "provenance", "read_disturbance",
            "read_previous", "read_robust", "read_stress", "release_of", "stale_generated",
            "versions"]

@@ -73,7 +73,7 @@ def collect(inputs: ReportInputs) -> Report:
     data.update(add(params.section(design, check, inputs.figures)))
     data["maps"] = add(maps.section(inputs.maps, check, required))
     data["gait"] = add(gait.section(inputs.sweep))
-    data["robust"] = add(robust.section(inputs.robust))
+    data["robust"] = add(robust.section(inputs.robust, inputs.figures))
     data["disturbance"] = add(disturbance.section(inputs.disturbance))
     data["threed"] = add(threed.section(inputs.comparison))
     data["stress"] = add(stress.section(inputs.stress))

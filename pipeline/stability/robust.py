@@ -1228,10 +1228,21 @@ def stored_result(design, out_dir: Path | str, bom_dir: Path | str | None = None
 
 
 def report_section(result: RobustResult | Mapping) -> tuple[dict, bytes]:
-    """Data and PNG of the report's robustness section: per-incline rows, P(walk on every
+    """Data and PNG (:func:`robust_figure_bytes`) of the report's robustness section
+    (:func:`report_data`)."""
+    return report_data(result), robust_figure_bytes(result_doc(result))
+
+
+def result_doc(result: RobustResult | Mapping) -> dict:
+    """The stored document of ``result``."""
+    return result.doc if isinstance(result, RobustResult) else dict(result)
+
+
+def report_data(result: RobustResult | Mapping) -> dict:
+    """The data of the report's robustness section: per-incline rows, P(walk on every
     required incline) with its interval, the target and verdict, the weigh-first list
     (plain words and the top ten indices), the inputs and their sources."""
-    doc = result.doc if isinstance(result, RobustResult) else dict(result)
+    doc = result_doc(result)
     rows = []
     req = set(doc["required_inclines_deg"])
     for d, p, ci, k in zip(doc["inclines_deg"], doc["walk_probability"], doc["ci95"],
@@ -1258,7 +1269,7 @@ def report_section(result: RobustResult | Mapping) -> tuple[dict, bytes]:
                    for i in doc["inputs"]],
         "cache_key": doc["cache_key"],
     }
-    return data, robust_figure_bytes(doc)
+    return data
 
 
 # ======================================================================= tuning
@@ -1353,7 +1364,7 @@ __all__ = ["CHUNK", "classifier_key", "classify_in_looks", "classify_sample",
            "committed_result", "default_inclines_deg", "default_key", "DEFAULT_SAMPLES",
            "DEFAULT_SEED", "FIRST_LOOK", "gate_looks", "guess_at_stops", "incline_plan",
            "InclinePlan", "interim_confidence", "knee_stop_shift", "MapClassifier",
-           "min_class", "PATH_STEP_DEG", "rbd_fast_importance", "report_section",
+           "min_class", "PATH_STEP_DEG", "rbd_fast_importance", "report_data", "report_section", "result_doc",
            "robust_criterion", "robust_document", "robust_figure_bytes", "ROBUST_FILE",
            "robust_for_check", "robust_key", "ROBUST_PNG", "robust_score",
            "ROBUST_VERSION", "RobustOptions", "RobustResult", "RobustTuneResult",

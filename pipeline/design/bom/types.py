@@ -12,6 +12,7 @@ primitive's axis is its local z and it is centred at its local origin.
 
 from __future__ import annotations
 
+import copyreg
 import enum
 import math
 from dataclasses import dataclass, field
@@ -24,6 +25,20 @@ import numpy as np
 from parts.fits import FitKind
 from pipeline.core.axes import Axis
 from pipeline.core.yamlsrc import YamlSource, format_path
+
+def read_only(d: dict) -> Mapping:
+    """``d`` as a read-only mapping (how the frozen BOM holds its mappings)."""
+    return MappingProxyType(d)
+
+
+def _reduce_read_only_mapping(m: MappingProxyType) -> tuple:
+    return read_only, (dict(m),)
+
+
+# The frozen BOM holds its mappings read-only (MappingProxyType), which pickle does not
+# know: registered here so that a Bom (and a Design) crosses to a worker process whole and
+# comes back read-only.
+copyreg.pickle(MappingProxyType, _reduce_read_only_mapping)
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[Vec3, Vec3, Vec3]

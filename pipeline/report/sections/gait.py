@@ -4,9 +4,14 @@
 from __future__ import annotations
 
 from pipeline.report.fmt import na
-from pipeline.report.inputs import NotAvailable
+from pipeline.report.inputs import NotAvailable, RenderedGait
 from pipeline.report.plots import gait_vs_incline_figure, walk_figure
 from pipeline.stability.sweep import GaitSweep
+
+
+def rendered(sweep: GaitSweep | NotAvailable) -> RenderedGait:
+    """:func:`section` of ``sweep``, kept as a :class:`RenderedGait`."""
+    return RenderedGait(*section(sweep))
 
 
 def _walk_status(walk) -> str:
@@ -14,8 +19,10 @@ def _walk_status(walk) -> str:
             f"{'survived' if walk.survived else walk.outcome.value}")
 
 
-def section(sweep: GaitSweep | NotAvailable) -> tuple[dict, dict[str, bytes]]:
+def section(sweep: GaitSweep | RenderedGait | NotAvailable) -> tuple[dict, dict[str, bytes]]:
     """(data: status, rows, walks, range; figures)."""
+    if isinstance(sweep, RenderedGait):
+        return sweep.data, sweep.figures
     if isinstance(sweep, NotAvailable):
         return {"status": na(sweep.reason), "rows": [], "walks": [], "range_deg": None}, {}
     if not sweep.found:
