@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import enum
 import math
+import weakref
 from dataclasses import dataclass
 
 import pytest
@@ -133,3 +134,35 @@ def test_yaml_source_collects_problems_with_file_and_line(tmp_path):
     bad.write_bytes(b"a: [1, 2\n")
     (msg,) = load_yaml_source(bad, "c.yaml").problems
     assert msg.startswith("c.yaml:") and "YAML syntax error" in msg
+
+
+def test_per_object_keeps_a_result_per_object_and_arguments_while_the_object_lives():
+    import gc
+
+    from pipeline.core.memo import per_object
+
+    class Thing:
+        pass
+    calls = []
+
+    @per_object
+    def measure(obj, scale=1):
+        calls.append(scale)            # not the object: the memo must not keep it
+        return [id(obj), scale]
+
+    a, b = Thing(), Thing()
+    assert measure(a) is measure(a) and measure(a, 2) == [id(a), 2]
+    assert measure(b) != measure(a) and len(calls) == 3
+    # a result computed elsewhere (another process) is the function's from then on
+    measure.put(["from", "elsewhere"], b, 5)
+    assert measure(b, 5) == ["from", "elsewhere"] and len(calls) == 3
+    measure.forget(a)
+    measure(a)
+    assert len(calls) == 4
+    # entries go with their object
+    c = Thing()
+    measure(c)
+    ref = weakref.ref(c)
+    del c
+    gc.collect()
+    assert ref() is None

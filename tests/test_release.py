@@ -72,7 +72,7 @@ def boms(tmp_path_factory):
 def gate_returns(monkeypatch, report):
     calls = []
 
-    def gate(design, args, maps_dir, walker=None):
+    def gate(design, args, maps_dir, walker=None, side=None):
         calls.append(design)
         return report
     monkeypatch.setattr(cli_parts, "run_gate", gate)
@@ -182,7 +182,7 @@ def test_one_gate_result_serves_parts_and_the_report_after_it(built, tmp_path, m
     monkeypatch.setenv("PDW_CACHE_DIR", str(tmp_path / "cache"))
     computed = []
 
-    def compute_gate(design, args, maps_dir, walker):
+    def compute_gate(design, args, maps_dir, walker, side=None):
         computed.append(args)
         return FAILING
     monkeypatch.setattr(cli_maps, "_compute_gate", compute_gate)

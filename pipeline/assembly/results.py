@@ -13,7 +13,6 @@ mass-only edit reads it back too.
 from __future__ import annotations
 
 import dataclasses
-import functools
 import json
 from dataclasses import dataclass
 from pathlib import Path
@@ -28,6 +27,7 @@ from pipeline.assembly.interference import (FitResult, InterferenceReport, Inter
 from pipeline.assembly.scene import assembly_glb
 from pipeline.core.cache import digest, jsonable, library_versions, sources_sha256
 from pipeline.core.errors import PdwError
+from pipeline.core.memo import per_object
 from pipeline.core.store import Store
 
 ASSEMBLY_KIND = "assembly"
@@ -143,11 +143,12 @@ def compute_results(design, store: Store | None = None) -> AssemblyResults:
         return AssemblyResults(inter, None, None, None, str(e))
 
 
-@functools.lru_cache(maxsize=4)
+@per_object
 def assembly_results(design, cache: bool = True) -> AssemblyResults:
     """:func:`compute_results` of ``design``, read from the store when it holds them
-    (``cache`` False: neither read nor write it); kept for the last few designs of a
-    process (a Design is immutable)."""
+    (``cache`` False: neither read nor write it); kept for each design while it lives (a
+    Design is immutable; ``assembly_results.put`` keeps one computed in another
+    process)."""
     store = Store(ASSEMBLY_KIND, True if cache else None)
     key = results_key(design) if store.enabled else None
     if key is not None:

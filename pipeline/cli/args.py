@@ -18,9 +18,12 @@ A bad argument is refused by argparse itself (exit 2, ``pdw CMD: error: argument
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
+import contextlib
 import math
+import os
 from pathlib import Path
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, Iterator, Sequence
 
 from pipeline.core.bounds import CLI_BOUNDS, INTEGER_QUANTITIES, Quantity, check_quantity
 from pipeline.core.errors import PdwError
@@ -223,6 +226,24 @@ def executor_of(args) -> Executor:
         raise PdwError(f"cannot start the executor: {e}") from None
 
 
+@contextlib.contextmanager
+def side_process(args) -> Iterator[cf.Executor | None]:
+    """A process of its own for the work of a run that needs none of the executor's
+    workers and would hold the main process's interpreter lock while the main process feeds
+    them (the assembly checks, the printability, the report's gait section): with more than
+    one core (``--jobs``) and the local executor; None (run it here) otherwise. Shut down
+    on leaving, its queued jobs cancelled."""
+    jobs = getattr(args, "jobs", None) or os.cpu_count() or 1
+    if jobs < 2 or getattr(args, "executor", "local") != "local":
+        yield None
+        return
+    pool = cf.ProcessPoolExecutor(max_workers=1)
+    try:
+        yield pool
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
 def add_engine(p: argparse.ArgumentParser, default: str | None = "fast",
                help: str | None = None) -> None:
     """``--engine fast|reference``: the kneed walker's integration engine."""
@@ -239,6 +260,7 @@ def add_steps(p: argparse.ArgumentParser, default: int | None = None, required: 
 
 __all__ = ["ENGINES", "EXECUTORS", "SweepAction", "add_bom", "add_engine", "add_executor",
            "add_jobs", "add_json", "add_no_cache", "add_no_check", "add_out", "add_steps",
+           "side_process",
            "executor_of",
            "assignment", "check_choices", "check_names", "existing_dir", "existing_file",
            "integer", "number", "output_dir"]

@@ -14,11 +14,12 @@ the gate ``pdw check`` prints and the report's verdict.
 from __future__ import annotations
 
 import argparse
+import functools
 import hashlib
 import json
 import math
 import sys
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from importlib import metadata
 from pathlib import Path
 
@@ -26,7 +27,7 @@ import numpy as np
 
 from pipeline.cli.args import (add_bom, add_engine, add_executor, add_jobs, add_json,
                                add_no_cache, add_out, add_steps, assignment, check_choices,
-                               check_names, executor_of, integer, number)
+                               check_names, executor_of, integer, number, side_process)
 from pipeline.assembly.clearance import ClearanceReport, clearance_criteria
 from pipeline.assembly.results import assembly_results
 from pipeline.fabrication.printability import design_printability, not_fitting
@@ -235,8 +236,8 @@ def gate_key(args, maps_dir: Path) -> str:
     })
 
 
-def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None = None
-             ) -> CheckReport:
+def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None = None,
+             side: Executor | None = None) -> CheckReport:
     """The walking-envelope gate, the stress verdict and the probability of walking of
     ``design`` (``walker``: its planar walker with overrides, default the design's; the
     probability belongs to the BOM's design, so it is left out with overrides or
@@ -245,7 +246,9 @@ def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None =
 
     The result is stored under :func:`gate_key` (the ``gate`` kind of the cache; not with
     ``--no-cache``), so ``pdw parts`` followed by ``pdw report`` runs the gate once; the
-    stored wall time is the one of the run that computed it."""
+    stored wall time is the one of the run that computed it. ``side``: where the work that
+    needs no worker runs (:func:`~pipeline.cli.args.side_process`; default a process of
+    the gate's own)."""
     store = None if getattr(args, "no_cache", False) else Store(GATE_STORE)
     key = gate_key(args, maps_dir) if store is not None else None
     if store is not None:
@@ -255,7 +258,7 @@ def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None =
                 return CheckReport.from_record(record)
             except (KeyError, TypeError, ValueError):
                 pass   # an entry of another layout: computed again below
-    report = _compute_gate(design, args, maps_dir, walker)
+    report = _compute_gate(design, args, maps_dir, walker, side)
     if store is not None:
         try:
             store.put_json(key, report.to_record())
@@ -264,8 +267,12 @@ def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None =
     return report
 
 
-def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None
-                  ) -> CheckReport:
+def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None,
+                  side: Executor | None = None) -> CheckReport:
+    if side is None:
+        with side_process(args) as own:
+            if own is not None:
+                return _compute_gate(design, args, maps_dir, walker, own)
     opts = map_options(args)
     # the probability of walking runs in a thread of its own, submitting its samples to the
     # same executor as the margin searches: the two are independent, and together they keep
@@ -274,25 +281,33 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     # after the other. Leaving the block shuts the workers down first, so a failed search
     # does not wait for the sampling.
     # The assembly (its zero-pose interference, the gait poses and the clearances, about
-    # 20 s for an edited design) is computed in the main process's own thread alongside
-    # too: it needs none of the executor's workers and fills the main process's waits. A
-    # thread cannot be stopped, so a failed search does wait for the assembly to finish.
+    # 8 s for an edited design) and the printability need none of the executor's workers
+    # either: they run in ``side``, a process of its own (:func:`side_process`), so that
+    # they do not hold this process's interpreter lock while its threads find the design's
+    # own gaits and feed the workers; in a thread alongside when there is none. The rows
+    # are made here from their results. A failed search waits for them to finish.
     only = getattr(args, "only", None)
     cache = not getattr(args, "no_cache", False)
+    err = np.geterr()
     with ThreadPoolExecutor(max_workers=3) as alongside, executor_of(args) as ex:
-        assembly = None if only else alongside.submit(
-            _with_errstate(np.geterr(), assembly_results), design, cache)
+        elsewhere = side if side is not None else alongside
+        assembly = None if only else elsewhere.submit(
+            functools.partial(_in_errstate, err, assembly_results), design, cache)
+        printability = None if only else elsewhere.submit(
+            functools.partial(_in_errstate, err, design_printability), design)
         # the stress verdict (the cached unit-load solutions scaled, a few seconds) needs no
         # worker either: alongside, instead of before the design's walks and the searches
-        stress = alongside.submit(_with_errstate(np.geterr(), stress_criterion), design)
+        stress = alongside.submit(functools.partial(_in_errstate, err, stress_criterion),
+                                  design)
         robust = None
         if not getattr(args, "set", None) and not getattr(args, "no_robust", False):
             bom_dir, out_dir = Path(args.bom), Path(maps_dir).parent
             if isinstance(ex, InlineExecutor):
                 robust = robust_gate_criterion(design, bom_dir, out_dir, ex)
             else:
-                robust = alongside.submit(_with_errstate(np.geterr(), robust_gate_criterion),
-                                          design, bom_dir, out_dir, ex)
+                robust = alongside.submit(
+                    functools.partial(_in_errstate, err, robust_gate_criterion),
+                    design, bom_dir, out_dir, ex)
         try:
             report = check_design(walker or design.walker, design.bom.targets, options=opts,
                                   engine=args.engine, cache=_map_sources(args, maps_dir),
@@ -302,8 +317,9 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
             raise PdwError(str(e)) from None
         if not only and not getattr(args, "set", None):
             report.criteria += disturbance_gate_rows(design, Path(maps_dir).parent, ex)
-        if assembly is not None:
-            assembly.result()       # now in assembly_results' cache for the rows below
+        if assembly is not None:    # kept as this process's, for the rows below
+            assembly_results.put(assembly.result(), design, cache)
+            design_printability.put(printability.result(), design)
     if not only:
         report.criteria.append(assembly_criterion(design, cache))
         report.criteria += clearance_rows(design, cache)
@@ -311,13 +327,12 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     return report
 
 
-def _with_errstate(err: dict, fn):
-    """``fn`` run under numpy's floating-point error handling ``err`` (``np.geterr()``): a
-    new thread starts with numpy's defaults, not with its caller's."""
-    def run(*a, **k):
-        with np.errstate(**err):
-            return fn(*a, **k)
-    return run
+def _in_errstate(err: dict, fn, *a, **k):
+    """``fn(*a, **k)`` under numpy's floating-point error handling ``err``
+    (``np.geterr()`` of the caller): a new thread starts with numpy's defaults, not with its
+    caller's (a module-level function, so a partial of it goes to another process too)."""
+    with np.errstate(**err):
+        return fn(*a, **k)
 
 
 def add_solver_arguments(p: argparse.ArgumentParser, jobs_default=None) -> None:

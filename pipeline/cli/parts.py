@@ -21,15 +21,13 @@ import json
 import os
 import sys
 import warnings
-from concurrent.futures import ProcessPoolExecutor
-from contextlib import nullcontext
 from pathlib import Path
 
 import numpy as np
 
 from parts.mesh import read_stl
 from pipeline.cli.args import (add_bom, add_json, add_no_check, add_out, existing_file,
-                               number)
+                               number, side_process)
 from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
 from pipeline.cli.report import gait_ahead, report_arguments, report_design, stored_form
 from pipeline.assembly.results import assembly_results
@@ -108,12 +106,12 @@ def cmd_parts(args) -> int:
         return 0
     design = compute(args.bom, cache, jobs)
     rargs = report_arguments(args) if args.report else None
-    # the report's gait section needs nothing of the gate: rendered meanwhile, in a process
-    # of its own when there is more than one core to run it on
-    ahead = args.report and jobs > 1 and getattr(args, "executor", "local") == "local"
-    with ProcessPoolExecutor(max_workers=1) if ahead else nullcontext() as pool:
-        gait = gait_ahead(design, rargs, pool) if args.report else None
-        gate = None if args.no_check else run_gate(design, args, Path(args.out) / "maps")
+    # the report's gait section needs nothing of the gate: rendered meanwhile, in the
+    # process of its own that also checks the assembly for the gate (side_process)
+    with side_process(args) as side:
+        gait = gait_ahead(design, rargs, side) if args.report else None
+        gate = None if args.no_check else run_gate(design, args, Path(args.out) / "maps",
+                                                   side=side)
         rc = _release(design, gate, args)
         if args.report:
             # the stored form of the gate: the bytes `pdw report` writes from the stored

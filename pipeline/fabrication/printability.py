@@ -35,7 +35,6 @@ package, which the project does not pin, and the parts have a few thousand trian
 
 from __future__ import annotations
 
-import functools
 
 import enum
 import io
@@ -46,6 +45,7 @@ from typing import Mapping
 import numpy as np
 import trimesh
 
+from pipeline.core.memo import per_object
 from pipeline.core.numbers import round_sig
 from pipeline.core.units import GRAM_KG, MM
 from pipeline.design.bom import Printer, PrintSettings
@@ -365,10 +365,11 @@ def part_printability(name: str, mesh: trimesh.Trimesh, settings: PrintSettings,
                             filament=filament_use(mass_kg, density_kg_m3, printer, settings))
 
 
-@functools.lru_cache(maxsize=4)
+@per_object
 def design_printability(design: Design) -> dict[str, PartPrintability]:
-    """:func:`printability` kept for the last few designs (the gate and the report of one
-    run share it; a Design is immutable). Do not mutate the result."""
+    """:func:`printability` kept for each design while it lives (the gate, the release and
+    the report of one run share it; a Design is immutable; ``design_printability.put``
+    keeps one computed in another process). Do not mutate the result."""
     return printability(design)
 
 
