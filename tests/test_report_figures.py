@@ -80,3 +80,28 @@ def test_the_robust_figure_is_read_back_while_robust_json_is_unchanged(tmp_path)
     moved = robust_section.section(StoredRobust(RobustResult(other, cached=True), True), cache)
     assert moved[1]["robust"] != figs["robust"]
     assert len(list((tmp_path / figures.FIGURE_KIND).glob("*.png"))) == 2
+
+
+def test_compiled_templates_are_read_back_and_a_torn_one_is_a_miss(tmp_path, monkeypatch):
+    import jinja2
+
+    from pipeline.core.store import CACHE_ENV
+    from pipeline.report import render
+
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path))
+    first = render._env(False).get_template("head.html.j2")
+    cached = list((tmp_path / render.TEMPLATE_KIND).glob("*.cache"))
+    assert len(cached) == 1
+
+    def refuse(self, *a, **k):
+        raise AssertionError("compiled again")
+    with monkeypatch.context() as m:
+        m.setattr(jinja2.Environment, "compile", refuse)
+        again = render._env(False).get_template("head.html.j2")
+    ctx = {"d": {"title": "t"}, "csp": "default-src 'none'"}
+    assert again.render(**ctx) == first.render(**ctx)
+    cached[0].write_bytes(cached[0].read_bytes()[:20])           # torn: compiled again
+    assert render._env(False).get_template("head.html.j2").render(**ctx) == first.render(**ctx)
+    monkeypatch.setenv(CACHE_ENV, str(tmp_path / "file"))
+    (tmp_path / "file").write_text("not a folder")                # unusable: no cache
+    assert render._env(False).bytecode_cache is None

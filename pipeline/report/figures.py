@@ -12,6 +12,7 @@ read instead of drawn.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import importlib.metadata
 from pathlib import Path
@@ -39,11 +40,18 @@ def _inputs(obj: Any) -> Any:
     return jsonable(obj)
 
 
+@functools.lru_cache(maxsize=1)
+def _library_versions() -> dict[str, str]:
+    """The installed versions of :data:`LIBRARIES` (fixed for the life of a process; read
+    once: the package metadata is slow to look up for each figure)."""
+    return {name: importlib.metadata.version(name) for name in LIBRARIES}
+
+
 def _rendering() -> dict:
     """What shapes a figure's pixels besides its code and inputs: library versions and the
     matplotlib settings in force (a user's matplotlibrc included)."""
     settings = hashlib.sha256(repr(sorted(matplotlib.rcParams.items())).encode()).hexdigest()
-    return {"versions": {name: importlib.metadata.version(name) for name in LIBRARIES},
+    return {"versions": dict(_library_versions()),
             "freetype": matplotlib.ft2font.__freetype_version__, "backend":
             matplotlib.get_backend(), "rc": settings}
 

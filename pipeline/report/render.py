@@ -15,6 +15,7 @@ give byte-identical files.
 from __future__ import annotations
 
 import base64
+import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -22,6 +23,7 @@ import jinja2
 
 from pipeline.core.atomic import dumps_json
 from pipeline.core.outputs import OutputSet
+from pipeline.core.store import Store
 from pipeline.report.fmt import fmt, md_text, passed_word
 from pipeline.report.inputs import DATA_FILE, DATA_VERSION, ReportInputs
 from pipeline.report.assembly_view import CSP, bundle_js
@@ -29,6 +31,7 @@ from pipeline.report.sections import (assembly, bom, changes, disturbance, gait,
                                       parts, provenance, robust, stress, threed, verdict)
 
 TEMPLATES = Path(__file__).with_name("templates")
+TEMPLATE_KIND = "templates"   # the store kind of the compiled templates
 HTML_FILE, MD_FILE = "report.html", "report.md"
 ASSEMBLY_PNG = "report_assembly.png"   # the assembly picture report.md shows
 TITLE = "pdw design report"
@@ -89,10 +92,41 @@ def collect(inputs: ReportInputs) -> Report:
     return Report(data, figs)
 
 
+class _TemplateCache(jinja2.FileSystemBytecodeCache):
+    """The compiled templates, kept between runs in the store (the ``templates`` kind of
+    :class:`pipeline.core.store.Store`; jinja2 keys each by its source's checksum, so an
+    edited template is compiled again): compiling them takes longer than rendering the
+    report. A cache that cannot be read or written is skipped."""
+
+    def load_bytecode(self, bucket) -> None:
+        try:
+            super().load_bytecode(bucket)
+        except (OSError, EOFError, ValueError, pickle.UnpicklingError):
+            bucket.reset()      # unreadable: a miss, compiled again
+
+    def dump_bytecode(self, bucket) -> None:
+        try:
+            super().dump_bytecode(bucket)
+        except OSError:
+            pass
+
+
+def _template_cache() -> jinja2.BytecodeCache | None:
+    folder = Store(TEMPLATE_KIND).dir
+    if folder is None:
+        return None
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError:
+        return None
+    return _TemplateCache(str(folder))
+
+
 def _env(markdown: bool) -> jinja2.Environment:
     env = jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATES)),
                              autoescape=not markdown, undefined=jinja2.StrictUndefined,
-                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True)
+                             trim_blocks=True, lstrip_blocks=True, keep_trailing_newline=True,
+                             bytecode_cache=_template_cache())
     env.filters["f"] = fmt
     env.filters["word"] = passed_word
     if markdown:
