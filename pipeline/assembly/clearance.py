@@ -141,9 +141,12 @@ def search_stages_mm(near_mm: float | None = None) -> tuple[float, ...]:
     return (first,) + tuple(s for s in SEARCH_STAGES_MM if s > first)
 
 
+# which of (lo, hi) each of a box's 8 corners takes per axis: (8, 3), True = hi
+_CORNER_HI = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(8, 3) == 1
+
+
 def _corners(lo, hi):
-    c = np.stack(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij"), -1).reshape(8, 3)
-    return np.where(c[None] == 0, lo[:, None, :], hi[:, None, :])     # (k, 8, 3)
+    return np.where(_CORNER_HI[None], hi[:, None, :], lo[:, None, :])     # (k, 8, 3)
 
 
 def set_gap(a: SolidSet, b: SolidSet, T_a_b: np.ndarray, search_mm: float = SEARCH_MM
@@ -157,7 +160,10 @@ def set_gap(a: SolidSet, b: SolidSet, T_a_b: np.ndarray, search_mm: float = SEAR
     blo, bhi = cb.min(axis=1), cb.max(axis=1)                          # (kb, 3)
     sep = np.maximum(0.0, np.maximum(a.lo[:, None, :] - bhi[None], blo[None] - a.hi[:, None, :]))
     box = np.sqrt((sep ** 2).sum(-1))                                  # (ka, kb)
-    order = np.argsort(box, axis=None, kind="stable")
+    # only pairs whose boxes are within the search can be visited (the best only shrinks):
+    # sorting those alone visits them in the same order as sorting all
+    near = np.flatnonzero(box.ravel() < search_mm)
+    order = near[np.argsort(box.ravel()[near], kind="stable")]
     best, pa, pb, capped = search_mm, "", "", True
     Tb = np.ascontiguousarray(T_a_b[:3, :])
     moved: dict[int, m3d.Manifold] = {}
