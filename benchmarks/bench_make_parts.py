@@ -20,7 +20,11 @@ report then reads the gate result pdw parts stored):
     pdw parts  --bom B --out G     build, gate, release (or candidate/)
     pdw report --bom B --out G     the report
 
-``--edit none`` times the same with the unedited BOM (everything reused). Prints the figures.
+``--edit none`` times the same with the unedited BOM (everything reused). Prints the figures,
+with the host's speed just before and after: the CPU time of a fixed pure-Python loop
+(:func:`host_reference_s`; 2.2 s on the 2-core machine when nothing else runs on its host).
+The machine is a virtual one whose speed varies by a third from minute to minute, and the
+figure follows it: compare runs at the same reference.
 """
 
 from __future__ import annotations
@@ -43,6 +47,16 @@ from pipeline.report.figures import FIGURE_KIND  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 PDW = Path(sys.executable).with_name("pdw")
+
+
+def host_reference_s(n: int = 20_000_000) -> float:
+    """CPU seconds of ``n`` iterations of a multiply-add loop in pure Python: how fast the
+    host runs this process now."""
+    t0 = time.process_time()
+    s = 0
+    for i in range(n):
+        s += i * i
+    return time.process_time() - t0
 
 
 def run(argv: list[str], env: dict) -> tuple[float, int]:
@@ -73,11 +87,13 @@ def main() -> None:
             MASS_EDIT.apply(bom)
         env = dict(os.environ, **{CACHE_ENV: str(cache)})
         where = ["--bom", str(bom), "--out", str(gen)]
+        before = host_reference_s()
         if args.separate:
             t_parts, rc = run(["parts", *where], env)
             t_report, _ = run(["report", *where], env)
         else:
             t_make, rc = run(["parts", "--report", *where], env)
+        after = host_reference_s()
     label = MASS_EDIT.label if args.edit == "mass" else "no edit"
     verdict = "released" if rc == 0 else "gate failed: candidate/"
     print(f"{label}; {os.cpu_count()} cores")
@@ -88,6 +104,8 @@ def main() -> None:
     else:
         print(f"  pdw parts --report (build, gate, release, report)   ({verdict})")
     print(f"  make parts                        {t_make:6.1f} s")
+    print(f"  host reference (fixed loop)       {before:6.2f} s before, {after:.2f} s after "
+          f"(2.2 s on a quiet host)")
 
 
 if __name__ == "__main__":
