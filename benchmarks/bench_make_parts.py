@@ -22,9 +22,10 @@ report then reads the gate result pdw parts stored):
 
 ``--edit none`` times the same with the unedited BOM (everything reused). Prints the figures,
 with the host's speed just before and after: the CPU time of a fixed pure-Python loop
-(:func:`host_reference_s`; 2.2 s on the 2-core machine when nothing else runs on its host).
-The machine is a virtual one whose speed varies by a third from minute to minute, and the
-figure follows it: compare runs at the same reference.
+(:func:`host_reference_s`; the lower, the faster). The machine is a virtual one whose speed
+varies by up to a factor of two from minute to minute (the loop took 1.1 to 3.4 s in one
+day), and the figure follows it: compare runs made next to each other, at similar
+references.
 """
 
 from __future__ import annotations
@@ -105,7 +106,7 @@ def main() -> None:
         print(f"  pdw parts --report (build, gate, release, report)   ({verdict})")
     print(f"  make parts                        {t_make:6.1f} s")
     print(f"  host reference (fixed loop)       {before:6.2f} s before, {after:.2f} s after "
-          f"(2.2 s on a quiet host)")
+          f"(the lower, the faster the host)")
 
 
 if __name__ == "__main__":
