@@ -260,7 +260,5 @@ def add_steps(p: argparse.ArgumentParser, default: int | None = None, required: 
 
 __all__ = ["ENGINES", "EXECUTORS", "SweepAction", "add_bom", "add_engine", "add_executor",
            "add_jobs", "add_json", "add_no_cache", "add_no_check", "add_out", "add_steps",
-           "side_process",
-           "executor_of",
-           "assignment", "check_choices", "check_names", "existing_dir", "existing_file",
-           "integer", "number", "output_dir"]
+           "assignment", "check_choices", "check_names", "executor_of", "existing_dir",
+           "existing_file", "integer", "number", "output_dir", "side_process"]

@@ -20,6 +20,7 @@ import json
 import math
 import sys
 from concurrent.futures import Executor, ThreadPoolExecutor
+from contextlib import nullcontext
 from importlib import metadata
 from pathlib import Path
 
@@ -269,10 +270,6 @@ def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None =
 
 def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None,
                   side: Executor | None = None) -> CheckReport:
-    if side is None:
-        with side_process(args) as own:
-            if own is not None:
-                return _compute_gate(design, args, maps_dir, walker, own)
     opts = map_options(args)
     # the probability of walking runs in a thread of its own, submitting its samples to the
     # same executor as the margin searches: the two are independent, and together they keep
@@ -289,7 +286,8 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
     only = getattr(args, "only", None)
     cache = not getattr(args, "no_cache", False)
     err = np.geterr()
-    with ThreadPoolExecutor(max_workers=3) as alongside, executor_of(args) as ex:
+    with (nullcontext(side) if side is not None else side_process(args)) as side, \
+            ThreadPoolExecutor(max_workers=3) as alongside, executor_of(args) as ex:
         elsewhere = side if side is not None else alongside
         assembly = None if only else elsewhere.submit(
             functools.partial(_in_errstate, err, assembly_results), design, cache)

@@ -34,8 +34,8 @@ from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.figures import FigureCache
 from pipeline.report.inputs import (AssemblyInputs, NotAvailable, RenderedGait, ReportInputs,
-                                    ReportTable, provenance, read_disturbance, read_previous, read_robust,
-                                    read_stress, release_of, stale_generated)
+                                    ReportTable, provenance, read_disturbance, read_previous,
+                                    read_robust, read_stress, release_of, stale_generated)
 from pipeline.report.render import Report, write_report
 from pipeline.report.sections import gait as gait_section
 from pipeline.sim3d import compare3d
@@ -99,11 +99,11 @@ def gait_ahead(design: Design, args, pool: Executor | None) -> Future:
     """The report's gait section of ``design`` with the options of ``args``, rendered in
     ``pool`` (a process of its own: it needs nothing of the gate, and the gate leaves a core
     idle while it finds its own first gaits), or here when ``pool`` is None."""
-    job = (rendered_gait, design.walker, design.bom.targets, args.gait_step, args.no_gait)
+    inputs = (design.walker, design.bom.targets, args.gait_step, args.no_gait)
     if pool is not None:
-        return pool.submit(*job)
+        return pool.submit(rendered_gait, *inputs)
     done: Future = Future()
-    done.set_result(job[0](*job[1:]))
+    done.set_result(rendered_gait(*inputs))
     return done
 
 

@@ -35,7 +35,6 @@ package, which the project does not pin, and the parts have a few thousand trian
 
 from __future__ import annotations
 
-
 import enum
 import io
 import math

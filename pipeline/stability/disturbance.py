@@ -173,18 +173,16 @@ def map_column(model, inclines_deg: Sequence[float], opts: DisturbOptions,
     guess = model.default_guess(slopes[order[0]] if order else slopes[len(slopes) // 2])
     sr = find_slope_range(model, slopes, guess, seed_order=order)
     gaits, source = [], []
-
-    usable = _period_one
     for s, g in zip(slopes, sr.gaits):
         how = "continuation"
-        if not usable(g):
+        if not _period_one(g):
             # another stable gait where the branch is unstable or ends (the maps' cells
             # also search from the walker's guess)
             direct = find_gait(model, s, model.default_guess(s))
-            if usable(direct):
+            if _period_one(direct):
                 g, how = direct, "direct search"
         gaits.append(InclineGait(float(s), math.degrees(s), g,
-                                 Reference.of_gait(model, g) if usable(g) else None))
+                                 Reference.of_gait(model, g) if _period_one(g) else None))
         source.append(how)
     entries = limits_and_sensitivity(model, gaits, opts, executor,
                                      kinds=(DisturbanceKind.STEP_DOWN,), sensitivity=False,

@@ -26,6 +26,7 @@ from parts.fits import FitKind
 from pipeline.core.axes import Axis
 from pipeline.core.yamlsrc import YamlSource, format_path
 
+
 def read_only(d: dict) -> Mapping:
     """``d`` as a read-only mapping (how the frozen BOM holds its mappings)."""
     return MappingProxyType(d)
