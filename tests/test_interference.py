@@ -31,6 +31,68 @@ def test_two_overlapping_boxes_intersect_by_the_closed_form_volume():
     assert I.intersection_volume_mm3(a, far) == 0.0
 
 
+def _rotation_z_mm(angle_rad: float, offset_mm=(0.0, 0.0, 0.0)) -> np.ndarray:
+    c, s = np.cos(angle_rad), np.sin(angle_rad)
+    T = np.eye(4)
+    T[:2, :2] = [[c, -s], [s, c]]
+    T[:3, 3] = offset_mm
+    return T
+
+
+def _placed(segment, label, solid):
+    return PlacedSolid(segment, label, label, PartKind.PRINTED, 1, False, np.eye(4), solid,
+                       0.01, "weighed")
+
+
+def test_placed_boxes_contain_each_moved_solid_and_are_exact_for_a_translation():
+    """The boxes found without moving the meshes hold the moved meshes' own boxes (a
+    rotated rod's is larger, a translated block's the same), so the pair search that
+    starts from them misses no pair the exact boxes would give."""
+    block = m3d.Manifold.cube((10.0, 40.0, 6.0)).translate((-5.0, 0.0, -3.0))
+    rod = m3d.Manifold.cylinder(30.0, 3.0, 3.0, 48).translate((2.0, 1.0, -15.0))
+    solids = I.assembled({SegmentName.HIP: [_placed(SegmentName.HIP, "rod", rod)],
+                          SegmentName.OUTER_THIGH: [_placed(SegmentName.OUTER_THIGH, "block",
+                                                            block)]},
+                         {SegmentName.HIP: _rotation_z_mm(0.7, (1.0, 2.0, 3.0)),
+                          SegmentName.OUTER_THIGH: _rotation_z_mm(0.0, (0.0, 35.0, 0.0))})
+    boxes = I.placed_boxes_mm(solids)
+    exact = [np.asarray(s.solid_mm.bounding_box()) for s in solids]
+    for b, e in zip(boxes, exact):
+        assert np.all(b[:3] <= e[:3] + 1e-9) and np.all(e[3:] <= b[3:] + 1e-9)
+    grown = (boxes[0][3:] - boxes[0][:3]) - (exact[0][3:] - exact[0][:3])
+    assert grown[0] > 1.0 and grown[1] > 1.0 and abs(grown[2]) < 1e-9
+    assert np.allclose(boxes[1], exact[1], atol=1e-9)
+
+
+def test_the_pair_search_keeps_every_pair_whose_exact_boxes_meet_in_the_old_order():
+    """:func:`interference` at a rotated pose visits the pairs the exhaustive search over
+    the exact boxes visits, in the same order (the same intersections and count)."""
+    cube = m3d.Manifold.cube((10.0, 10.0, 10.0), True)
+    segs = [SegmentName.HIP, SegmentName.OUTER_THIGH, SegmentName.INNER_THIGH]
+    placed = {seg: [_placed(seg, f"c{k}", cube.translate((12.0 * k, 0.0, 0.0)))
+                    for k in range(3)] for seg in segs}
+    T = {SegmentName.HIP: np.eye(4), SegmentName.OUTER_THIGH: _rotation_z_mm(0.5, (3.0, 4.0, 0.0)),
+         SegmentName.INNER_THIGH: _rotation_z_mm(-1.1, (9.0, -2.0, 1.0))}
+    solids = I.assembled(placed, T)
+    bom = type("B", (), {"bought": {}})()
+    for across in (False, True):
+        exhaustive = []
+        for i, a in enumerate(solids):
+            for j in range(i + 1, len(solids)):
+                b = solids[j]
+                if (a.line != b.line and I._boxes_overlap(a.solid_mm.bounding_box(),
+                                                          b.solid_mm.bounding_box())
+                        and not (across and a.placed.segment is b.placed.segment)):
+                    exhaustive.append((i, j))
+        found, _, pairs = I.interference(bom, solids, (), across_segments_only=across)
+        assert pairs == len(exhaustive) > 0
+        assert [(x.a, x.b) for x in found] == [
+            (solids[i].name, solids[j].name) for i, j in exhaustive
+            if I.intersection_volume_mm3(solids[i].solid_mm, solids[j].solid_mm)
+            > I.INTERFERENCE_VOLUME_MM3]
+        assert found
+
+
 def _shaft_in_bore(clearance_mm: float, shaft_d_mm: float = 6.0):
     """A Ø6 × 40 bought shaft along z in a printed block with a bore of Ø6 + clearance."""
     shaft = BoughtPart("shaft", "test shaft", 1, 0.01, MassSource.ESTIMATE, "", None,

@@ -153,6 +153,41 @@ def assembled(solids: Mapping[SegmentName, Sequence[PlacedSolid]],
     return tuple(out)
 
 
+def placed_boxes_mm(solids: Sequence[AssembledSolid]) -> np.ndarray:
+    """(n, 6) boxes [mm] (min x, y, z, max x, y, z) in the assembly frame that contain the
+    solids: each solid's box in its segment frame (:attr:`PlacedSolid.box_mm`) moved by
+    its segment's transform, and boxed again (no smaller than the solid's own box; equal
+    to it when the transform does not rotate). Computed without moving the meshes."""
+    if not solids:
+        return np.zeros((0, 6))
+    local = np.stack([s.placed.box_mm for s in solids])                  # (n, 6)
+    T = np.stack([s.T_hip_segment_mm for s in solids])                   # (n, 4, 4)
+    centre, half = 0.5 * (local[:, :3] + local[:, 3:]), 0.5 * (local[:, 3:] - local[:, :3])
+    c = np.einsum("nij,nj->ni", T[:, :3, :3], centre) + T[:, :3, 3]
+    h = np.einsum("nij,nj->ni", np.abs(T[:, :3, :3]), half)
+    return np.concatenate([c - h, c + h], axis=1)
+
+
+# how far [mm] a box of :func:`placed_boxes_mm` may lie inside the solid's exact box through
+# rounding, with room to spare (a moved vertex rounded to float32 at 1 m is 3e-5 mm off)
+BOX_SLACK_MM = 1e-3
+
+
+def _candidate_pairs(solids: Sequence[AssembledSolid], across_segments_only: bool
+                     ) -> list[tuple[int, int]]:
+    """(i, j), i < j in order, of every pair of ``solids`` whose boxes of
+    :func:`placed_boxes_mm` overlap (of two segments only with ``across_segments_only``):
+    every pair whose exact boxes overlap is among them."""
+    b = placed_boxes_mm(solids)
+    lo, hi = b[:, None, :3] - BOX_SLACK_MM, b[:, None, 3:] + BOX_SLACK_MM
+    near = np.all((lo <= b[None, :, 3:]) & (b[None, :, :3] <= hi), axis=2)
+    near = np.triu(near, k=1)
+    if across_segments_only:
+        seg = np.array([s.placed.segment.value for s in solids])
+        near &= seg[:, None] != seg[None, :]
+    return [(int(i), int(j)) for i, j in zip(*np.nonzero(near))]
+
+
 def _boxes_overlap(a: Sequence[float], b: Sequence[float], margin: float = 0.0) -> bool:
     """Manifold bounding boxes (min x, y, z, max x, y, z) within ``margin`` of each other."""
     return all(a[i] <= b[i + 3] + margin and b[i] <= a[i + 3] + margin for i in range(3))
@@ -237,21 +272,24 @@ def interference(bom: Bom, solids: Sequence[AssembledSolid], fits: Iterable = ()
     for s in solids:
         by_line.setdefault(s.line, []).append(s)
     declared = {frozenset((f.inner, f.outer)) for f in fits}
-    boxes = [s.solid_mm.bounding_box() for s in solids]
+    boxes: dict[int, tuple] = {}     # the exact boxes, of the solids of a candidate pair only
+
+    def box(i: int):
+        if i not in boxes:
+            boxes[i] = solids[i].solid_mm.bounding_box()
+        return boxes[i]
+
     found, pairs = [], 0
-    for i, a in enumerate(solids):
-        for j in range(i + 1, len(solids)):
-            b = solids[j]
-            if a.line == b.line or not _boxes_overlap(boxes[i], boxes[j]):
-                continue
-            if across_segments_only and a.placed.segment is b.placed.segment:
-                continue
-            if frozenset((a.line, b.line)) in declared:
-                continue
-            pairs += 1
-            v = intersection_volume_mm3(a.solid_mm, b.solid_mm)
-            if v > INTERFERENCE_VOLUME_MM3:
-                found.append(Intersection(a.name, b.name, round(v, 3)))
+    for i, j in _candidate_pairs(solids, across_segments_only):
+        a, b = solids[i], solids[j]
+        if a.line == b.line or not _boxes_overlap(box(i), box(j)):
+            continue
+        if frozenset((a.line, b.line)) in declared:
+            continue
+        pairs += 1
+        v = intersection_volume_mm3(a.solid_mm, b.solid_mm)
+        if v > INTERFERENCE_VOLUME_MM3:
+            found.append(Intersection(a.name, b.name, round(v, 3)))
     if across_segments_only:
         fits = [f for f in fits if f.inner.split("/", 1)[0] != f.outer.split("/", 1)[0]]
     results = [r for f in fits for r in check_fit(f, by_line, bom)]

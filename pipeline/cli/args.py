@@ -18,7 +18,6 @@ A bad argument is refused by argparse itself (exit 2, ``pdw CMD: error: argument
 from __future__ import annotations
 
 import argparse
-import concurrent.futures as cf
 import contextlib
 import math
 import os
@@ -27,9 +26,10 @@ from typing import Callable, Iterable, Iterator, Sequence
 
 from pipeline.core.bounds import CLI_BOUNDS, INTEGER_QUANTITIES, Quantity, check_quantity
 from pipeline.core.errors import PdwError
-from pipeline.core.executors import Executor, make_executor
+from pipeline.core.executors import Executor, SideProcess, make_executor
 from pipeline.core.outputs import check_output_dir
 from pipeline.core.validate import unknown_name
+from pipeline.design.build import Design
 
 ENGINES = ("fast", "reference")
 EXECUTORS = ("local", "dask")
@@ -227,21 +227,20 @@ def executor_of(args) -> Executor:
 
 
 @contextlib.contextmanager
-def side_process(args) -> Iterator[cf.Executor | None]:
+def side_process(args) -> Iterator[SideProcess | None]:
     """A process of its own for the work of a run that needs none of the executor's
     workers and would hold the main process's interpreter lock while the main process feeds
-    them (the assembly checks, the printability, the report's gait section): with more than
-    one core (``--jobs``) and the local executor; None (run it here) otherwise. Shut down
-    on leaving, its queued jobs cancelled."""
+    them (the assembly checks, the printability, the release's files, the report's gait
+    section and figures): with more than one core (``--jobs``) and the local executor; None
+    (run it here) otherwise. The run's :class:`~pipeline.design.build.Design` is one object
+    there for all its jobs (:class:`~pipeline.core.executors.SideProcess`). Shut down on
+    leaving, its queued jobs cancelled."""
     jobs = getattr(args, "jobs", None) or os.cpu_count() or 1
     if jobs < 2 or getattr(args, "executor", "local") != "local":
         yield None
         return
-    pool = cf.ProcessPoolExecutor(max_workers=1)
-    try:
-        yield pool
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+    with SideProcess(resident=(Design,)) as side:
+        yield side
 
 
 def add_engine(p: argparse.ArgumentParser, default: str | None = "fast",

@@ -29,7 +29,8 @@ from parts.mesh import read_stl
 from pipeline.cli.args import (add_bom, add_json, add_no_check, add_out, existing_file,
                                number, side_process)
 from pipeline.cli.maps import add_gate_arguments, add_solver_arguments, run_gate
-from pipeline.cli.report import gait_ahead, report_arguments, report_design, stored_form
+from pipeline.cli.report import (figures_ahead, gait_ahead, report_arguments, report_design,
+                                stored_form)
 from pipeline.assembly.results import assembly_results
 from pipeline.fabrication.printability import design_printability, not_fitting
 from pipeline.fabrication.threemf import THREEMF_DIR, threemf_files
@@ -110,9 +111,15 @@ def cmd_parts(args) -> int:
     # process of its own that also checks the assembly for the gate (side_process)
     with side_process(args) as side:
         gait = gait_ahead(design, rargs, side) if args.report else None
+        # the release's files (robot descriptions, assembly model, slicer projects) are the
+        # same whatever the gate says: made meanwhile too; only where they go waits for it
+        files = None if side is None else side.submit(release_files, design, not args.no_cache)
+        figures = figures_ahead(design, rargs, side) if args.report else None
         gate = None if args.no_check else run_gate(design, args, Path(args.out) / "maps",
                                                    side=side)
-        rc = _release(design, gate, args)
+        rc = _release(design, gate, args, None if files is None else files.result())
+        if figures is not None:
+            figures.result()
         if args.report:
             # the stored form of the gate: the bytes `pdw report` writes from the stored
             # result
@@ -144,12 +151,15 @@ def release_files(design: Design, cache: bool = True) -> dict[str, bytes]:
     return files
 
 
-def _release(design: Design, gate: CheckReport | None, args) -> int:
+def _release(design: Design, gate: CheckReport | None, args,
+             files: dict[str, bytes] | None = None) -> int:
     """Release ``design`` (into ``args.out``, or its candidate folder when ``gate``
-    failed), print the summary; the exit code (1: the gate failed)."""
+    failed) with its :func:`release_files` (``files`` when they were made ahead), print the
+    summary; the exit code (1: the gate failed)."""
     passed = gate is None or gate.passed
-    result = release(design, args.out, candidate=not passed,
-                     extra_files=release_files(design, not args.no_cache),
+    if files is None:
+        files = release_files(design, not args.no_cache)
+    result = release(design, args.out, candidate=not passed, extra_files=files,
                      extra_owns=RELEASE_OWNS)
     w = design.derivation.walker
     where = args.out if passed else Path(args.out) / CANDIDATE_DIR

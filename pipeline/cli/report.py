@@ -15,7 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-from concurrent.futures import Executor, Future
+from concurrent.futures import Future
 from pathlib import Path
 
 from pipeline.assembly.clearance import ClearanceReport
@@ -30,6 +30,7 @@ from pipeline.cli.maps import (add_gate_arguments, add_solver_arguments, design_
 from pipeline.core.atomic import dumps_json
 from pipeline.core.bounds import Quantity
 from pipeline.core.errors import PdwError
+from pipeline.core.executors import SideProcess
 from pipeline.core.outputs import reading
 from pipeline.design.build import Design, build
 from pipeline.report.figures import FigureCache
@@ -37,6 +38,7 @@ from pipeline.report.inputs import (AssemblyInputs, NotAvailable, RenderedGait, 
                                     ReportTable, provenance, read_disturbance, read_previous,
                                     read_robust, read_stress, release_of, stale_generated)
 from pipeline.report.render import Report, write_report
+from pipeline.report.sections import assembly as assembly_section
 from pipeline.report.sections import gait as gait_section
 from pipeline.sim3d import compare3d
 from pipeline.stability.envelope import GATE_NOT_RUN, CheckReport, stored_maps
@@ -95,16 +97,33 @@ def rendered_gait(walker, targets, gait_step: float, no_gait: bool = False) -> R
     return gait_section.rendered(design_gait(walker, targets, gait_step, no_gait))
 
 
-def gait_ahead(design: Design, args, pool: Executor | None) -> Future:
+def gait_ahead(design: Design, args, side: SideProcess | None) -> Future:
     """The report's gait section of ``design`` with the options of ``args``, rendered in
-    ``pool`` (a process of its own: it needs nothing of the gate, and the gate leaves a core
-    idle while it finds its own first gaits), or here when ``pool`` is None."""
+    ``side`` (a process of its own: it needs nothing of the gate, and the gate leaves a core
+    idle while it finds its own first gaits), or here when ``side`` is None."""
     inputs = (design.walker, design.bom.targets, args.gait_step, args.no_gait)
-    if pool is not None:
-        return pool.submit(rendered_gait, *inputs)
+    if side is not None:
+        return side.submit(rendered_gait, *inputs)
     done: Future = Future()
     done.set_result(rendered_gait(*inputs))
     return done
+
+
+def draw_assembly_figure(design: Design, cache: bool = True) -> None:
+    """Draw the report's picture of the assembled robot into the figure cache (the
+    assembly section reads it back; nothing without a gait)."""
+    glb = assembly_results(design, cache).glb
+    if glb is not None:
+        assembly_section.figure(glb, FigureCache(True))
+
+
+def figures_ahead(design: Design, args, side: SideProcess | None) -> Future | None:
+    """The report's figures that need nothing of the gate (the assembled robot), drawn into
+    the figure cache in ``side`` while the gate runs; None (drawn by the report as it
+    renders) without a side process or a cache."""
+    if side is None or args.no_cache:
+        return None
+    return side.submit(draw_assembly_figure, design, True)
 
 
 def inputs_of(design: Design, args, out_dir: Path, maps_dir: Path,

@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import os
+import threading
+import time
+from dataclasses import dataclass
 from typing import Any, Callable
 
 
@@ -52,11 +55,36 @@ class InlineExecutor(Executor):
         return set(futures), set()
 
 
+# how often [s] a worker process looks whether the process that started it is still there
+PARENT_POLL_S = 0.5
+
+
+def _exit_with_parent() -> None:
+    """A worker's initializer: end the worker when the process that started it has gone
+    (killed, say). A pool's idle worker otherwise waits for work forever, holding the
+    output pipes of the command that started it open."""
+    parent = os.getppid()
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
+def process_pool(workers: int) -> cf.ProcessPoolExecutor:
+    """A ``concurrent.futures.ProcessPoolExecutor`` of ``workers`` processes that end with
+    this one (:func:`_exit_with_parent`)."""
+    return cf.ProcessPoolExecutor(max_workers=workers, initializer=_exit_with_parent)
+
+
 class LocalExecutor(Executor):
-    """A ``concurrent.futures.ProcessPoolExecutor`` with ``jobs`` worker processes."""
+    """A ``concurrent.futures.ProcessPoolExecutor`` with ``jobs`` worker processes (ended
+    with this process, :func:`process_pool`)."""
 
     def __init__(self, jobs: int):
-        self.pool = cf.ProcessPoolExecutor(max_workers=jobs)
+        self.pool = process_pool(jobs)
 
     def submit(self, fn, arg):
         return self.pool.submit(fn, arg)
@@ -103,6 +131,64 @@ class DaskExecutor(Executor):
             self.cluster.close()
 
 
+@dataclass(frozen=True)
+class _Resident:
+    """An object sent to a :class:`SideProcess` with the token it is known by there."""
+
+    token: int
+    obj: Any
+
+
+# the objects a SideProcess worker has been sent, by token (in that worker; it lives as
+# long as its pool, which is one run's)
+_RESIDENT: dict[int, Any] = {}
+
+
+def _call_resident(fn: Callable, args: tuple, kwargs: dict):
+    """``fn(*args, **kwargs)`` in the worker, each :class:`_Resident` argument replaced by
+    the object first received under its token."""
+    args = tuple(_RESIDENT.setdefault(a.token, a.obj) if isinstance(a, _Resident) else a
+                 for a in args)
+    return fn(*args, **kwargs)
+
+
+class SideProcess:
+    """One worker process of its own for the jobs of a run that need none of the
+    executor's workers (``submit(fn, *args, **kwargs) -> future``, in submission order).
+
+    An argument that is an instance of one of ``resident`` (e.g. the run's Design) is the
+    same object in the worker for every job that passes it: it is pickled with each job,
+    and the worker keeps the first copy it receives, so what its jobs keep per object
+    (:func:`pipeline.core.memo.per_object`, a ``functools.lru_cache`` of the object) is
+    shared by them, as in one process. Leaving the ``with`` block shuts the worker down,
+    its queued jobs cancelled; the worker also ends when this process is killed.
+    """
+
+    def __init__(self, resident: tuple[type, ...] = ()):
+        self.pool = process_pool(1)
+        self.resident = tuple(resident)
+        self._tokens: dict[int, tuple[int, Any]] = {}   # id → (token, the object: kept alive)
+
+    def _send(self, a: Any) -> Any:
+        if not isinstance(a, self.resident):
+            return a
+        token, _ = self._tokens.setdefault(id(a), (len(self._tokens), a))
+        return _Resident(token, a)
+
+    def submit(self, fn: Callable, *args: Any, **kwargs: Any) -> cf.Future:
+        return self.pool.submit(_call_resident, fn, tuple(self._send(a) for a in args),
+                                kwargs)
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
 def make_executor(kind: str = "local", jobs: int | None = None,
                   scheduler: str | None = None) -> Executor:
     """An executor by name.
@@ -125,4 +211,5 @@ def make_executor(kind: str = "local", jobs: int | None = None,
     return InlineExecutor() if jobs <= 1 else LocalExecutor(jobs)
 
 
-__all__ = ["DaskExecutor", "Executor", "InlineExecutor", "LocalExecutor", "make_executor"]
+__all__ = ["DaskExecutor", "Executor", "InlineExecutor", "LocalExecutor", "SideProcess",
+           "make_executor", "process_pool"]

@@ -21,7 +21,6 @@ import functools
 import hashlib
 import sys
 import tempfile
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Callable, Mapping, Sequence
@@ -36,6 +35,7 @@ from pipeline.core.bounds import WEIGHED_TO_MODELLED
 from pipeline.core.cache import (CACHE_VERSION, PartCache, digest, file_digest,
                                  generator_sources, jsonable, library_versions)
 from pipeline.core.errors import GeometryError, ValidationError
+from pipeline.core.executors import process_pool
 from pipeline.core.numbers import round_sig
 from pipeline.core.outputs import OutputSet, check_output_dir
 from pipeline.core.units import GRAM_KG
@@ -189,7 +189,7 @@ def build_parts(bom: Bom, cache: PartCache, jobs: int = 1, progress: bool = True
             bar.update(1)
 
         if jobs > 1 and len(todo) > 1:
-            with ProcessPoolExecutor(max_workers=min(jobs, len(todo))) as pool:
+            with process_pool(min(jobs, len(todo))) as pool:
                 futures = {n: pool.submit(make_part, bom.printed[n]) for n in todo}
                 for n in todo:
                     done(n, futures[n].result)

@@ -77,6 +77,12 @@ class PlacedSolid:
         """``"<segment>/<label>"``: unique within the robot."""
         return f"{self.segment.value}/{self.label}"
 
+    @functools.cached_property
+    def box_mm(self) -> np.ndarray:
+        """(6,) the solid's bounding box in the segment frame [mm]: min x, y, z, max x,
+        y, z."""
+        return np.asarray(self.solid_mm.bounding_box(), dtype=float)
+
 
 def stl_solid_mm(stl: bytes, name: str) -> m3d.Manifold:
     """A binary STL (mm) as a Manifold, vertices merged where their float32 coordinates are

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import io
 import math
-from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Mapping, Sequence
@@ -42,6 +41,7 @@ import numpy as np
 
 from parts.registry import build_part
 from pipeline.core.atomic import dumps_json
+from pipeline.core.executors import process_pool
 from pipeline.core.outputs import OutputSet
 from pipeline.core.numbers import round_floats
 from pipeline.core.store import Store
@@ -250,7 +250,7 @@ def unit_studies(jobs_: Sequence[FeaJob], store: Store, processes: int = 2
     done: dict[int, UnitFeaStudy] = {}
     if processes > 1 and len(pending) > 1:
         pending.sort(key=lambda j: -len(j.faces))
-        with ProcessPoolExecutor(min(processes, len(pending))) as ex:
+        with process_pool(min(processes, len(pending))) as ex:
             for j, st in zip(pending, ex.map(_unit_study_in_worker,
                                              [(j, store) for j in pending])):
                 done[id(j)] = st

@@ -45,6 +45,12 @@ def table_data(t: ReportTable) -> dict:
             "rows": [[r.get(c) for c in t.columns] for r in t.rows]}
 
 
+def figure(glb: bytes, figures: FigureCache = NO_FIGURE_CACHE) -> bytes:
+    """The section's picture (PNG) of the assembled robot of ``glb``, through ``figures``
+    (drawn ahead into the cache by ``pdw parts --report`` while the gate runs)."""
+    return figures.figure(assembly_figure, glb)
+
+
 def section(inputs: AssemblyInputs, figures: FigureCache = NO_FIGURE_CACHE
             ) -> tuple[dict, dict[str, bytes]]:
     """(data; figure ``assembly``, through ``figures``). ``data["glb_base64"]`` is the GLB
@@ -59,7 +65,7 @@ def section(inputs: AssemblyInputs, figures: FigureCache = NO_FIGURE_CACHE
         nodes = glb_nodes(glb)
     except ValueError as e:
         return {**base, "status": na(f"the assembly model is unreadable: {e}")}, {}
-    figs = {FIGURE: figures.figure(assembly_figure, glb)}
+    figs = {FIGURE: figure(glb, figures)}
     pose = f" ({inputs.pose})" if inputs.pose else ""
     return {**base, "available": True, "figure": FIGURE, "nodes": len(nodes),
             "glb_kib": len(glb) / 1024,

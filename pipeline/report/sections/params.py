@@ -42,8 +42,7 @@ def parameters(design: Design) -> dict:
 
 def section(design: Design, check: CheckReport, figures: FigureCache = NO_FIGURE_CACHE
             ) -> tuple[dict, dict[str, bytes]]:
-    """(data: ``params``, ``alignment``, ``segments``; figures, the segments' through
-    ``figures``)."""
+    """(data: ``params``, ``alignment``, ``segments``; figures, through ``figures``)."""
     figs: dict[str, bytes] = {}
     segs = []
     for s in segment_order(design):
@@ -61,5 +60,5 @@ def section(design: Design, check: CheckReport, figures: FigureCache = NO_FIGURE
     alignment = [{"leg": leg, "offset_mm": 1e3 * a.offset_m, "along_mm": 1e3 * a.along_m}
                  for leg, a in check.alignments.items()]
     if legs:
-        figs["alignment"] = leg_alignment_figure(legs, check.alignments)
+        figs["alignment"] = figures.figure(leg_alignment_figure, legs, check.alignments)
     return {"params": parameters(design), "alignment": alignment, "segments": segs}, figs
