@@ -1,11 +1,13 @@
 """Edit → `make parts`: the wall time of `make parts` (build, gate, release, report) after a
 mass-only edit of the BOM.
 
-    .venv/bin/python benchmarks/bench_make_parts.py [--edit mass|none]
+    .venv/bin/python benchmarks/bench_make_parts.py [--edit mass|none] [--separate]
+                                                    [--repeat N]
 
 bom/ and generated/ are copied to a temporary folder and a temporary cache root
-($PDW_CACHE_DIR) is seeded as in bench_regate.py (the parts, unit-load stress solutions and
-assembly entries of the current cache, those of bom/ computed first when missing), with
+($PDW_CACHE_DIR) is seeded as in bench_regate.py (the parts, unit-load stress solutions,
+zero-pose interference and wall checks of the current cache, those of bom/ computed first
+when missing), with
 the report figures: the cache knows the design before the edit and nothing of the edit.
 The edit is bench_regate's mass-only one (the hip weight × 1.1): no part is rebuilt, every FEA
 case is the cached unit-load solution × the new fall load, the margins are searched and the
@@ -20,10 +22,11 @@ report then reads the gate result pdw parts stored):
     pdw parts  --bom B --out G     build, gate, release (or candidate/)
     pdw report --bom B --out G     the report
 
-``--edit none`` times the same with the unedited BOM (everything reused). Prints the figures,
+``--edit none`` times the same with the unedited BOM (everything reused); ``--repeat N`` makes
+N runs one after the other and prints their median and range. Prints the figures,
 with the host's speed just before and after: the CPU time of a fixed pure-Python loop
 (:func:`host_reference_s`; the lower, the faster). The machine is a virtual one whose speed
-varies by up to a factor of two from minute to minute (the loop took 1.1 to 3.4 s in one
+varies by up to a factor of several from minute to minute (the loop took 1.1 to 5.4 s in one
 day), and the figure follows it: compare runs made next to each other, at similar
 references.
 """
@@ -33,6 +36,7 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -69,12 +73,10 @@ def run(argv: list[str], env: dict) -> tuple[float, int]:
     return dt, r.returncode
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--edit", choices=("mass", "none"), default="mass")
-    ap.add_argument("--separate", action="store_true",
-                    help="time `pdw parts` and `pdw report` as two processes")
-    args = ap.parse_args()
+def timed_run(args) -> tuple[float, float | None, int, float, float]:
+    """One run on fresh copies of bom/, generated/ and the seeded cache: (``make parts`` s,
+    ``pdw report`` s with ``--separate`` else None, exit code, host reference before and
+    after)."""
     with tempfile.TemporaryDirectory(prefix="pdw-bench-make-parts-") as tmp:
         tmp = Path(tmp)
         bom, gen = tmp / "bom", tmp / "generated"
@@ -92,21 +94,41 @@ def main() -> None:
         if args.separate:
             t_parts, rc = run(["parts", *where], env)
             t_report, _ = run(["report", *where], env)
+            t_make = t_parts + t_report
         else:
             t_make, rc = run(["parts", "--report", *where], env)
+            t_report = None
         after = host_reference_s()
+    return t_make, t_report, rc, before, after
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--edit", choices=("mass", "none"), default="mass")
+    ap.add_argument("--separate", action="store_true",
+                    help="time `pdw parts` and `pdw report` as two processes")
+    ap.add_argument("--repeat", type=int, default=1, metavar="N",
+                    help="N runs one after the other, each from fresh copies; the median "
+                         "and the range with the figures")
+    args = ap.parse_args()
+    if args.repeat < 1:
+        ap.error("--repeat must be at least 1")
     label = MASS_EDIT.label if args.edit == "mass" else "no edit"
-    verdict = "released" if rc == 0 else "gate failed: candidate/"
     print(f"{label}; {os.cpu_count()} cores")
-    if args.separate:
-        print(f"  pdw parts  (build, gate, release) {t_parts:6.1f} s   ({verdict})")
-        print(f"  pdw report                        {t_report:6.1f} s")
-        t_make = t_parts + t_report
-    else:
-        print(f"  pdw parts --report (build, gate, release, report)   ({verdict})")
-    print(f"  make parts                        {t_make:6.1f} s")
-    print(f"  host reference (fixed loop)       {before:6.2f} s before, {after:.2f} s after "
-          f"(the lower, the faster the host)")
+    what = ("pdw parts, then pdw report" if args.separate else
+            "pdw parts --report (build, gate, release, report)")
+    figures = []
+    for i in range(args.repeat):
+        t_make, t_report, rc, before, after = timed_run(args)
+        figures.append(t_make)
+        verdict = "released" if rc == 0 else "gate failed: candidate/"
+        report = "" if t_report is None else f" (pdw report {t_report:.1f} s)"
+        print(f"  run {i + 1}: make parts {t_make:6.1f} s{report}   ({what}; {verdict}); "
+              f"host reference {before:.2f} s before, {after:.2f} s after", flush=True)
+    if args.repeat > 1:
+        print(f"  make parts: median {statistics.median(figures):.1f} s, "
+              f"{min(figures):.1f}-{max(figures):.1f} s over {args.repeat} runs")
+    print("  (host reference: the fixed loop's CPU time; the lower, the faster the host)")
 
 
 if __name__ == "__main__":

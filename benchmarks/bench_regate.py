@@ -4,8 +4,9 @@
                                                 [--mass-only]
 
 bom/ is copied to a temporary folder, and a temporary cache root ($PDW_CACHE_DIR) is seeded
-with the parts and unit-load stress solutions of the current cache (those of the unmodified
-design are computed first, untimed, when the cache lacks them). Each edit then runs on a
+with the parts, unit-load stress solutions, zero-pose interference and wall checks of the
+current cache (those of the unmodified design are computed first, untimed, when the cache
+lacks them). Each edit then runs on a
 fresh copy of that seeded cache, so the cache knows the design before the edit and nothing
 of the edit ("cold for that change"):
 
@@ -44,6 +45,7 @@ from pipeline.assembly.results import ASSEMBLY_KIND, stored_interference
 from pipeline.cli import main as pdw
 from pipeline.core.store import CACHE_ENV, Store, default_root
 from pipeline.design.build import compute
+from pipeline.fabrication.printability import WALLS_KIND, printability
 from pipeline.stability.envelope import ROBUST_CRITERION
 from pipeline.strength import stress, stresscache
 
@@ -52,7 +54,7 @@ BOM = REPO / "bom"
 # the kinds whose entries may serve an edited design: the parts and unit-load solutions
 # (by geometry) and the assembly's (its zero-pose interference is keyed by geometry; the
 # rest by the whole BOM, so an edit never finds them)
-SEEDED_KINDS = ("parts", stresscache.KIND, ASSEMBLY_KIND)
+SEEDED_KINDS = ("parts", stresscache.KIND, ASSEMBLY_KIND, WALLS_KIND)
 
 
 @dataclass(frozen=True)
@@ -113,6 +115,7 @@ def seed(tmp: Path, jobs: int) -> Path:
         print(f"warm-up (untimed): {added} unit-load solutions of bom/ computed in "
               f"{time.perf_counter() - t0:.1f} s")
     stored_interference(design, Store(ASSEMBLY_KIND))   # bom/'s zero pose, if not there
+    printability(design)                                # and its parts' wall checks
     return root
 
 

@@ -4,6 +4,7 @@ walls found where they are, bad printer declarations named by file, line and key
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import shutil
@@ -18,6 +19,7 @@ from parts.mesh import to_trimesh
 from parts.registry import GENERATORS, build_part
 from pipeline.cli import main
 from pipeline.core.errors import ValidationError
+from pipeline.core.store import Store
 from pipeline.design.bom import DEFAULT_PRINTER, Printer, PrintSettings, load_bom
 from pipeline.fabrication import printability as pr
 
@@ -104,6 +106,58 @@ def test_a_half_millimetre_wall_is_found_where_it_is_and_a_2mm_one_is_not():
     thick = pr.wall_thickness(to_trimesh(u_part(2.0, 2.0)), SETTINGS)
     assert thick.thin == ()
     assert thick.thinnest_mm == pytest.approx(2.0, abs=1e-6)
+
+
+def test_a_stored_wall_check_is_read_back_exactly_and_keyed_by_mesh_and_settings(
+        tmp_path, monkeypatch):
+    """The wall check of a mesh is written to the store and read back equal (thin places,
+    kinds, floats); the same mesh and settings cast no ray again, another mesh or line width
+    is another entry, and a store that holds nothing (--no-cache) writes nothing."""
+    mesh = to_trimesh(u_part(0.5, 2.0))
+    stl = mesh.export(file_type="stl")
+    store = Store(pr.WALLS_KIND, tmp_path)
+    first = pr.stored_walls(stl, mesh, SETTINGS, store)
+    assert first == pr.wall_thickness(mesh, SETTINGS) and first.thin
+    assert pr.walls_of(json.loads(json.dumps(pr.walls_document(first)))) == first
+    assert len(list((tmp_path / pr.WALLS_KIND).glob("*.json"))) == 1
+
+    def no_rays(*a, **k):
+        raise AssertionError("the rays were cast again")
+    monkeypatch.setattr(pr, "wall_thickness", no_rays)
+    assert pr.stored_walls(stl, mesh, SETTINGS, store) == first
+    wider = PrintSettings(perimeters=3, line_width_m=0.6e-3, layer_height_m=0.2e-3,
+                          top_layers=4, bottom_layers=4, infill_fraction=0.2)
+    other = to_trimesh(u_part(2.0, 2.0))
+    for m, st in ((mesh, wider), (other, SETTINGS)):
+        assert pr.walls_key(m.export(file_type="stl"), st) != pr.walls_key(stl, SETTINGS)
+        with pytest.raises(AssertionError, match="cast again"):
+            pr.stored_walls(m.export(file_type="stl"), m, st, store)
+    monkeypatch.undo()
+    nothing = Store(pr.WALLS_KIND, None)
+    assert pr.stored_walls(stl, mesh, SETTINGS, nothing) == first
+    assert len(list((tmp_path / pr.WALLS_KIND).glob("*.json"))) == 1
+    # a torn entry is a miss: computed again, the same
+    entry = next((tmp_path / pr.WALLS_KIND).glob("*.json"))
+    entry.write_text('{"thin": [')
+    assert pr.stored_walls(stl, mesh, SETTINGS, store) == first
+
+
+def test_the_design_printability_reads_its_wall_checks_after_a_mass_edit(built, tmp_path,
+                                                                         monkeypatch):
+    """The default design's printability, then the same parts with other masses: the
+    wall checks come from the store (no ray cast), the filament follows the new mass."""
+    monkeypatch.setenv("PDW_CACHE_DIR", str(tmp_path))
+    first = pr.printability(built)
+    monkeypatch.setattr(pr, "wall_thickness", lambda *a, **k: pytest.fail("rays cast"))
+    again = pr.printability(built)
+    assert again == first
+    heavier = {n: dataclasses.replace(
+        b, fdm=dataclasses.replace(b.fdm, props=dataclasses.replace(
+            b.fdm.props, mass_kg=2 * b.fdm.props.mass_kg))) for n, b in built.parts.items()}
+    edited = pr.printability(dataclasses.replace(built, parts=heavier))
+    assert all(edited[n].walls == first[n].walls for n in first)
+    assert all(edited[n].filament.mass_kg == pytest.approx(2 * first[n].filament.mass_kg)
+               for n in first)
 
 
 def test_a_spacer_at_the_generators_minimum_wall_is_thinner_than_two_lines():

@@ -172,10 +172,10 @@ def assembly_criterion(design: Design, cache: bool = True) -> envelope.Criterion
 BED_CRITERION = "parts fit the print bed"
 
 
-def bed_criterion(design: Design) -> envelope.Criterion:
+def bed_criterion(design: Design, cache: bool = True) -> envelope.Criterion:
     """The gate's print-bed row: every printed part fits the declared printer's bed (turned
     90 deg about z if need be; :func:`pipeline.fabrication.printability.printability`)."""
-    results = design_printability(design)
+    results = design_printability(design, cache)
     bad = not_fitting(results)
     bed = design.bom.printer
     limit = " x ".join(f"{1e3 * b:g}" for b in bed.bed_m) + " mm"
@@ -292,7 +292,7 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
         assembly = None if only else elsewhere.submit(
             functools.partial(_in_errstate, err, assembly_results), design, cache)
         printability = None if only else elsewhere.submit(
-            functools.partial(_in_errstate, err, design_printability), design)
+            functools.partial(_in_errstate, err, design_printability), design, cache)
         # the stress verdict (the cached unit-load solutions scaled, a few seconds) needs no
         # worker either: alongside, instead of before the design's walks and the searches
         stress = alongside.submit(functools.partial(_in_errstate, err, stress_criterion),
@@ -317,11 +317,11 @@ def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | N
             report.criteria += disturbance_gate_rows(design, Path(maps_dir).parent, ex)
         if assembly is not None:    # kept as this process's, for the rows below
             assembly_results.put(assembly.result(), design, cache)
-            design_printability.put(printability.result(), design)
+            design_printability.put(printability.result(), design, cache)
     if not only:
         report.criteria.append(assembly_criterion(design, cache))
         report.criteria += clearance_rows(design, cache)
-        report.criteria.append(bed_criterion(design))
+        report.criteria.append(bed_criterion(design, cache))
     return report
 
 

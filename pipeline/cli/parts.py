@@ -146,7 +146,7 @@ def release_files(design: Design, cache: bool = True) -> dict[str, bytes]:
     glb = assembly_results(design, cache).glb
     if glb is not None:             # none without a gait (the gate's clearance rows fail)
         files[ASSEMBLY_GLB] = glb
-    if not not_fitting(design_printability(design)):
+    if not not_fitting(design_printability(design, cache)):
         files.update(threemf_files(design))
     return files
 

@@ -178,7 +178,7 @@ def assembly_inputs(design: Design, cache: bool = True) -> AssemblyInputs:
         tables += clearance_tables(res.clearance)
     return AssemblyInputs(glb=glb, pose=f"{incline:g} deg incline, {SCENE_STANCE} leg in "
                                         f"stance, phase {MID_SWING_PHASE:g} of the step",
-                          tables=tables + printability_tables(design))
+                          tables=tables + printability_tables(design, cache))
 
 
 def interference_tables(r: InterferenceReport) -> tuple[ReportTable, ...]:
@@ -202,10 +202,10 @@ def interference_tables(r: InterferenceReport) -> tuple[ReportTable, ...]:
     return fits, pairs
 
 
-def printability_tables(design: Design) -> tuple[ReportTable, ...]:
+def printability_tables(design: Design, cache: bool = True) -> tuple[ReportTable, ...]:
     """The report's printability table (:func:`design_printability`, ``pdw print``)."""
     rows = []
-    for name, r in sorted(design_printability(design).items()):
+    for name, r in sorted(design_printability(design, cache).items()):
         w = r.walls
         rows.append({"part": name, "profile": r.profile, "copies": r.quantity,
                      "fits bed": r.fits, "overhang mm^2": round(r.overhang_mm2, 1),

@@ -36,6 +36,8 @@ package, which the project does not pin, and the parts have a few thousand trian
 from __future__ import annotations
 
 import enum
+import hashlib
+import importlib.metadata
 import io
 import math
 from dataclasses import dataclass
@@ -44,7 +46,9 @@ from typing import Mapping
 import numpy as np
 import trimesh
 
+from pipeline.core.cache import digest, file_digest
 from pipeline.core.memo import per_object
+from pipeline.core.store import Store
 from pipeline.core.numbers import round_sig
 from pipeline.core.units import GRAM_KG, MM
 from pipeline.design.bom import Printer, PrintSettings
@@ -79,6 +83,8 @@ PROBE_MM = 10.0
 RAY_START_MM = 1e-4
 RAY_CHUNK = 64          # rays tested together (against the triangles near them)
 FIT_TOL_MM = 1e-6       # a part exactly as large as the usable bed fits
+WALLS_KIND = "printability"   # the store kind of the wall checks (:func:`stored_walls`)
+WALLS_VERSION = 1             # layout of a stored wall check
 
 
 class WallKind(enum.Enum):
@@ -355,34 +361,95 @@ def filament_use(mass_kg: float, density_kg_m3: float, printer: Printer,
 # ----------------------------------------------------------------------------- the design
 def part_printability(name: str, mesh: trimesh.Trimesh, settings: PrintSettings,
                       printer: Printer, mass_kg: float, density_kg_m3: float,
-                      quantity: int = 1, profile: str = "") -> PartPrintability:
-    """:class:`PartPrintability` of one part (its mesh in mm, part frame, z up)."""
+                      quantity: int = 1, profile: str = "",
+                      walls: Walls | None = None) -> PartPrintability:
+    """:class:`PartPrintability` of one part (its mesh in mm, part frame, z up);
+    ``walls``: its :func:`wall_thickness` for ``settings`` when known (else computed)."""
     return PartPrintability(name=name, profile=profile, quantity=quantity,
                             bed=bed_fit(mesh.bounds, printer),
                             overhang_mm2=overhang_area_mm2(mesh),
-                            walls=wall_thickness(mesh, settings),
+                            walls=wall_thickness(mesh, settings) if walls is None else walls,
                             filament=filament_use(mass_kg, density_kg_m3, printer, settings))
 
 
+def walls_key(stl: bytes, settings: PrintSettings) -> str:
+    """The store key of the wall check of a part's STL for ``settings``: the mesh's bytes,
+    the line width and layer height, this module's code and trimesh's and numpy's
+    versions (the surface samples are trimesh's). No mass is in it."""
+    return digest({"version": WALLS_VERSION, "stl_sha256": hashlib.sha256(stl).hexdigest(),
+                   "line_width_m": settings.line_width_m,
+                   "layer_height_m": settings.layer_height_m,
+                   "code": file_digest(__file__),
+                   "libraries": {n: importlib.metadata.version(n) for n in ("trimesh", "numpy")}})
+
+
+def walls_document(w: Walls) -> dict:
+    """A wall check as JSON data (floats exact; :func:`walls_of` reads it back)."""
+    return {"thinnest_mm": w.thinnest_mm, "thinnest_at_mm": w.thinnest_at_mm,
+            "thin": [{"location_mm": t.location_mm, "thickness_mm": t.thickness_mm,
+                      "limit_mm": t.limit_mm, "kind": t.kind.value} for t in w.thin],
+            "side_limit_mm": w.side_limit_mm, "skin_limit_mm": w.skin_limit_mm,
+            "samples": w.samples}
+
+
+def walls_of(doc: Mapping) -> Walls:
+    """The :class:`Walls` of :func:`walls_document` (KeyError, TypeError or ValueError for
+    another layout)."""
+    at = doc["thinnest_at_mm"]
+    return Walls(thinnest_mm=None if doc["thinnest_mm"] is None else float(doc["thinnest_mm"]),
+                 thinnest_at_mm=None if at is None else tuple(float(c) for c in at),
+                 thin=tuple(ThinWall(tuple(float(c) for c in t["location_mm"]),
+                                     float(t["thickness_mm"]), float(t["limit_mm"]),
+                                     WallKind(t["kind"])) for t in doc["thin"]),
+                 side_limit_mm=float(doc["side_limit_mm"]),
+                 skin_limit_mm=float(doc["skin_limit_mm"]), samples=int(doc["samples"]))
+
+
+def stored_walls(stl: bytes, mesh: trimesh.Trimesh, settings: PrintSettings,
+                 store: Store) -> Walls:
+    """:func:`wall_thickness` of a part, read from ``store`` (the ``printability`` kind)
+    when it holds it for the same mesh and settings (:func:`walls_key`), else computed and
+    written there: a mass-only edit of the BOM casts no ray again."""
+    key = walls_key(stl, settings) if store.enabled else None
+    if key is not None:
+        doc = store.get_json(key)
+        if isinstance(doc, dict):
+            try:
+                return walls_of(doc)
+            except (KeyError, TypeError, ValueError):
+                pass            # an entry of another layout: computed again
+    walls = wall_thickness(mesh, settings)
+    if key is not None:
+        try:
+            store.put_json(key, walls_document(walls))
+        except ValueError:
+            pass                # a non-finite number: not kept (JSON has none)
+    return walls
+
+
 @per_object
-def design_printability(design: Design) -> dict[str, PartPrintability]:
+def design_printability(design: Design, cache: bool = True) -> dict[str, PartPrintability]:
     """:func:`printability` kept for each design while it lives (the gate, the release and
     the report of one run share it; a Design is immutable; ``design_printability.put``
     keeps one computed in another process). Do not mutate the result."""
-    return printability(design)
+    return printability(design, cache)
 
 
-def printability(design: Design) -> dict[str, PartPrintability]:
+def printability(design: Design, cache: bool = True) -> dict[str, PartPrintability]:
     """:class:`PartPrintability` of every printed part of ``design`` (by name, sorted), on
     the BOM's printer. The mass is the part's as composed (its FDM model, calibrated to the
-    weighed mass when the BOM gives one)."""
+    weighed mass when the BOM gives one). The wall checks are read from the store when it
+    holds them (:func:`stored_walls`; ``cache`` False: neither read nor written)."""
     bom = design.bom
+    store = Store(WALLS_KIND, True if cache else None)
     out: dict[str, PartPrintability] = {}
     for name in sorted(design.parts):
         part, built = bom.printed[name], design.parts[name]
-        out[name] = part_printability(name, mesh_from_stl(built.stl), part.print, bom.printer,
+        mesh = mesh_from_stl(built.stl)
+        out[name] = part_printability(name, mesh, part.print, bom.printer,
                                       built.fdm.props.mass_kg, part.material.density_kg_m3,
-                                      part.quantity, part.print_profile)
+                                      part.quantity, part.print_profile,
+                                      stored_walls(built.stl, mesh, part.print, store))
     return out
 
 
@@ -451,6 +518,7 @@ def printability_document(results: Mapping[str, PartPrintability], printer: Prin
 __all__ = ["BED_CONTACT_TOL_MM", "BedFit", "FIT_TOL_MM", "Filament", "MAX_SAMPLES", "MIN_SAMPLES",
            "PROBE_MM", "PartPrintability", "RAY_START_MM", "SAMPLES_PER_MM2", "SAMPLE_SEED",
            "SIDE_WALL_TILT_DEG", "SKIN_LAYERS", "SUPPORT_ANGLE_DEG", "THIN_CLUSTER_MM",
+           "WALLS_KIND", "stored_walls", "walls_document", "walls_key", "walls_of",
            "THIN_REPORTED", "ThinWall", "WALL_FACES_DEG", "WALL_LINES", "WallKind", "Walls",
            "as_mesh", "bed_fit", "filament_use", "first_hit", "mesh_from_stl", "not_fitting",
            "overhang_area_mm2", "overhang_mask", "part_printability", "printability",
