@@ -53,6 +53,31 @@ def test_store_without_root_holds_nothing(tmp_path):
     assert store.get_json("k") is None and store.get_bytes("k", "stl") is None
 
 
+def test_store_through_json_computes_once_and_reads_back_through_its_parser(tmp_path):
+    """A result kept as JSON is read back through the parser; an entry the parser rejects
+    is computed again and replaced; a result JSON cannot hold, or no key, is not kept."""
+    store = Store("printability", tmp_path)
+    calls = []
+
+    def compute(value=1.5):
+        calls.append(value)
+        return {"x": value}
+
+    def parse(doc):
+        return {"x": float(doc["x"])}
+
+    assert store.through_json("k", compute, dict, parse) == {"x": 1.5}
+    assert store.through_json("k", lambda: pytest.fail("computed again"), dict, parse) == {"x": 1.5}
+    store.put_json("k", ["another", "layout"])
+    assert store.through_json("k", compute, dict, parse) == {"x": 1.5} and len(calls) == 2
+    assert store.get_json("k") == {"x": 1.5}
+    assert math.isnan(store.through_json("nan", lambda: compute(math.nan), dict, parse)["x"])
+    assert store.get_json("nan") is None
+    assert store.through_json(None, compute, dict, parse) == {"x": 1.5} and len(calls) == 4
+    assert Store("printability", None).through_json("k", compute, dict, parse) == {"x": 1.5}
+    assert len(calls) == 5
+
+
 def test_store_default_root_follows_the_environment(tmp_path, monkeypatch):
     monkeypatch.setenv(CACHE_ENV, str(tmp_path / "c"))
     assert default_root() == tmp_path / "c"

@@ -120,16 +120,9 @@ def stored_interference(design, store: Store | None = None) -> InterferenceRepor
     if store is None or not store.enabled:
         return interference_report(design)
     solids = zero_pose_solids(design)
-    key = interference_key(design.bom, solids)
-    record = store.get_json(key)
-    if isinstance(record, dict):
-        try:
-            return _interference_of(record)
-        except (KeyError, TypeError, ValueError):
-            pass        # an entry of another layout: computed again
-    r = interference_of(design.bom, solids)
-    store.put_json(key, _plain(r))
-    return r
+    return store.through_json(interference_key(design.bom, solids),
+                              lambda: interference_of(design.bom, solids), _plain,
+                              _interference_of)
 
 
 def compute_results(design, store: Store | None = None) -> AssemblyResults:

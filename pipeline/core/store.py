@@ -19,11 +19,12 @@ import contextlib
 import json
 import os
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any, Callable, Iterator, TypeVar
 
 from pipeline.core.atomic import dumps_json, write_bytes
 from pipeline.core.outputs import FolderLock
 
+T = TypeVar("T")
 REPO_ROOT = Path(__file__).resolve().parents[2]
 CACHE_ENV = "PDW_CACHE_DIR"
 
@@ -107,6 +108,29 @@ class Store:
 
     def put_json(self, key: str, obj: Any) -> None:
         self.put_bytes(key, "json", dumps_json(obj).encode())
+
+    def through_json(self, key: str | None, compute: Callable[[], T],
+                     to_doc: Callable[[T], Any], from_doc: Callable[[Any], T]) -> T:
+        """``compute()``, kept under ``key`` as the JSON document ``to_doc`` makes of it:
+        read back through ``from_doc`` when the store holds a readable entry (one that
+        ``from_doc`` rejects with KeyError, TypeError or ValueError, an entry of another
+        layout, is a miss), else computed and written (a document JSON cannot hold, a
+        non-finite number, is not kept). Computed alone when ``key`` is None or the store
+        holds nothing."""
+        if key is None or not self.enabled:
+            return compute()
+        doc = self.get_json(key)
+        if doc is not None:
+            try:
+                return from_doc(doc)
+            except (KeyError, TypeError, ValueError):
+                pass                    # another layout: computed again
+        result = compute()
+        try:
+            self.put_json(key, to_doc(result))
+        except ValueError:
+            pass                        # NaN or inf: not kept
+        return result
 
 
 __all__ = ["CACHE_ENV", "Store", "default_root"]

@@ -410,21 +410,8 @@ def stored_walls(stl: bytes, mesh: trimesh.Trimesh, settings: PrintSettings,
     """:func:`wall_thickness` of a part, read from ``store`` (the ``printability`` kind)
     when it holds it for the same mesh and settings (:func:`walls_key`), else computed and
     written there: a mass-only edit of the BOM casts no ray again."""
-    key = walls_key(stl, settings) if store.enabled else None
-    if key is not None:
-        doc = store.get_json(key)
-        if isinstance(doc, dict):
-            try:
-                return walls_of(doc)
-            except (KeyError, TypeError, ValueError):
-                pass            # an entry of another layout: computed again
-    walls = wall_thickness(mesh, settings)
-    if key is not None:
-        try:
-            store.put_json(key, walls_document(walls))
-        except ValueError:
-            pass                # a non-finite number: not kept (JSON has none)
-    return walls
+    return store.through_json(walls_key(stl, settings) if store.enabled else None,
+                              lambda: wall_thickness(mesh, settings), walls_document, walls_of)
 
 
 @per_object
