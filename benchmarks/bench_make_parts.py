@@ -76,7 +76,19 @@ def run(argv: list[str], env: dict) -> tuple[float, int]:
 def timed_run(args) -> tuple[float, float | None, int, float, float]:
     """One run on fresh copies of bom/, generated/ and the seeded cache: (``make parts`` s,
     ``pdw report`` s with ``--separate`` else None, exit code, host reference before and
-    after)."""
+    after). The cache root of the environment is left as it was (:func:`seed` points
+    $PDW_CACHE_DIR at its copy)."""
+    saved = os.environ.get(CACHE_ENV)
+    try:
+        return _timed_run(args)
+    finally:
+        if saved is None:
+            os.environ.pop(CACHE_ENV, None)
+        else:
+            os.environ[CACHE_ENV] = saved
+
+
+def _timed_run(args) -> tuple[float, float | None, int, float, float]:
     with tempfile.TemporaryDirectory(prefix="pdw-bench-make-parts-") as tmp:
         tmp = Path(tmp)
         bom, gen = tmp / "bom", tmp / "generated"
