@@ -257,3 +257,26 @@ def test_the_knee_stop_pad_meets_the_shank_at_the_stop_angle(tmp_path):
                                  across_segments_only=True)
     got = {(x.a, x.b): x.volume_mm3 for x in found}
     assert got.get(("outer_thigh/knee stop pad", "outer_shank/knee piece"), 0.0) > 40.0
+
+
+@pytest.mark.parametrize("clearance", [0.3, 0.1, -0.1, -1.9])
+def test_a_hinted_fit_search_gives_the_bisections_result(clearance, monkeypatch):
+    """The hint's grid cell, when it holds the onset of touching, is the cell the bisection
+    ends in: the same clearance from two intersections; a wrong hint, or one outside the
+    search, falls back to the bisection (the same clearance again)."""
+    inner, block, bom = _shaft_in_bore(clearance)
+    calls = []
+    volume = I.intersection_volume_mm3
+    monkeypatch.setattr(I, "intersection_volume_mm3",
+                        lambda a, b: calls.append(1) or volume(a, b))
+    plain = I.fit_clearance_mm(inner, block, bom)
+    n_plain = len(calls)
+    assert n_plain == 13           # both ends, then eleven halvings of the 4 mm search
+    # a hint above the onset touches at both ends of its cell (two intersections tell),
+    # one below at neither (one tells); then the bisection
+    for hint, evaluations in ((plain, 2), (plain + 0.5, 2 + n_plain),
+                              (plain - 0.05, 1 + n_plain), (-2.0, n_plain),
+                              (3.0, n_plain), (None, n_plain)):
+        calls.clear()
+        assert I.fit_clearance_mm(inner, block, bom, hint) == plain, hint
+        assert len(calls) == evaluations, (hint, len(calls))

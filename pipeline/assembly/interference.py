@@ -219,10 +219,28 @@ def probe(solid: AssembledSolid, diameter_mm: float, length_mm: float) -> m3d.Ma
     return c.transform(np.ascontiguousarray(T[:3, :]))
 
 
-def fit_clearance_mm(inner: AssembledSolid, outer: m3d.Manifold, bom: Bom) -> float | None:
+def _fit_cell_mm() -> float:
+    """The width [mm] of the cell :func:`fit_clearance_mm`'s bisection ends in: the search
+    interval halved until no wider than :data:`FIT_RESOLUTION_MM` (exact in binary)."""
+    w = 2 * FIT_SEARCH_MM
+    while w > FIT_RESOLUTION_MM:
+        w *= 0.5
+    return w
+
+
+def fit_clearance_mm(inner: AssembledSolid, outer: m3d.Manifold, bom: Bom,
+                     hint_mm: float | None = None) -> float | None:
     """The diametral clearance [mm] of ``inner`` in ``outer`` (see the module docstring):
     None when the probe at +:data:`FIT_SEARCH_MM` still does not touch; -FIT_SEARCH_MM or
-    less is returned as -FIT_SEARCH_MM."""
+    less is returned as -FIT_SEARCH_MM.
+
+    ``hint_mm``: where the clearance probably is (the same fit at a neighbouring pose).
+    The bisection from [-FIT_SEARCH_MM, FIT_SEARCH_MM] ends in the cell of its final grid
+    where the probe starts to touch; the larger probe contains the smaller one, so
+    touching only grows with the diameter, and when the probe touches at the upper end of
+    the hint's cell and not at its lower end, that cell is the one the bisection ends in:
+    the same result from two intersections instead of thirteen. Otherwise the bisection
+    runs from the whole interval."""
     d, length = probe_diameter_mm(inner, bom)
 
     def touches(delta: float) -> bool:
@@ -230,6 +248,12 @@ def fit_clearance_mm(inner: AssembledSolid, outer: m3d.Manifold, bom: Bom) -> fl
             > PROBE_TOUCH_VOLUME_MM3
 
     lo, hi = -FIT_SEARCH_MM, FIT_SEARCH_MM
+    if hint_mm is not None and lo < hint_mm < hi:
+        w = _fit_cell_mm()
+        a = lo + math.floor((hint_mm - lo) / w) * w     # the grid's points are exact
+        # touching at a + w, so at hi too; not at a, so not at lo either
+        if a + w <= hi and touches(a + w) and not touches(a):
+            return round(0.5 * (a + (a + w)), 4)
     if not touches(hi):
         return None
     if touches(lo):
@@ -243,10 +267,12 @@ def fit_clearance_mm(inner: AssembledSolid, outer: m3d.Manifold, bom: Bom) -> fl
     return round(0.5 * (lo + hi), 4)
 
 
-def check_fit(fit, by_line: Mapping[str, Sequence[AssembledSolid]], bom: Bom
-              ) -> list[FitResult]:
+def check_fit(fit, by_line: Mapping[str, Sequence[AssembledSolid]], bom: Bom,
+              hints: Mapping[tuple[str, str], float] | None = None) -> list[FitResult]:
     """Every pose pair of a declared fit (a mirrored pose with the partner nearest to it),
-    measured; pairs whose boxes are further apart than the search are not pairs."""
+    measured; pairs whose boxes are further apart than the search are not pairs.
+    ``hints``: (inner, outer) name → the pair's clearance at another pose [mm]
+    (:func:`fit_clearance_mm`)."""
     band = FIT_CLEARANCE_MM[fit.kind]
     out = []
     for a in by_line[fit.inner]:
@@ -258,15 +284,19 @@ def check_fit(fit, by_line: Mapping[str, Sequence[AssembledSolid]], bom: Bom
             continue
         for b in near:
             out.append(FitResult(a.name, b.name, fit.kind,
-                                 fit_clearance_mm(a, b.solid_mm, bom), band, fit.line))
+                                 fit_clearance_mm(a, b.solid_mm, bom,
+                                                  (hints or {}).get((a.name, b.name))),
+                                 band, fit.line))
     return out
 
 
 def interference(bom: Bom, solids: Sequence[AssembledSolid], fits: Iterable = (),
-                 across_segments_only: bool = False
+                 across_segments_only: bool = False,
+                 hints: Mapping[tuple[str, str], float] | None = None
                  ) -> tuple[tuple[Intersection, ...], tuple[FitResult, ...], int]:
     """(undeclared intersections, fit results, pairs intersected) of ``solids``;
-    ``across_segments_only``: only pairs and fits of two segments (those a pose moves)."""
+    ``across_segments_only``: only pairs and fits of two segments (those a pose moves);
+    ``hints``: where each fit's clearance probably is (:func:`check_fit`)."""
     fits = tuple(fits)
     by_line: dict[str, list[AssembledSolid]] = {}
     for s in solids:
@@ -292,7 +322,7 @@ def interference(bom: Bom, solids: Sequence[AssembledSolid], fits: Iterable = ()
             found.append(Intersection(a.name, b.name, round(v, 3)))
     if across_segments_only:
         fits = [f for f in fits if f.inner.split("/", 1)[0] != f.outer.split("/", 1)[0]]
-    results = [r for f in fits for r in check_fit(f, by_line, bom)]
+    results = [r for f in fits for r in check_fit(f, by_line, bom, hints)]
     return tuple(found), tuple(results), pairs
 
 
@@ -396,6 +426,8 @@ def gait_interference(design) -> tuple[PoseInterference, ...]:
     placed = design_solids(design)
     stop = bom.knee_stop.hyperextension_rad
     out = []
+    # a fit's clearance at the last pose: where to look first at the next
+    hints: dict[tuple[str, str], float] = {}
     for incline in required_inclines_deg(bom.targets):
         slope = math.radians(incline)
         for motion in gait_motions(walker, slope):
@@ -403,7 +435,10 @@ def gait_interference(design) -> tuple[PoseInterference, ...]:
                 q = at_the_stop(motion.q[round(phase * (len(motion.q) - 1))], stop)
                 pose = robot_pose(walker, slope, motion.stance, q)
                 solids = assembled(placed, {s: pose.T(s) for s in placed})
-                found, fits, _ = interference(bom, solids, bom.fits, across_segments_only=True)
+                found, fits, _ = interference(bom, solids, bom.fits, across_segments_only=True,
+                                              hints=hints)
+                hints.update({(f.inner, f.outer): f.clearance_mm for f in fits
+                              if f.clearance_mm is not None})
                 out.append(PoseInterference(float(incline), motion.stance, round(phase, 4),
                                             what, found, fits))
     return tuple(out)
