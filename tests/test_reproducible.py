@@ -1,5 +1,5 @@
-"""The numeric kernels are pinned before numpy loads (parts.reproducible): the same bytes on
-every x86-64 host with AVX2, whatever its AVX-512 support."""
+"""The numeric kernels are pinned before numpy loads (pipeline.core.reproducible): the same
+bytes on every x86-64 host with AVX2, whatever its AVX-512 support."""
 
 import json
 import os
@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from parts.reproducible import (NUMPY_DISABLED_TARGETS, OPENBLAS_CORE, _has_avx2,
+from pipeline.core.reproducible import (NUMPY_DISABLED_TARGETS, OPENBLAS_CORE, _has_avx2,
                                 pin_numeric_kernels)
 
 REPO = Path(__file__).resolve().parents[1]

@@ -14,8 +14,8 @@ the design (its maps, its probability of walking, its disturbance figures):
 :func:`pin_numeric_kernels` makes every host with AVX2 run numpy without its AVX-512
 dispatch targets and OpenBLAS with its Haswell kernels, through the environment variables
 the two libraries read when they load (``NPY_DISABLE_CPU_FEATURES``,
-``OPENBLAS_CORETYPE``), so it must run before numpy is first imported: ``import parts``
-and ``import pipeline`` run it. A value already in the environment is kept (to compare
+``OPENBLAS_CORETYPE``), so it must run before numpy is first imported: ``import pipeline``
+runs it (and ``import parts``, through it). A value already in the environment is kept (to compare
 kernels deliberately). Worker processes inherit the environment.
 """
 
@@ -24,6 +24,7 @@ from __future__ import annotations
 import os
 import platform
 import sys
+import warnings
 
 # numpy 2's dispatch targets above x86-64-v3 (AVX2, FMA3): its AVX-512 ones
 NUMPY_DISABLED_TARGETS = "X86_V4 AVX512_ICL AVX512_SPR"
@@ -52,7 +53,6 @@ def pin_numeric_kernels() -> dict[str, str]:
               "OPENBLAS_CORETYPE": OPENBLAS_CORE}
     added = {k: v for k, v in wanted.items() if k not in os.environ}
     if added and "numpy" in sys.modules:
-        import warnings
         warnings.warn("numpy was imported before parts/pipeline: its kernels are the host's "
                       "own, and results may differ in the last bit from another host's "
                       "(import pipeline first)", RuntimeWarning, stacklevel=3)
