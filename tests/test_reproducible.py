@@ -72,3 +72,32 @@ def test_pinning_again_sets_nothing_new():
     if PINNED_HOST:
         assert all(os.environ.get(k) for k in VARS)
     assert pin_numeric_kernels() == {}
+
+
+DIGEST = """
+import hashlib, json
+from dataclasses import asdict
+from pathlib import Path
+from pipeline.design.build import compute
+from pipeline.sim3d import urdf
+d = compute(Path("bom"), None, 2, progress=False)   # every part built, no cache
+h = hashlib.sha256(json.dumps(asdict(d.walker), sort_keys=True).encode())
+for name, data in sorted(urdf.urdf_files(d, None).items()):
+    h.update(name.encode()); h.update(data if isinstance(data, bytes) else data.encode())
+print(h.hexdigest())
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not PINNED_HOST, reason="the kernels compared need AVX2")
+def test_the_design_does_not_depend_on_the_kernels_left_to_the_host():
+    """What the pin leaves to the host (numpy's AVX2 targets against its SSE4 baseline;
+    OpenBLAS's Haswell kernels against Sandybridge's) does not move a bit of the planar
+    walker or of the URDF, every part built and measured anew under each."""
+    digests = set()
+    for env in ({}, {"NPY_DISABLE_CPU_FEATURES": f"X86_V3 {NUMPY_DISABLED_TARGETS}",
+                     "OPENBLAS_CORETYPE": "Sandybridge"}):
+        r = _python(DIGEST, **env)
+        assert r.returncode == 0, r.stderr
+        digests.add(r.stdout.strip())
+    assert len(digests) == 1, digests
