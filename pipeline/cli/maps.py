@@ -250,22 +250,15 @@ def run_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None =
     stored wall time is the one of the run that computed it. ``side``: where the work that
     needs no worker runs (:func:`~pipeline.cli.args.side_process`; default a process of
     the gate's own)."""
-    store = None if getattr(args, "no_cache", False) else Store(GATE_STORE)
-    key = gate_key(args, maps_dir) if store is not None else None
-    if store is not None:
-        record = store.get_json(key)
-        if isinstance(record, dict):
-            try:
-                return CheckReport.from_record(record)
-            except (KeyError, TypeError, ValueError):
-                pass   # an entry of another layout: computed again below
-    report = _compute_gate(design, args, maps_dir, walker, side)
-    if store is not None:
-        try:
-            store.put_json(key, report.to_record())
-        except ValueError:
-            pass   # a non-finite figure in a row: kept out of the cache, computed next time
-    return report
+    def compute() -> CheckReport:
+        return _compute_gate(design, args, maps_dir, walker, side)
+
+    if getattr(args, "no_cache", False):
+        return compute()
+    # an entry of another layout is computed again; a report with a non-finite figure in a
+    # row is kept out of the store (computed next time)
+    return Store(GATE_STORE).through_json(gate_key(args, maps_dir), compute,
+                                          CheckReport.to_record, CheckReport.from_record)
 
 
 def _compute_gate(design: Design, args, maps_dir: Path, walker: PlanarWalker | None,

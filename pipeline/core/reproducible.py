@@ -15,8 +15,8 @@ the design (its maps, its probability of walking, its disturbance figures):
 dispatch targets and OpenBLAS with its Haswell kernels, through the environment variables
 the two libraries read when they load (``NPY_DISABLE_CPU_FEATURES``,
 ``OPENBLAS_CORETYPE``), so it must run before numpy is first imported: ``import pipeline``
-runs it (and ``import parts``, through it). A value already in the environment is kept (to compare
-kernels deliberately). Worker processes inherit the environment.
+runs it (and ``import parts``, through it). A value already in the environment is kept (to
+compare kernels deliberately). Worker processes inherit the environment.
 """
 
 from __future__ import annotations

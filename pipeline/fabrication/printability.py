@@ -36,6 +36,7 @@ package, which the project does not pin, and the parts have a few thousand trian
 from __future__ import annotations
 
 import enum
+import functools
 import hashlib
 import importlib.metadata
 import io
@@ -379,8 +380,14 @@ def walls_key(stl: bytes, settings: PrintSettings) -> str:
     return digest({"version": WALLS_VERSION, "stl_sha256": hashlib.sha256(stl).hexdigest(),
                    "line_width_m": settings.line_width_m,
                    "layer_height_m": settings.layer_height_m,
-                   "code": file_digest(__file__),
-                   "libraries": {n: importlib.metadata.version(n) for n in ("trimesh", "numpy")}})
+                   "code": file_digest(__file__), "libraries": _wall_libraries()})
+
+
+@functools.lru_cache(maxsize=None)
+def _wall_libraries() -> dict[str, str]:
+    """The versions of the libraries a wall check depends on (looked up once: every part's
+    key needs them)."""
+    return {n: importlib.metadata.version(n) for n in ("trimesh", "numpy")}
 
 
 def walls_document(w: Walls) -> dict:
